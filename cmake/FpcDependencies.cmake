@@ -1,0 +1,39 @@
+# Finds fpc's dependencies (Debian 12 packages; see shared research notes on their quirks).
+
+find_package(OpenEXR 3.1 CONFIG REQUIRED)   # also brings Imath::Imath
+find_package(TBB CONFIG REQUIRED)
+
+if(FPC_BUILD_TESTS)
+  find_package(GTest CONFIG REQUIRED)
+endif()
+
+if(FPC_BUILD_OIIO)
+  find_package(OpenImageIO 2.4 CONFIG REQUIRED)
+  # Debian's OpenImageIOConfig lists /usr/include/opencv4, which does not exist: drop it, or
+  # generation fails as soon as anything links OpenImageIO.
+  foreach(_prop INTERFACE_INCLUDE_DIRECTORIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES)
+    get_target_property(_dirs OpenImageIO::OpenImageIO ${_prop})
+    if(_dirs)
+      list(REMOVE_ITEM _dirs /usr/include/opencv4)
+      set_target_properties(OpenImageIO::OpenImageIO PROPERTIES ${_prop} "${_dirs}")
+    endif()
+  endforeach()
+endif()
+
+# CUDA: AUTO builds the backend whenever nvcc is found, even without a GPU, so it cannot rot.
+set(FPC_HAVE_CUDA OFF)
+if(NOT FPC_CUDA STREQUAL "OFF")
+  include(CheckLanguage)
+  check_language(CUDA)
+  if(CMAKE_CUDA_COMPILER)
+    enable_language(CUDA)
+    set(CMAKE_CUDA_STANDARD 17)
+    set(CMAKE_CUDA_STANDARD_REQUIRED ON)
+    set(CMAKE_CUDA_RUNTIME_LIBRARY Shared)
+    find_package(CUDAToolkit REQUIRED)
+    set(FPC_HAVE_CUDA ON)
+  elseif(FPC_CUDA STREQUAL "ON")
+    message(FATAL_ERROR "FPC_CUDA=ON but no CUDA compiler was found")
+  endif()
+endif()
+message(STATUS "fpc: CUDA backend ${FPC_HAVE_CUDA} (architectures ${CMAKE_CUDA_ARCHITECTURES})")

@@ -1,0 +1,63 @@
+# fpc::core: data model, deep EXR I/O, reference and CPU/CUDA flatten.
+
+set(FPC_CORE_PUBLIC_HEADERS
+  include/fpc/box.h
+  include/fpc/channel.h
+  include/fpc/config.h
+  include/fpc/deep_image.h
+  include/fpc/deep_stats.h
+  include/fpc/error.h
+  include/fpc/exec.h
+  include/fpc/exr_header.h
+  include/fpc/exr_reader.h
+  include/fpc/exr_writer.h
+  include/fpc/flat_image.h
+  include/fpc/flatten.h
+  include/fpc/flatten_file.h
+  include/fpc/flatten_reference.h
+  include/fpc/validate.h
+  include/fpc/detail/sample_math.h
+)
+
+set(FPC_CORE_SOURCES
+  src/atomic_file.cpp
+  src/channel.cpp
+  src/deep_image.cpp
+  src/deep_stats.cpp
+  src/error.cpp
+  src/exec.cpp
+  src/exr_header.cpp
+  src/exr_reader.cpp
+  src/exr_writer.cpp
+  src/flat_image.cpp
+  src/flatten.cpp
+  src/flatten_reference.cpp
+  src/validate.cpp
+  src/cpu/flatten_cpu.cpp
+  src/exec/flatten_file.cpp
+)
+
+add_library(fpc_core SHARED ${FPC_CORE_SOURCES} ${FPC_CORE_PUBLIC_HEADERS})
+add_library(fpc::core ALIAS fpc_core)
+set_target_properties(fpc_core PROPERTIES
+  EXPORT_NAME core
+  VERSION ${PROJECT_VERSION}
+  SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
+  CXX_VISIBILITY_PRESET default)
+target_include_directories(fpc_core
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+         $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(fpc_core PRIVATE OpenEXR::OpenEXR TBB::tbb)
+fpc_set_warnings(fpc_core)
+
+if(FPC_HAVE_CUDA)
+  # .cu files include no OpenEXR C++, Imath or OIIO header: they see plain views only.
+  target_sources(fpc_core PRIVATE
+    src/cuda/device.cu
+  )
+  target_compile_definitions(fpc_core PRIVATE FPC_HAVE_CUDA=1)
+  target_compile_options(fpc_core PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--extended-lambda>)
+  target_link_libraries(fpc_core PRIVATE CUDA::cudart)
+  set_target_properties(fpc_core PROPERTIES CUDA_SEPARABLE_COMPILATION OFF)
+endif()

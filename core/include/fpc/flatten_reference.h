@@ -1,0 +1,16 @@
+// The reference flatten: the oracle every fast path is tested against.
+#pragma once
+
+#include <fpc/config.h>
+#include <fpc/deep_image.h>
+#include <fpc/flat_image.h>
+
+FPC_NAMESPACE_BEGIN
+
+/// Flattens src into dst by SPEC.md's formulas, literally: per pixel, serially, in double
+/// precision, stable sort by (Z, ZBack), split every volume sample at every other sample's Z and
+/// ZBack, merge coincident samples (opaque-exact), then composite front to back per alpha group.
+/// Same contract as flatten() in flatten.h. Slow by design: no cleverness, no threads.
+void flatten_reference(FlatImage& dst, const DeepImage& src);
+
+FPC_NAMESPACE_END

@@ -1,0 +1,54 @@
+#include <fpc/deep_image.h>
+#include <fpc/error.h>
+
+#include <new>
+#include <string>
+
+FPC_NAMESPACE_BEGIN
+
+const char* to_string(DeepState state) noexcept
+{
+    switch (state) {
+    case DeepState::Messy: return "messy";
+    case DeepState::Sorted: return "sorted";
+    case DeepState::NonOverlapping: return "non-overlapping";
+    case DeepState::Tidy: return "tidy";
+    }
+    return "?";
+}
+
+DeepImage::DeepImage(Box2i data_window, Box2i display_window, std::vector<Channel> channels)
+    : m_data_window(data_window), m_display_window(display_window),
+      m_channels(std::move(channels)), m_offsets(size_t(data_window.area()) + 1, 0),
+      m_floats(m_channels.size()), m_uints(m_channels.size())
+{
+}
+
+void DeepImage::set_sample_counts(const uint32_t* counts)
+{
+    const int64_t n = pixel_count();
+    m_offsets.assign(size_t(n) + 1, 0);
+    for (int64_t p = 0; p < n; ++p)
+        m_offsets[p + 1] = m_offsets[p] + counts[p];
+    const uint64_t total = m_offsets[n];
+    try {
+        for (size_t c = 0; c < m_channels.size(); ++c) {
+            if (m_channels[c].type == PixelType::Uint) {
+                m_uints[c].assign(total, 0u);
+                m_floats[c].clear();
+            } else {
+                m_floats[c].assign(total, 0.0f);
+                m_uints[c].clear();
+            }
+        }
+    } catch (const std::bad_alloc&) {
+        throw Error(ErrorCode::OutOfMemory,
+                    std::to_string(total) + " samples in " + std::to_string(m_channels.size()) +
+                        " channels do not fit in memory");
+    } catch (const std::length_error&) {
+        throw Error(ErrorCode::OutOfMemory,
+                    std::to_string(total) + " samples do not fit in memory");
+    }
+}
+
+FPC_NAMESPACE_END

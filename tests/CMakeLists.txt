@@ -1,0 +1,24 @@
+# GoogleTest suite: each test case is its own CTest entry (gtest_discover_tests).
+include(GoogleTest)
+
+set(FPC_TEST_DATA_DIR ${CMAKE_CURRENT_SOURCE_DIR}/data)
+
+# fpc_add_test(<name> SOURCES <files...> [LIBS <targets...>])
+function(fpc_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE fpc::core fpc_test_support GTest::gtest_main ${T_LIBS})
+  fpc_set_warnings(${name})
+  gtest_discover_tests(${name}
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+    PROPERTIES ENVIRONMENT "FPC_TEST_DATA=${FPC_TEST_DATA_DIR}"
+    DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_library(fpc_test_support STATIC support/test_support.cpp support/random_deep.cpp)
+target_include_directories(fpc_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(fpc_test_support PUBLIC fpc::core GTest::gtest)
+target_compile_definitions(fpc_test_support PUBLIC FPC_TEST_DATA_DIR="${FPC_TEST_DATA_DIR}")
+fpc_set_warnings(fpc_test_support)
+
+fpc_add_test(core_model_test SOURCES core/channel_test.cpp)

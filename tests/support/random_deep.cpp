@@ -1,0 +1,1 @@
+// placeholder: random deep image generators, filled in by the flatten work

@@ -1,0 +1,30 @@
+// Helpers shared by the test programs.
+#pragma once
+
+#include <fpc/flat_image.h>
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace fpc_test {
+
+/// Path of a file under tests/data (FPC_TEST_DATA overrides the compiled-in folder).
+std::string data_path(const std::string& relative);
+
+/// A fresh empty folder for one test's outputs, under the test's working directory.
+std::string scratch_dir(const std::string& name);
+
+/// Tolerance of a comparison: |got - ref| <= abs + rel * |ref|. NaN and Inf must match exactly.
+struct Tolerance {
+    double abs = 0.0;
+    double rel = 0.0;
+};
+
+/// Compares every channel that `ref` has (by name) over ref's data window; reports the first few
+/// mismatches with pixel, channel, ref and got. `channels` limits the comparison when non-empty.
+::testing::AssertionResult flat_near(const fpc::FlatImage& got, const fpc::FlatImage& ref,
+                                     Tolerance tol,
+                                     const std::vector<std::string>& channels = {});
+
+} // namespace fpc_test
