@@ -1,1 +1,64 @@
-// placeholder: filled in by its owner
+#include <fpc/error.h>
+#include <fpc/flatten.h>
+
+#include <ostream>
+#include <string>
+
+FPC_NAMESPACE_BEGIN
+
+const char* to_string(Schedule schedule) noexcept
+{
+    switch (schedule) {
+    case Schedule::Auto: return "auto";
+    case Schedule::Pixel: return "pixel";
+    case Schedule::Fragment: return "fragment";
+    }
+    return "?";
+}
+
+Schedule parse_schedule(std::string_view word)
+{
+    if (word == "auto")
+        return Schedule::Auto;
+    if (word == "pixel" || word == "ppc")
+        return Schedule::Pixel;
+    if (word == "fragment" || word == "fpc")
+        return Schedule::Fragment;
+    throw Error(ErrorCode::InvalidArgument, "unknown schedule \"" + std::string(word) +
+                                                "\" (expected pixel, fragment or auto)");
+}
+
+std::ostream& operator<<(std::ostream& os, const SchedulePolicy& policy)
+{
+    return os << "SchedulePolicy{fragment_tail_ratio=" << policy.fragment_tail_ratio
+              << ", fragment_min_depth=" << policy.fragment_min_depth << "}";
+}
+
+std::vector<Channel> flatten_channels(const std::vector<Channel>& channels)
+{
+    std::vector<Channel> out;
+    std::vector<int> new_index(channels.size(), -1);
+    for (size_t c = 0; c < channels.size(); ++c) {
+        if (channels[c].role == ChannelRole::ZBack)
+            continue;
+        new_index[c] = int(out.size());
+        out.push_back(channels[c]);
+    }
+    for (Channel& c : out)
+        if (c.alpha >= 0)
+            c.alpha = new_index[c.alpha];
+    return out;
+}
+
+FlatImage make_flat_image(const Box2i& data_window, const Box2i& display_window,
+                          const std::vector<Channel>& deep_channels)
+{
+    return FlatImage(data_window, display_window, flatten_channels(deep_channels));
+}
+
+FlatImage make_flat_image(const DeepImage& src)
+{
+    return make_flat_image(src.data_window(), src.display_window(), src.channels());
+}
+
+FPC_NAMESPACE_END
