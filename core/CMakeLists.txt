@@ -33,7 +33,10 @@ set(FPC_CORE_SOURCES
   src/flatten.cpp
   src/flatten_reference.cpp
   src/validate.cpp
+  src/flatten_layout.cpp
+  src/cpu/band_access.cpp
   src/cpu/flatten_cpu.cpp
+  src/cpu/pixel_composite.cpp
   src/exec/flatten_file.cpp
 )
 

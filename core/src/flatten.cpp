@@ -1,5 +1,12 @@
+#include "cpu/flatten_cpu_pvt.h"
+#include "flatten_layout_pvt.h"
+
 #include <fpc/error.h>
 #include <fpc/flatten.h>
+
+#include <tbb/task_arena.h>
+
+#include <algorithm>
 
 #include <ostream>
 #include <string>
@@ -59,6 +66,34 @@ FlatImage make_flat_image(const Box2i& data_window, const Box2i& display_window,
 FlatImage make_flat_image(const DeepImage& src)
 {
     return make_flat_image(src.data_window(), src.display_window(), src.channels());
+}
+
+Schedule choose_schedule(const DeepImage& src, const SchedulePolicy& policy)
+{
+    uint32_t deepest = 0;
+    int64_t nonempty = 0;
+    for (int64_t p = 0; p < src.pixel_count(); ++p) {
+        const uint32_t n = src.samples_in_pixel(p);
+        deepest = std::max(deepest, n);
+        nonempty += n > 0;
+    }
+    if (nonempty == 0)
+        return Schedule::Pixel;
+    const double mean = double(src.sample_count()) / double(nonempty);
+    const bool long_tail = deepest >= policy.fragment_min_depth &&
+                           double(deepest) >= policy.fragment_tail_ratio * mean;
+    return long_tail ? Schedule::Fragment : Schedule::Pixel;
+}
+
+void flatten(FlatImage& dst, const DeepImage& src, const FlattenOptions& options, const Exec& exec)
+{
+    const detail::FlattenLayout layout = detail::make_flatten_layout(src, dst);
+    const Schedule schedule = options.schedule == Schedule::Auto
+                                  ? choose_schedule(src, options.policy)
+                                  : options.schedule;
+    const int threads = exec.threads > 0 ? exec.threads : tbb::task_arena::automatic;
+    tbb::task_arena arena(threads);
+    arena.execute([&] { cpu::flatten(dst, src, layout, schedule); });
 }
 
 FPC_NAMESPACE_END

@@ -1,0 +1,260 @@
+#include "cpu/pixel_composite_pvt.h"
+
+#include <fpc/detail/sample_math.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+FPC_NAMESPACE_BEGIN
+namespace cpu {
+
+using detail::emission_weight;
+using detail::escape_ratio;
+using detail::is_opaque;
+using detail::merge_weight;
+using detail::optical_depth;
+
+bool is_simple_pixel(const BandAccess& band, int64_t p)
+{
+    const uint64_t first = band.offsets[p];
+    const uint64_t last = band.offsets[p + 1];
+    for (uint64_t i = first; i < last; ++i) {
+        if (band.depth_back(i) > band.depth(i))
+            return false;
+        if (i > first && !(band.depth(i) > band.depth(i - 1)))
+            return false;
+    }
+    return true;
+}
+
+void simple_weights(const BandAccess& band, int64_t p, PixelScratch& s)
+{
+    const uint64_t first = band.offsets[p];
+    const uint32_t n = band.samples(p);
+    s.weights.resize(size_t(band.groups()) * n);
+    s.group_alpha.resize(size_t(band.groups()));
+    for (int g = 0; g < band.groups(); ++g) {
+        const float* alpha = band.alpha[g];
+        double* w = s.weights.data() + size_t(g) * n;
+        double t = 1.0;
+        for (uint32_t k = 0; k < n; ++k) {
+            w[k] = t;
+            const double a = alpha[first + k];
+            t = is_opaque(a) ? 0.0 : t * (1.0 - a);
+        }
+        s.group_alpha[g] = 1.0 - t;
+    }
+}
+
+namespace {
+
+/// Sorted distinct depths of the pixel and each sample's first and last event index.
+void build_events(const BandAccess& band, int64_t p, PixelScratch& s)
+{
+    const uint64_t first = band.offsets[p];
+    const uint32_t n = band.samples(p);
+    s.positions.clear();
+    for (uint32_t k = 0; k < n; ++k) {
+        s.positions.push_back(band.depth(first + k));
+        if (band.depth_back(first + k) > band.depth(first + k))
+            s.positions.push_back(band.depth_back(first + k));
+    }
+    std::sort(s.positions.begin(), s.positions.end());
+    s.positions.erase(std::unique(s.positions.begin(), s.positions.end()), s.positions.end());
+    s.start.resize(n);
+    s.end.resize(n);
+    const auto index_of = [&](double depth) {
+        return uint32_t(std::lower_bound(s.positions.begin(), s.positions.end(), depth) -
+                        s.positions.begin());
+    };
+    for (uint32_t k = 0; k < n; ++k) {
+        s.start[k] = index_of(band.depth(first + k));
+        s.end[k] = index_of(band.depth_back(first + k));
+    }
+}
+
+/// One group's sweep over the events; fills that group's weights and alpha.
+void sweep_group(const BandAccess& band, int64_t p, int g, PixelScratch& s)
+{
+    const uint64_t first = band.offsets[p];
+    const uint32_t n = band.samples(p);
+    const size_t m = s.positions.size();
+    const float* alpha = band.alpha[g];
+
+    s.point_depth.assign(m, 0.0);
+    s.point_opaque.assign(m, 0);
+    s.density_delta.assign(m + 1, 0.0);
+    s.opaque_delta.assign(m + 1, 0);
+    s.volume_delta.assign(m + 1, 0);
+    for (uint32_t k = 0; k < n; ++k) {
+        const double a = alpha[first + k];
+        if (s.start[k] == s.end[k]) {
+            if (is_opaque(a))
+                ++s.point_opaque[s.start[k]];
+            else
+                s.point_depth[s.start[k]] += optical_depth(a);
+            continue;
+        }
+        ++s.volume_delta[s.start[k]];
+        --s.volume_delta[s.end[k]];
+        if (is_opaque(a)) {
+            ++s.opaque_delta[s.start[k]];
+            --s.opaque_delta[s.end[k]];
+        } else {
+            const double density = optical_depth(a) / (band.depth_back(first + k) -
+                                                       double(band.depth(first + k)));
+            s.density_delta[s.start[k]] += density;
+            s.density_delta[s.end[k]] -= density;
+        }
+    }
+
+    // T entering each point group and each interval; prefix sums of T * D * escape_ratio.
+    s.point_t.resize(m);
+    s.interval_t.resize(m);
+    s.opaque_active.resize(m);
+    s.prefix.resize(m + 1);
+    s.prefix[0] = 0.0;
+    double t = 1.0, density = 0.0;
+    int32_t opaque = 0, volumes = 0;
+    for (size_t j = 0; j < m; ++j) {
+        s.point_t[j] = t;
+        if (s.point_opaque[j] > 0)
+            t = 0.0;
+        else
+            t *= std::exp(-s.point_depth[j]);
+        density += s.density_delta[j];
+        opaque += s.opaque_delta[j];
+        volumes += s.volume_delta[j];
+        if (volumes == 0 || density < 0.0)
+            density = 0.0; // cancellation must not leave a phantom medium behind
+        s.interval_t[j] = t;
+        s.opaque_active[j] = opaque;
+        double g_term = 0.0;
+        if (j + 1 < m && volumes > 0) {
+            const double length = s.positions[j + 1] - s.positions[j];
+            if (opaque > 0) {
+                t = 0.0;
+            } else {
+                const double x = density * length;
+                g_term = t * length * escape_ratio(x);
+                t *= std::exp(-x);
+            }
+        }
+        s.prefix[j + 1] = s.prefix[j] + g_term;
+    }
+    s.group_alpha[g] = 1.0 - t;
+
+    double* w = s.weights.data() + size_t(g) * n;
+    for (uint32_t k = 0; k < n; ++k) {
+        const double a = alpha[first + k];
+        const uint32_t j = s.start[k];
+        if (j == s.end[k]) {
+            if (s.point_opaque[j] > 0) {
+                w[k] = is_opaque(a) ? s.point_t[j] / s.point_opaque[j] : 0.0;
+            } else {
+                const double depth_sum = s.point_depth[j];
+                w[k] = s.point_t[j] * merge_weight(-std::expm1(-depth_sum), depth_sum) *
+                       emission_weight(a);
+            }
+        } else if (is_opaque(a)) {
+            w[k] = s.interval_t[j] / s.opaque_active[j];
+        } else {
+            const double length = band.depth_back(first + k) - double(band.depth(first + k));
+            w[k] = emission_weight(a) / length * (s.prefix[s.end[k]] - s.prefix[j]);
+        }
+    }
+}
+
+} // namespace
+
+void general_weights(const BandAccess& band, int64_t p, PixelScratch& s)
+{
+    const uint32_t n = band.samples(p);
+    s.weights.resize(size_t(band.groups()) * n);
+    s.group_alpha.resize(size_t(band.groups()));
+    build_events(band, p, s);
+    for (int g = 0; g < band.groups(); ++g)
+        sweep_group(band, p, g, s);
+}
+
+int64_t front_sample(const BandAccess& band, int64_t p, bool sorted)
+{
+    const uint64_t first = band.offsets[p];
+    const uint32_t n = band.samples(p);
+    const auto visible = [&](uint64_t i) {
+        for (const float* alpha : band.alpha)
+            if (alpha[i] > 0.0f)
+                return true;
+        return false;
+    };
+    int64_t best = -1;
+    for (uint32_t k = 0; k < n; ++k) {
+        const uint64_t i = first + k;
+        if (!visible(i))
+            continue;
+        if (sorted)
+            return k;
+        if (best < 0)
+            best = k;
+        const uint64_t b = first + uint64_t(best);
+        if (band.depth(i) < band.depth(b) ||
+            (band.depth(i) == band.depth(b) && band.depth_back(i) < band.depth_back(b)))
+            best = k;
+    }
+    return best;
+}
+
+void write_empty_pixel(const BandAccess& band, int64_t p)
+{
+    const int64_t d = band.dst_index(p);
+    for (float* out : band.alpha_out)
+        out[d] = 0.0f;
+    for (float* out : band.colour_out)
+        out[d] = 0.0f;
+    if (band.z_out)
+        band.z_out[d] = std::numeric_limits<float>::infinity();
+    for (uint32_t* out : band.id_out)
+        out[d] = 0u;
+}
+
+void write_pixel(const BandAccess& band, int64_t p, const PixelScratch& s, bool sorted)
+{
+    const uint64_t first = band.offsets[p];
+    const uint32_t n = band.samples(p);
+    const int64_t d = band.dst_index(p);
+    for (int g = 0; g < band.groups(); ++g)
+        band.alpha_out[g][d] = float(s.group_alpha[g]);
+    for (size_t c = 0; c < band.colour.size(); ++c) {
+        const double* w = s.weights.data() + size_t(band.colour_group[c]) * n;
+        const float* colour = band.colour[c] + first;
+        double sum = 0.0;
+        for (uint32_t k = 0; k < n; ++k)
+            if (w[k] != 0.0)
+                sum += w[k] * colour[k];
+        band.colour_out[c][d] = float(sum);
+    }
+    const int64_t front = front_sample(band, p, sorted);
+    if (band.z_out)
+        band.z_out[d] =
+            front >= 0 ? band.depth(first + uint64_t(front)) : std::numeric_limits<float>::infinity();
+    for (size_t i = 0; i < band.id.size(); ++i)
+        band.id_out[i][d] = front >= 0 ? band.id[i][first + uint64_t(front)] : 0u;
+}
+
+void flatten_pixel(const BandAccess& band, int64_t p, PixelScratch& s)
+{
+    if (band.samples(p) == 0) {
+        write_empty_pixel(band, p);
+        return;
+    }
+    const bool simple = is_simple_pixel(band, p);
+    if (simple)
+        simple_weights(band, p, s);
+    else
+        general_weights(band, p, s);
+    write_pixel(band, p, s, simple);
+}
+
+} // namespace cpu
+FPC_NAMESPACE_END

@@ -1,0 +1,47 @@
+// Per-pixel flatten math on the CPU: weights from depth and alpha, then one weighted sum per
+// colour channel (docs/ARCHITECTURE.md, "Flatten"). Shared by both CPU schedules.
+#pragma once
+
+#include "cpu/band_access_pvt.h"
+
+#include <cstdint>
+#include <vector>
+
+FPC_NAMESPACE_BEGIN
+namespace cpu {
+
+/// Scratch memory one thread reuses from pixel to pixel.
+struct PixelScratch {
+    std::vector<double> weights;     ///< groups * n, in stored sample order
+    std::vector<double> group_alpha; ///< per group
+    std::vector<double> positions;
+    std::vector<uint32_t> start, end;
+    std::vector<double> point_depth, density_delta, point_t, interval_t, prefix;
+    std::vector<int32_t> point_opaque, opaque_delta, opaque_active, volume_delta;
+};
+
+/// True when the pixel's samples are sorted, all point samples, at strictly increasing depth:
+/// then transmittance alone gives the weights.
+bool is_simple_pixel(const BandAccess& band, int64_t p);
+
+/// Weights of a simple pixel: W_k = prod_{i<k}(1 - a_i), per group; also the group alphas.
+void simple_weights(const BandAccess& band, int64_t p, PixelScratch& scratch);
+
+/// Weights of any pixel by the continuous formulation (events at distinct depths).
+void general_weights(const BandAccess& band, int64_t p, PixelScratch& scratch);
+
+/// Stored index (within the pixel) of the first sample in sorted order with non-zero alpha in
+/// any group, or -1. `sorted` says the samples are known to be in order.
+int64_t front_sample(const BandAccess& band, int64_t p, bool sorted);
+
+/// Writes pixel p's outputs from scratch.weights / scratch.group_alpha.
+void write_pixel(const BandAccess& band, int64_t p, const PixelScratch& scratch, bool sorted);
+
+/// Writes an empty pixel: colour and alpha 0, Z = +inf, ids 0.
+void write_empty_pixel(const BandAccess& band, int64_t p);
+
+/// The whole flatten of one pixel (the pixel-parallel schedule's body).
+void flatten_pixel(const BandAccess& band, int64_t p, PixelScratch& scratch);
+
+} // namespace cpu
+FPC_NAMESPACE_END
