@@ -22,3 +22,6 @@ target_compile_definitions(fpc_test_support PUBLIC FPC_TEST_DATA_DIR="${FPC_TEST
 fpc_set_warnings(fpc_test_support)
 
 fpc_add_test(core_model_test SOURCES core/channel_test.cpp)
+fpc_add_test(validate_test SOURCES core/validate_test.cpp)
+fpc_add_test(flatten_reference_test SOURCES core/flatten_reference_test.cpp)
+fpc_add_test(flatten_test SOURCES core/flatten_test.cpp)

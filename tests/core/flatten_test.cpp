@@ -1,0 +1,241 @@
+// Every CPU schedule equals the reference flatten (SPEC.md) on random deep images.
+#include "random_deep.h"
+#include "test_support.h"
+
+#include <fpc/error.h>
+#include <fpc/flatten.h>
+#include <fpc/flatten_reference.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <string>
+#include <vector>
+
+using namespace fpc;
+using fpc_test::Alphas;
+using fpc_test::RandomDeepOptions;
+
+namespace {
+
+/// Schedules agree with the double-precision reference to float rounding of the output.
+constexpr fpc_test::Tolerance k_tolerance{1e-5, 1e-5};
+
+struct Suite {
+    const char* name;
+    RandomDeepOptions options;
+};
+
+RandomDeepOptions base(uint64_t seed)
+{
+    RandomDeepOptions o;
+    o.seed = seed;
+    return o;
+}
+
+std::vector<Suite> suites()
+{
+    std::vector<Suite> s;
+    {
+        RandomDeepOptions o = base(11);
+        o.volume_fraction = 0;
+        o.coincident_fraction = 0;
+        o.unsorted_fraction = 0;
+        o.zback = false;
+        s.push_back({"SortedPoints", o});
+    }
+    {
+        RandomDeepOptions o = base(12);
+        o.volume_fraction = 0;
+        o.coincident_fraction = 0;
+        o.unsorted_fraction = 1;
+        s.push_back({"UnsortedPoints", o});
+    }
+    {
+        RandomDeepOptions o = base(13);
+        o.volume_fraction = 0.6;
+        o.coincident_fraction = 0.2;
+        o.mean_samples = 8;
+        s.push_back({"OverlappingAndCoincidentVolumes", o});
+    }
+    {
+        RandomDeepOptions o = base(14);
+        o.volume_fraction = 0.5;
+        o.opaque_fraction = 0.3;
+        s.push_back({"OpaqueVolumes", o});
+    }
+    {
+        RandomDeepOptions o = base(15);
+        o.opaque_fraction = 0.25;
+        o.zero_alpha_fraction = 0.25;
+        s.push_back({"AlphaExactlyZeroAndOne", o});
+    }
+    {
+        RandomDeepOptions o = base(16);
+        o.alphas = Alphas::PerChannel;
+        s.push_back({"PerChannelAlpha", o});
+    }
+    {
+        RandomDeepOptions o = base(17);
+        o.alphas = Alphas::RenderMan;
+        s.push_back({"RenderManAlpha", o});
+    }
+    {
+        RandomDeepOptions o = base(18);
+        o.alphas = Alphas::Layered;
+        s.push_back({"LayeredChannels", o});
+    }
+    {
+        RandomDeepOptions o = base(19);
+        o.ids = true;
+        s.push_back({"UintIds", o});
+    }
+    {
+        RandomDeepOptions o = base(20);
+        o.empty_fraction = 0.7;
+        o.xmin = -17;
+        o.ymin = 5;
+        s.push_back({"EmptyPixelsAndOffsetWindow", o});
+    }
+    {
+        RandomDeepOptions o = base(21);
+        o.width = 32;
+        o.height = 16;
+        o.big_pixel_samples = 10000;
+        o.volume_fraction = 0.2;
+        s.push_back({"PixelWith10000Samples", o});
+    }
+    {
+        RandomDeepOptions o = base(22);
+        o.width = 96;
+        o.height = 64;
+        o.mean_samples = 30;
+        o.max_samples = 300;
+        o.volume_fraction = 0.0;
+        o.coincident_fraction = 0.0;
+        o.unsorted_fraction = 0.0;
+        s.push_back({"DeepSortedPointsLongTail", o});
+    }
+    return s;
+}
+
+FlatImage flatten_with(const DeepImage& deep, Schedule schedule, int threads)
+{
+    FlatImage flat = make_flat_image(deep);
+    FlattenOptions options;
+    options.schedule = schedule;
+    Exec exec;
+    exec.backend = Backend::Cpu;
+    exec.threads = threads;
+    flatten(flat, deep, options, exec);
+    return flat;
+}
+
+FlatImage reference_of(const DeepImage& deep)
+{
+    FlatImage flat = make_flat_image(deep);
+    flatten_reference(flat, deep);
+    return flat;
+}
+
+/// Rows [y0, y1] of an image as a band of its own.
+DeepImage band_of(const DeepImage& image, int y0, int y1)
+{
+    const Box2i& w = image.data_window();
+    const Box2i rows{w.xmin, y0, w.xmax, y1};
+    DeepImage band(rows, image.display_window(), image.channels());
+    const int64_t first_pixel = image.pixel_index(w.xmin, y0);
+    std::vector<uint32_t> counts(size_t(rows.area()));
+    for (size_t p = 0; p < counts.size(); ++p)
+        counts[p] = image.samples_in_pixel(first_pixel + int64_t(p));
+    band.set_sample_counts(counts.data());
+    const uint64_t first = image.offsets()[first_pixel];
+    for (int c = 0; c < image.channel_count(); ++c) {
+        if (image.channels()[c].type == PixelType::Uint)
+            std::copy_n(image.uints(c) + first, band.sample_count(), band.uints(c));
+        else
+            std::copy_n(image.floats(c) + first, band.sample_count(), band.floats(c));
+    }
+    return band;
+}
+
+class FlattenSuite : public ::testing::TestWithParam<Suite> {};
+
+} // namespace
+
+TEST_P(FlattenSuite, PixelScheduleEqualsReference)
+{
+    const DeepImage deep = fpc_test::random_deep(GetParam().options);
+    EXPECT_TRUE(fpc_test::flat_near(flatten_with(deep, Schedule::Pixel, 0), reference_of(deep),
+                                    k_tolerance));
+}
+
+TEST_P(FlattenSuite, FragmentScheduleEqualsReference)
+{
+    const DeepImage deep = fpc_test::random_deep(GetParam().options);
+    EXPECT_TRUE(fpc_test::flat_near(flatten_with(deep, Schedule::Fragment, 0),
+                                    reference_of(deep), k_tolerance));
+}
+
+TEST_P(FlattenSuite, AutoScheduleEqualsReference)
+{
+    const DeepImage deep = fpc_test::random_deep(GetParam().options);
+    EXPECT_TRUE(fpc_test::flat_near(flatten_with(deep, Schedule::Auto, 0), reference_of(deep),
+                                    k_tolerance));
+}
+
+TEST_P(FlattenSuite, ResultDoesNotDependOnThreadsOrBands)
+{
+    const DeepImage deep = fpc_test::random_deep(GetParam().options);
+    for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment}) {
+        const FlatImage one_thread = flatten_with(deep, schedule, 1);
+        EXPECT_TRUE(fpc_test::flat_near(flatten_with(deep, schedule, 2), one_thread, {}))
+            << to_string(schedule);
+        // Bands of 1, 3 and 7 rows into one destination give the same image.
+        for (int rows : {1, 3, 7}) {
+            FlatImage banded = make_flat_image(deep);
+            const Box2i& w = deep.data_window();
+            for (int y = w.ymin; y <= w.ymax; y += rows) {
+                FlattenOptions options;
+                options.schedule = schedule;
+                flatten(banded, band_of(deep, y, std::min(w.ymax, y + rows - 1)), options,
+                        Exec{Backend::Cpu, 2});
+            }
+            EXPECT_TRUE(fpc_test::flat_near(banded, one_thread, k_tolerance))
+                << to_string(schedule) << " in bands of " << rows;
+        }
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Random, FlattenSuite, ::testing::ValuesIn(suites()),
+                         [](const ::testing::TestParamInfo<Suite>& suite) {
+                             return std::string(suite.param.name);
+                         });
+
+TEST(FlattenSchedule, AutoPicksFragmentForALongTail)
+{
+    RandomDeepOptions o;
+    o.width = 64;
+    o.height = 64;
+    o.mean_samples = 2;
+    o.big_pixel_samples = 5000;
+    EXPECT_EQ(choose_schedule(fpc_test::random_deep(o), SchedulePolicy{}), Schedule::Fragment);
+    o.big_pixel_samples = 0;
+    EXPECT_EQ(choose_schedule(fpc_test::random_deep(o), SchedulePolicy{}), Schedule::Pixel);
+}
+
+TEST(FlattenErrors, ColourWithoutAlphaIsAMissingChannel)
+{
+    const Box2i w{0, 0, 1, 1};
+    DeepImage deep(w, w, make_channel_table({{"R", PixelType::Half}, {"Z", PixelType::Float}}));
+    const uint32_t counts[4] = {1, 0, 0, 0};
+    deep.set_sample_counts(counts);
+    FlatImage flat = make_flat_image(deep);
+    try {
+        flatten(flat, deep, {}, Exec{Backend::Cpu, 1});
+        FAIL() << "expected an error";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.code(), ErrorCode::MissingChannel);
+        EXPECT_NE(std::string(e.what()).find("\"R\""), std::string::npos) << e.what();
+    }
+}
