@@ -206,6 +206,20 @@ TEST(ReferenceFlatten, ThreeCoincidentPointsUnequalAlphas)
     }
 }
 
+TEST(ReferenceFlatten, CoincidentNearOpaquePointsKeepTheirOpticalDepth)
+{
+    // Three points at Z=1 with a = 1 - 2^-23 (exact in float; not opaque), c = 0.3, 0.6, 0.9.
+    // Each u = -log(2^-23) = 23 ln2, U = 69 ln2, and the merged a = 1 - 2^-69 (1.0 in double).
+    // c = a / U * sum(c_k * u / a_k) = (a / a_k) * (0.3 + 0.6 + 0.9) / 3 = 0.6 / (1 - 2^-23).
+    // The fold must carry U = u1 + u2 + u3: recomputing u from the merged alpha after two
+    // samples would give -log1p(-1.0) = inf at the third, w = 0 and c = 0.
+    const double a = 1.0 - std::ldexp(1.0, -23);
+    const DeepImage src = make_deep(k_raz, {{{0.3, a, 1.0}, {0.6, a, 1.0}, {0.9, a, 1.0}}});
+    const FlatImage out = flatten_ref(src);
+    EXPECT_EQ(at(out, "A"), 1.0);
+    EXPECT_NEAR(at(out, "R"), 0.6 / a, k_tol);
+}
+
 TEST(ReferenceFlatten, CoincidentPointsWithOpaqueTakeMeanOfOpaque)
 {
     // pixel 0: at Z=1 (a=1, c=0.2), (a=0.5, c=0.4), (a=1, c=0.6); behind at Z=2 (a=0.5, c=0.9).
