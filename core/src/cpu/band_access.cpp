@@ -15,7 +15,9 @@ BandAccess make_band_access(const DeepImage& src, FlatImage& dst,
         band.alpha.push_back(src.floats(g.alpha_in));
         band.alpha_out.push_back(dst.floats(g.alpha_out));
     }
+    band.group_colours.resize(layout.groups.size());
     for (const auto& c : layout.colours) {
+        band.group_colours[size_t(c.group)].push_back(int(band.colour.size()));
         band.colour.push_back(src.floats(c.in));
         band.colour_group.push_back(c.group);
         band.colour_out.push_back(dst.floats(c.out));

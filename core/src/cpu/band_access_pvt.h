@@ -20,6 +20,7 @@ struct BandAccess {
     std::vector<const float*> alpha;     ///< per alpha group
     std::vector<const float*> colour;    ///< per FlattenLayout::colours entry
     std::vector<int> colour_group;       ///< alpha group of each colour
+    std::vector<std::vector<int>> group_colours; ///< colours of each alpha group
     std::vector<const uint32_t*> id;     ///< per FlattenLayout::ids entry
 
     std::vector<float*> alpha_out;

@@ -93,42 +93,48 @@ int64_t pixel_of_sample(const BandAccess& band, uint64_t i)
     return int64_t(std::upper_bound(band.offsets, end, i) - band.offsets) - 1;
 }
 
-/// Segmented sum of t[i] * colour[i] per simple pixel, split by samples. Each pixel's sum is
-/// written by the chunk holding its first sample; parts in later chunks are added afterwards,
-/// in chunk order, so the result does not depend on the thread count.
+/// Segmented sums of t[i] * colour[i] per simple pixel for the colours of one alpha group,
+/// split by samples. Each pixel's sums are written by the chunk holding its first sample; parts
+/// in later chunks are added afterwards in chunk order, so the result does not depend on the
+/// thread count. sums is [colour][pixel].
 void weighted_sums(const BandAccess& band, const std::vector<Chunk>& chunks,
-                   const FragmentState& st, const float* colour, std::vector<double>& sums)
+                   const FragmentState& st, const std::vector<int>& colours,
+                   std::vector<std::vector<double>>& sums)
 {
+    const size_t nc = colours.size();
     struct Partial {
         int64_t pixel = -1;
-        double sum = 0.0;
+        std::vector<double> sum;
     };
     std::vector<Partial> partial(chunks.size());
     tbb::parallel_for(size_t(0), chunks.size(), [&](size_t c) {
+        std::vector<double> sum(nc, 0.0);
         int64_t p = pixel_of_sample(band, chunks[c].first);
-        double sum = 0.0;
         bool leading = !st.head[chunks[c].first];
+        const auto flush = [&] {
+            if (leading)
+                partial[c] = {p, sum};
+            else
+                for (size_t k = 0; k < nc; ++k)
+                    sums[k][size_t(p)] = sum[k];
+            leading = false;
+            std::fill(sum.begin(), sum.end(), 0.0);
+        };
         for (uint64_t i = chunks[c].first; i < chunks[c].last; ++i) {
             if (st.head[i] && i != chunks[c].first) {
-                if (leading)
-                    partial[c] = {p, sum};
-                else
-                    sums[size_t(p)] = sum;
-                leading = false;
-                sum = 0.0;
+                flush();
                 p = pixel_of_sample(band, i);
             }
             if (st.t[i] != 0.0)
-                sum += st.t[i] * colour[i];
+                for (size_t k = 0; k < nc; ++k)
+                    sum[k] += st.t[i] * band.colour[size_t(colours[k])][i];
         }
-        if (leading)
-            partial[c] = {p, sum};
-        else
-            sums[size_t(p)] = sum;
+        flush();
     });
     for (const Partial& part : partial)
         if (part.pixel >= 0)
-            sums[size_t(part.pixel)] += part.sum;
+            for (size_t k = 0; k < nc; ++k)
+                sums[k][size_t(part.pixel)] += part.sum[k];
 }
 
 void flatten_general_pixels(const BandAccess& band, const FragmentState& st)
@@ -142,7 +148,7 @@ void flatten_general_pixels(const BandAccess& band, const FragmentState& st)
                                   write_empty_pixel(band, p);
                               else if (!st.simple[size_t(p)]) {
                                   general_weights(band, p, s);
-                                  write_pixel(band, p, s, false);
+                                  write_general_pixel(band, p, s);
                               }
                           }
                       });
@@ -169,40 +175,28 @@ void flatten_fragment_parallel(const BandAccess& band)
 
     const std::vector<Chunk> chunks = make_chunks(samples);
     st.t.resize(samples);
-    std::vector<double> sums(size_t(band.pixel_count));
     const auto simple_nonempty = [&](int64_t p) {
         return st.simple[size_t(p)] && band.samples(p) > 0;
     };
     for (int g = 0; g < band.groups(); ++g) {
         transmittance_scan(chunks, band.alpha[g], st);
+        const std::vector<int>& colours = band.group_colours[size_t(g)];
+        std::vector<std::vector<double>> sums(colours.size(),
+                                              std::vector<double>(size_t(band.pixel_count)));
+        weighted_sums(band, chunks, st, colours, sums);
         tbb::parallel_for(int64_t(0), band.pixel_count, [&](int64_t p) {
             if (!simple_nonempty(p))
                 return;
+            const int64_t d = band.dst_index(p);
             const uint64_t last = band.offsets[p + 1] - 1;
-            band.alpha_out[g][band.dst_index(p)] =
-                float(1.0 - st.t[last] * transmit(band.alpha[g][last]));
+            band.alpha_out[g][d] = float(1.0 - st.t[last] * transmit(band.alpha[g][last]));
+            for (size_t k = 0; k < colours.size(); ++k)
+                band.colour_out[size_t(colours[k])][d] = float(sums[k][size_t(p)]);
         });
-        for (size_t c = 0; c < band.colour.size(); ++c) {
-            if (band.colour_group[c] != g)
-                continue;
-            weighted_sums(band, chunks, st, band.colour[c], sums);
-            tbb::parallel_for(int64_t(0), band.pixel_count, [&](int64_t p) {
-                if (simple_nonempty(p))
-                    band.colour_out[c][band.dst_index(p)] = float(sums[size_t(p)]);
-            });
-        }
     }
     tbb::parallel_for(int64_t(0), band.pixel_count, [&](int64_t p) {
-        if (!simple_nonempty(p))
-            return;
-        const int64_t front = front_sample(band, p, true);
-        const uint64_t first = band.offsets[p];
-        const int64_t d = band.dst_index(p);
-        if (band.z_out)
-            band.z_out[d] = front >= 0 ? band.depth(first + uint64_t(front))
-                                       : std::numeric_limits<float>::infinity();
-        for (size_t i = 0; i < band.id.size(); ++i)
-            band.id_out[i][d] = front >= 0 ? band.id[i][first + uint64_t(front)] : 0u;
+        if (simple_nonempty(p))
+            write_front(band, p, front_sample(band, p, true));
     });
 }
 

@@ -28,23 +28,27 @@ bool is_simple_pixel(const BandAccess& band, int64_t p)
     return true;
 }
 
-void simple_weights(const BandAccess& band, int64_t p, PixelScratch& s)
+void flatten_simple_pixel(const BandAccess& band, int64_t p, PixelScratch& s)
 {
     const uint64_t first = band.offsets[p];
-    const uint32_t n = band.samples(p);
-    s.weights.resize(size_t(band.groups()) * n);
-    s.group_alpha.resize(size_t(band.groups()));
+    const uint64_t last = band.offsets[p + 1];
+    const int64_t d = band.dst_index(p);
+    s.sums.assign(band.colour.size(), 0.0);
     for (int g = 0; g < band.groups(); ++g) {
         const float* alpha = band.alpha[g];
-        double* w = s.weights.data() + size_t(g) * n;
+        const std::vector<int>& colours = band.group_colours[size_t(g)];
         double t = 1.0;
-        for (uint32_t k = 0; k < n; ++k) {
-            w[k] = t;
-            const double a = alpha[first + k];
+        for (uint64_t i = first; i < last && t > 0.0; ++i) {
+            for (int c : colours)
+                s.sums[size_t(c)] += t * band.colour[size_t(c)][i];
+            const double a = alpha[i];
             t = is_opaque(a) ? 0.0 : t * (1.0 - a);
         }
-        s.group_alpha[g] = 1.0 - t;
+        band.alpha_out[g][d] = float(1.0 - t);
     }
+    for (size_t c = 0; c < band.colour.size(); ++c)
+        band.colour_out[c][d] = float(s.sums[c]);
+    write_front(band, p, front_sample(band, p, true));
 }
 
 namespace {
@@ -205,6 +209,16 @@ int64_t front_sample(const BandAccess& band, int64_t p, bool sorted)
     return best;
 }
 
+void write_front(const BandAccess& band, int64_t p, int64_t front)
+{
+    const int64_t d = band.dst_index(p);
+    const uint64_t i = band.offsets[p] + uint64_t(front);
+    if (band.z_out)
+        band.z_out[d] = front >= 0 ? band.depth(i) : std::numeric_limits<float>::infinity();
+    for (size_t k = 0; k < band.id.size(); ++k)
+        band.id_out[k][d] = front >= 0 ? band.id[k][i] : 0u;
+}
+
 void write_empty_pixel(const BandAccess& band, int64_t p)
 {
     const int64_t d = band.dst_index(p);
@@ -218,7 +232,7 @@ void write_empty_pixel(const BandAccess& band, int64_t p)
         out[d] = 0u;
 }
 
-void write_pixel(const BandAccess& band, int64_t p, const PixelScratch& s, bool sorted)
+void write_general_pixel(const BandAccess& band, int64_t p, const PixelScratch& s)
 {
     const uint64_t first = band.offsets[p];
     const uint32_t n = band.samples(p);
@@ -234,12 +248,7 @@ void write_pixel(const BandAccess& band, int64_t p, const PixelScratch& s, bool 
                 sum += w[k] * colour[k];
         band.colour_out[c][d] = float(sum);
     }
-    const int64_t front = front_sample(band, p, sorted);
-    if (band.z_out)
-        band.z_out[d] =
-            front >= 0 ? band.depth(first + uint64_t(front)) : std::numeric_limits<float>::infinity();
-    for (size_t i = 0; i < band.id.size(); ++i)
-        band.id_out[i][d] = front >= 0 ? band.id[i][first + uint64_t(front)] : 0u;
+    write_front(band, p, front_sample(band, p, false));
 }
 
 void flatten_pixel(const BandAccess& band, int64_t p, PixelScratch& s)
@@ -248,12 +257,12 @@ void flatten_pixel(const BandAccess& band, int64_t p, PixelScratch& s)
         write_empty_pixel(band, p);
         return;
     }
-    const bool simple = is_simple_pixel(band, p);
-    if (simple)
-        simple_weights(band, p, s);
-    else
-        general_weights(band, p, s);
-    write_pixel(band, p, s, simple);
+    if (is_simple_pixel(band, p)) {
+        flatten_simple_pixel(band, p, s);
+        return;
+    }
+    general_weights(band, p, s);
+    write_general_pixel(band, p, s);
 }
 
 } // namespace cpu

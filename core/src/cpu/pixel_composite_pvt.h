@@ -13,6 +13,7 @@ namespace cpu {
 /// Scratch memory one thread reuses from pixel to pixel.
 struct PixelScratch {
     std::vector<double> weights;     ///< groups * n, in stored sample order
+    std::vector<double> sums;        ///< per colour channel
     std::vector<double> group_alpha; ///< per group
     std::vector<double> positions;
     std::vector<uint32_t> start, end;
@@ -24,8 +25,9 @@ struct PixelScratch {
 /// then transmittance alone gives the weights.
 bool is_simple_pixel(const BandAccess& band, int64_t p);
 
-/// Weights of a simple pixel: W_k = prod_{i<k}(1 - a_i), per group; also the group alphas.
-void simple_weights(const BandAccess& band, int64_t p, PixelScratch& scratch);
+/// Flattens a simple pixel in one pass per alpha group: colour += T_k * c_k, T_k the exclusive
+/// product of (1 - a), stopping once T reaches 0. Writes every output of the pixel.
+void flatten_simple_pixel(const BandAccess& band, int64_t p, PixelScratch& scratch);
 
 /// Weights of any pixel by the continuous formulation (events at distinct depths).
 void general_weights(const BandAccess& band, int64_t p, PixelScratch& scratch);
@@ -34,8 +36,11 @@ void general_weights(const BandAccess& band, int64_t p, PixelScratch& scratch);
 /// any group, or -1. `sorted` says the samples are known to be in order.
 int64_t front_sample(const BandAccess& band, int64_t p, bool sorted);
 
-/// Writes pixel p's outputs from scratch.weights / scratch.group_alpha.
-void write_pixel(const BandAccess& band, int64_t p, const PixelScratch& scratch, bool sorted);
+/// Writes the outputs of a pixel flattened by general_weights (scratch.weights, group_alpha).
+void write_general_pixel(const BandAccess& band, int64_t p, const PixelScratch& scratch);
+
+/// Writes Z and ids of pixel p from its front sample (stored index, -1 for none).
+void write_front(const BandAccess& band, int64_t p, int64_t front);
 
 /// Writes an empty pixel: colour and alpha 0, Z = +inf, ids 0.
 void write_empty_pixel(const BandAccess& band, int64_t p);
