@@ -283,8 +283,10 @@ void flatten_pixel(FlatImage& dst, int64_t dst_pixel, const DeepImage& src, int6
     std::vector<Sample> sorted = gather(src, layout, src_pixel);
     std::stable_sort(sorted.begin(), sorted.end(), depth_less);
 
-    // Step 3: tidy.
-    const std::vector<Sample> samples = tidy(sorted, src, layout);
+    // SPEC.md section 4: a pixel whose samples all have zero alpha flattens like an empty one
+    // (colour and alpha 0, Z = +inf), however much colour its samples carry.
+    const Sample* front = front_sample(sorted, layout);
+    const std::vector<Sample> samples = front ? tidy(sorted, src, layout) : std::vector<Sample>();
 
     // Step 4: front to back, per alpha group; over() adds nothing once alpha reaches 1.
     // Each colour channel carries its own copy of its group's accumulated alpha.
@@ -305,7 +307,6 @@ void flatten_pixel(FlatImage& dst, int64_t dst_pixel, const DeepImage& src, int6
     }
 
     // Step 5: Z and ids from the first original sample with non-zero alpha.
-    const Sample* front = front_sample(sorted, layout);
     if (layout.dst_z >= 0) {
         const double z = front ? front->z : std::numeric_limits<double>::infinity();
         dst.floats(layout.dst_z)[dst_pixel] = float(z);

@@ -395,6 +395,19 @@ TEST(ReferenceFlatten, ZeroAlphaVolumeMergesAdditively)
     EXPECT_EQ(at(out, "A"), 1.0);
 }
 
+TEST(ReferenceFlatten, AllZeroAlphaPixelIsEmpty)
+{
+    // SPEC.md section 4: a pixel whose samples all have zero alpha flattens like an empty one,
+    // even when they carry colour: R = 0, A = 0, Z = +inf. (The same zero-alpha samples next to
+    // a visible one do add their colour: see ZeroAlphaVolumeMergesAdditively.)
+    const DeepImage src =
+        make_deep(k_razb, {{{0.25, 0.0, 0.0, 1.0}, {0.5, 0.0, 2.0, 2.0}}});
+    const FlatImage out = flatten_ref(src);
+    EXPECT_EQ(at(out, "R"), 0.0);
+    EXPECT_EQ(at(out, "A"), 0.0);
+    EXPECT_EQ(at(out, "Z"), k_inf);
+}
+
 TEST(ReferenceFlatten, PerChannelAlphaArAgAb)
 {
     // front Z=1: AR = 0.5, AG = 0.25, AB = 1,   A = 0.5; R = 0.5, G = 0.25, B = 0.3

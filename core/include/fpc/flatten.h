@@ -13,7 +13,8 @@
 //   (any alpha group); +inf for a pixel with none. ZBack is not written.
 // - UINT identifiers take the value of the first sample in sorted order with non-zero alpha
 //   (in any alpha group), 0 when there is none. They are never blended.
-// - Empty pixels get colour 0, alpha 0, Z = +inf, id 0.
+// - Empty pixels, and pixels whose samples all have zero alpha (in every group), get colour 0,
+//   alpha 0, Z = +inf, id 0, whatever colour their samples carry (SPEC.md section 4).
 // - Throws Error(MissingChannel) when a colour channel has no associated alpha.
 // - Input values are not checked here; see validate.h.
 #pragma once

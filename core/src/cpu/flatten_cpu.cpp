@@ -144,7 +144,7 @@ void flatten_general_pixels(const BandAccess& band, const FragmentState& st)
                       [&](const tbb::blocked_range<int64_t>& r) {
                           PixelScratch& s = scratch.local();
                           for (int64_t p = r.begin(); p < r.end(); ++p) {
-                              if (band.samples(p) == 0)
+                              if (band.samples(p) == 0 || front_sample(band, p, false) < 0)
                                   write_empty_pixel(band, p);
                               else if (!st.simple[size_t(p)]) {
                                   general_weights(band, p, s);
@@ -195,8 +195,13 @@ void flatten_fragment_parallel(const BandAccess& band)
         });
     }
     tbb::parallel_for(int64_t(0), band.pixel_count, [&](int64_t p) {
-        if (simple_nonempty(p))
-            write_front(band, p, front_sample(band, p, true));
+        if (!simple_nonempty(p))
+            return;
+        const int64_t front = front_sample(band, p, true);
+        if (front < 0)
+            write_empty_pixel(band, p); // all alphas 0: an empty pixel (SPEC.md section 4)
+        else
+            write_front(band, p, front);
     });
 }
 

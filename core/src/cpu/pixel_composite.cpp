@@ -33,6 +33,11 @@ void flatten_simple_pixel(const BandAccess& band, int64_t p, PixelScratch& s)
     const uint64_t first = band.offsets[p];
     const uint64_t last = band.offsets[p + 1];
     const int64_t d = band.dst_index(p);
+    const int64_t front = front_sample(band, p, true);
+    if (front < 0) {
+        write_empty_pixel(band, p);
+        return;
+    }
     s.sums.assign(band.colour.size(), 0.0);
     for (int g = 0; g < band.groups(); ++g) {
         const float* alpha = band.alpha[g];
@@ -48,7 +53,7 @@ void flatten_simple_pixel(const BandAccess& band, int64_t p, PixelScratch& s)
     }
     for (size_t c = 0; c < band.colour.size(); ++c)
         band.colour_out[c][d] = float(s.sums[c]);
-    write_front(band, p, front_sample(band, p, true));
+    write_front(band, p, front);
 }
 
 namespace {
@@ -259,6 +264,10 @@ void flatten_pixel(const BandAccess& band, int64_t p, PixelScratch& s)
     }
     if (is_simple_pixel(band, p)) {
         flatten_simple_pixel(band, p, s);
+        return;
+    }
+    if (front_sample(band, p, false) < 0) {
+        write_empty_pixel(band, p);
         return;
     }
     general_weights(band, p, s);

@@ -67,7 +67,9 @@ template <class T> FPC_HD inline T escape_ratio(T x)
 }
 
 /// Merge weight w = a / (u1 + u2 + ...), and 1 when the depths sum to 0 (SPEC.md section 3):
-/// a merged non-opaque sample's colour is w * sum(c_k * v_k).
+/// a merged non-opaque sample's colour is w * sum(c_k * v_k). Callers merging three or more
+/// samples must carry the summed optical depth, not recompute it from the merged alpha: near
+/// opacity -log1p(-a) of a rounded alpha loses the depth, and the fold stops being associative.
 template <class T> FPC_HD inline T merge_weight(T merged_alpha, T depth_sum)
 {
     return depth_sum > T(0) ? merged_alpha / depth_sum : T(1);
