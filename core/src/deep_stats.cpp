@@ -114,9 +114,8 @@ public:
         const int zc = band.find_channel("Z");
         const int zbc = band.find_channel("ZBack");
         m_z = zc >= 0 && band.channels()[zc].type != PixelType::Uint ? band.floats(zc) : nullptr;
-        m_zback = m_z && zbc >= 0 && band.channels()[zbc].type != PixelType::Uint
-                      ? band.floats(zbc)
-                      : nullptr;
+        m_zback = m_z && zbc >= 0 && band.channels()[zbc].type != PixelType::Uint ? band.floats(zbc)
+                                                                                  : nullptr;
     }
 
     bool has_z() const { return m_z != nullptr; }
@@ -260,15 +259,12 @@ std::ostream& operator<<(std::ostream& os, const DeepStats& s)
     const int64_t nonempty = s.pixels - s.empty_pixels;
     std::ostringstream mean;
     mean << std::fixed << std::setprecision(3) << s.mean_samples() << " per pixel, "
-         << (nonempty ? double(s.total_samples) / double(nonempty) : 0.0)
-         << " per non-empty pixel";
+         << (nonempty ? double(s.total_samples) / double(nonempty) : 0.0) << " per non-empty pixel";
     line("pixels:") << s.pixels << "\n";
     line("samples:") << s.total_samples << "\n";
     line("mean samples:") << mean.str() << "\n";
-    line("max samples:") << s.max_samples << " at pixel (" << s.max_x << ", " << s.max_y
-                         << ")\n";
-    line("empty pixels:") << s.empty_pixels << " (" << percent(s.empty_pixels, s.pixels)
-                          << ")\n";
+    line("max samples:") << s.max_samples << " at pixel (" << s.max_x << ", " << s.max_y << ")\n";
+    line("empty pixels:") << s.empty_pixels << " (" << percent(s.empty_pixels, s.pixels) << ")\n";
     if (!s.has_z) {
         line("depth order:") << "not known (no Z channel)\n";
     } else {
@@ -278,8 +274,8 @@ std::ostream& operator<<(std::ostream& os, const DeepStats& s)
                                 << " samples with ZBack > Z\n";
         line("overlaps:") << (s.overlapping_pixels ? "yes, " : "no, ") << s.overlapping_pixels
                           << " pixels\n";
-        line("coincident samples:") << (s.coincident_pixels ? "yes, " : "no, ")
-                                    << s.coincident_pixels << " pixels\n";
+        line("coincident samples:")
+            << (s.coincident_pixels ? "yes, " : "no, ") << s.coincident_pixels << " pixels\n";
     }
     os << "  histogram (samples per pixel: pixels):\n";
     for (size_t k = 0; k < s.histogram.size(); ++k) {

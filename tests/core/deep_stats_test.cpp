@@ -1,5 +1,7 @@
 // DeepStats: counts, histogram and order facts on hand-built pixels, band accumulation, and the
 // facts of the real files (tests/data/deep/deepstats.json, computed by an independent script).
+#include "test_support.h"
+
 #include <fpc/deep_stats.h>
 #include <fpc/exr_reader.h>
 
@@ -11,8 +13,6 @@
 #include <string>
 #include <utility>
 #include <vector>
-
-#include "test_support.h"
 
 namespace {
 
@@ -70,7 +70,8 @@ Pixel points(int n)
 
 TEST(DeepStats, CountsMeanMaxAndEmptyPixels)
 {
-    const DeepStats s = stats_of(make_row(5, 7, {{}, points(3), {}, points(5), points(5), points(1)}));
+    const DeepStats s =
+        stats_of(make_row(5, 7, {{}, points(3), {}, points(5), points(5), points(1)}));
     EXPECT_EQ(s.pixels, 6);
     EXPECT_EQ(s.empty_pixels, 2);
     EXPECT_EQ(s.total_samples, 14u);
@@ -83,8 +84,8 @@ TEST(DeepStats, CountsMeanMaxAndEmptyPixels)
 
 TEST(DeepStats, PowerOfTwoHistogram)
 {
-    std::vector<Pixel> pixels = {{}, {}, points(1), points(2), points(3), points(4), points(7),
-                                 points(8), points(300)};
+    std::vector<Pixel> pixels = {{},        {},        points(1), points(2),  points(3),
+                                 points(4), points(7), points(8), points(300)};
     const DeepStats s = stats_of(make_row(0, 0, pixels));
     const std::vector<int64_t> expected = {2, 1, 2, 2, 1, 0, 0, 0, 0, 1}; // 300 is in [256, 511]
     EXPECT_EQ(s.histogram, expected);
@@ -124,17 +125,17 @@ TEST(DeepStats, VolumeSamples)
 TEST(DeepStats, OverlappingPixels)
 {
     const std::vector<std::pair<Pixel, bool>> cases = {
-        {{{1, 3}, {2, 2}}, true},           // point inside a volume
-        {{{1, 3}, {2, 4}}, true},           // volume starting inside a volume
-        {{{2, 4}, {1, 3}}, true},           // the same, stored unsorted
-        {{{1, 3}, {1, 2}}, true},           // volumes sharing Z, different ZBack
-        {{{1, 3}, {1, 1}}, false},          // point touching the front of a volume
-        {{{1, 3}, {3, 3}}, false},          // point touching the back
-        {{{1, 2}, {2, 3}}, false},          // volumes end to end
-        {{{1, 2}, {1.5f, 1}}, true},        // ZBack < Z: a point at 1.5, inside [1, 2)
-        {{{1, 5}, {2, 3}, {4, 4}}, true},   // nested: inside the first volume
-        {{{1, 2}, {3, 4}, {5, 5}}, false},  // disjoint
-        {{{1, 2}, {1, 2}}, false},          // coincident, not overlapping
+        {{{1, 3}, {2, 2}}, true},          // point inside a volume
+        {{{1, 3}, {2, 4}}, true},          // volume starting inside a volume
+        {{{2, 4}, {1, 3}}, true},          // the same, stored unsorted
+        {{{1, 3}, {1, 2}}, true},          // volumes sharing Z, different ZBack
+        {{{1, 3}, {1, 1}}, false},         // point touching the front of a volume
+        {{{1, 3}, {3, 3}}, false},         // point touching the back
+        {{{1, 2}, {2, 3}}, false},         // volumes end to end
+        {{{1, 2}, {1.5f, 1}}, true},       // ZBack < Z: a point at 1.5, inside [1, 2)
+        {{{1, 5}, {2, 3}, {4, 4}}, true},  // nested: inside the first volume
+        {{{1, 2}, {3, 4}, {5, 5}}, false}, // disjoint
+        {{{1, 2}, {1, 2}}, false},         // coincident, not overlapping
     };
     for (const auto& [pixel, overlapping] : cases) {
         const DeepStats s = stats_of(make_row(0, 0, {pixel}));
@@ -155,7 +156,8 @@ TEST(DeepStats, CoincidentPixels)
                                               {{1, 2}, {1, 3}},         // same Z only
                                           }));
     EXPECT_EQ(s.coincident_pixels, 3);
-    const DeepStats no_zback = stats_of(make_row(0, 0, {{{5, 0}, {5, 0}}, {{5, 0}, {6, 0}}}, false));
+    const DeepStats no_zback =
+        stats_of(make_row(0, 0, {{{5, 0}, {5, 0}}, {{5, 0}, {6, 0}}}, false));
     EXPECT_EQ(no_zback.coincident_pixels, 1);
     EXPECT_EQ(no_zback.overlapping_pixels, 0);
 }
@@ -226,6 +228,12 @@ struct FileFacts {
     int64_t coincident; ///< "pixels_with_equal_Z_samples" (equal Z and ZBack in these files)
 };
 
+/// Names the case in test listings (instead of its bytes).
+void PrintTo(const FileFacts& f, std::ostream* os)
+{
+    *os << f.file << " part " << f.part;
+}
+
 class RealFile : public ::testing::TestWithParam<FileFacts> {};
 
 TEST_P(RealFile, MatchesDeepstatsJson)
@@ -264,25 +272,27 @@ INSTANTIATE_TEST_SUITE_P(
     DeepStats, RealFile,
     ::testing::Values(
         FileFacts{"11.deep.exr", 0, 65536, 6056, 2, 63, 101, 5956, 5856, 0, 0, 0},
-        FileFacts{"Balls_LowResLeftView.exr", 0, 310184, 162877, 2, 561, 170, 117256, 71635, 0,
-                  0, 15},
-        FileFacts{"Trunks_LowResLeftView.exr", 0, 445440, 49152, 2, 378, 142, 44329, 39506, 0,
-                  0, 33},
-        FileFacts{"Trunks_Stereo_multipart.exr", 0, 1562880, 172743, 2, 728, 267, 155575, 138407,
-                  0, 0, 170},
-        FileFacts{"Trunks_Stereo_multipart.exr", 1, 1532762, 193453, 2, 876, 267, 176381, 159309,
-                  0, 0, 172},
+        FileFacts{"Balls_LowResLeftView.exr", 0, 310184, 162877, 2, 561, 170, 117256, 71635, 0, 0,
+                  15},
+        FileFacts{"Trunks_LowResLeftView.exr", 0, 445440, 49152, 2, 378, 142, 44329, 39506, 0, 0,
+                  33},
+        FileFacts{"Trunks_Stereo_multipart.exr", 0, 1562880, 172743, 2, 728, 267, 155575, 138407, 0,
+                  0, 170},
+        FileFacts{"Trunks_Stereo_multipart.exr", 1, 1532762, 193453, 2, 876, 267, 176381, 159309, 0,
+                  0, 172},
         FileFacts{"deepResampleRGBError.exr", 0, 16, 16, 1, 0, 0, 16, 16, 16, 0, 0},
         FileFacts{"deepalpha_tiled.exr", 0, 19200, 28846, 22, 104, 64, 4544, 0, 0, 0, 0},
         FileFacts{"input-crop.deep.exr", 0, 1024, 6095, 9, 18, 2, 1024, 0, 2123, 0, 0},
         FileFacts{"multivariate.deep.exr", 0, 65536, 64543, 6, 64, 101, 38636, 21437, 0, 0, 0},
-        FileFacts{"representativeDeepImage.exr", 0, 15000, 191482, 227, 85, 20, 13867, 288,
-                  159121, 161, 0},
+        FileFacts{"representativeDeepImage.exr", 0, 15000, 191482, 227, 85, 20, 13867, 288, 159121,
+                  161, 0},
         FileFacts{"tinydeep.exr", 0, 16, 1, 1, 2, 2, 1, 1, 0, 0, 0}),
     [](const ::testing::TestParamInfo<FileFacts>& param) {
         std::string name = param.param.file;
         name = name.substr(0, name.find(".exr"));
-        std::replace_if(name.begin(), name.end(), [](char c) { return !std::isalnum(static_cast<unsigned char>(c)); }, '_');
+        std::replace_if(
+            name.begin(), name.end(),
+            [](char c) { return !std::isalnum(static_cast<unsigned char>(c)); }, '_');
         return name + "_part" + std::to_string(param.param.part);
     });
 

@@ -64,9 +64,15 @@ std::string rejection(const DeepImage& image)
     return "";
 }
 
-int channel(const DeepImage& image, const char* name) { return image.find_channel(name); }
+int channel(const DeepImage& image, const char* name)
+{
+    return image.find_channel(name);
+}
 
-TEST(Validate, AcceptsValidImage) { EXPECT_EQ(rejection(make_image(5, 4, 3)), ""); }
+TEST(Validate, AcceptsValidImage)
+{
+    EXPECT_EQ(rejection(make_image(5, 4, 3)), "");
+}
 
 TEST(Validate, AcceptsEmptyImage)
 {
@@ -99,7 +105,8 @@ TEST(Validate, RejectsAlphaAboveOne)
 {
     DeepImage image = make_image(20, 50, 4);
     image.floats(channel(image, "A"))[sample_at(image, 12, 40, 3)] = 1.5f;
-    EXPECT_EQ(rejection(image), "pixel (12, 40) sample 3 channel \"A\": alpha 1.5 is outside [0, 1]");
+    EXPECT_EQ(rejection(image),
+              "pixel (12, 40) sample 3 channel \"A\": alpha 1.5 is outside [0, 1]");
 }
 
 TEST(Validate, RejectsNegativeAlpha)
@@ -167,10 +174,10 @@ TEST(Validate, IgnoresUintChannels)
 TEST(Validate, LayeredZIsCheckedAsData)
 {
     const fpc::Box2i window{0, 0, 1, 0};
-    DeepImage image(window, window,
-                    fpc::make_channel_table({{"A", PixelType::Float},
-                                             {"Z", PixelType::Float},
-                                             {"P.Z", PixelType::Float}}));
+    DeepImage image(
+        window, window,
+        fpc::make_channel_table(
+            {{"A", PixelType::Float}, {"Z", PixelType::Float}, {"P.Z", PixelType::Float}}));
     const uint32_t counts[] = {1, 1};
     image.set_sample_counts(counts);
     image.floats(2)[1] = -4.0f; // P.Z is auxiliary data, not depth: negative is legal
@@ -219,8 +226,7 @@ TEST(Validate, FindsInvalidValueInLastSample)
 {
     DeepImage image = make_image(300, 300, 3);
     image.floats(channel(image, "G"))[image.sample_count() - 1] = -k_inf;
-    EXPECT_EQ(rejection(image),
-              "pixel (309, 319) sample 2 channel \"G\": value -inf is infinite");
+    EXPECT_EQ(rejection(image), "pixel (309, 319) sample 2 channel \"G\": value -inf is infinite");
 }
 
 } // namespace
