@@ -58,7 +58,12 @@ if(FPC_HAVE_CUDA)
   # .cu files include no OpenEXR C++, Imath or OIIO header: they see plain views only.
   target_sources(fpc_core PRIVATE
     src/cuda/device.cu
+    src/cuda/flatten_cuda.cu
+    src/cuda/general_cuda.cu
+    src/cuda/sort_cuda.cu
   )
+  # Line tables for compute-sanitizer and profilers (no effect on the generated code).
+  target_compile_options(fpc_core PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:-lineinfo>)
   target_compile_definitions(fpc_core PRIVATE FPC_HAVE_CUDA=1)
   target_compile_options(fpc_core PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:--extended-lambda>)
   target_link_libraries(fpc_core PRIVATE CUDA::cudart)

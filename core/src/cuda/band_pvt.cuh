@@ -1,0 +1,131 @@
+// Device-side views of a band and the helpers every CUDA flatten kernel shares.
+// CUDA-only header: include from .cu files.
+#pragma once
+
+#include <fpc/config.h>
+
+#include <cuda_runtime.h>
+
+#include <cstddef>
+#include <cstdint>
+
+FPC_NAMESPACE_BEGIN
+namespace cuda {
+namespace detail {
+
+/// Class bits of a pixel (BandView::flags), set by the classify kernels.
+enum : uint32_t {
+    kUnsorted = 1u, ///< stored order is not (Z, ZBack) order: read samples through `order`
+    kVolume = 2u,   ///< holds a volume sample (ZBack > Z)
+    kTie = 4u,      ///< two consecutive samples (in sorted order) share Z
+};
+
+/// Pixels that need the general (volumetric, merging) path; all others are "simple".
+__host__ __device__ inline bool is_general(uint32_t flags) { return (flags & (kVolume | kTie)) != 0; }
+
+/// Colour channels one pass over an alpha group composites.
+constexpr int kPassColours = 4;
+
+/// Sort bins of unsorted pixels: <= kSmallSort samples are packed into tiles of that many
+/// samples; then one block per pixel up to kBinLimit[b]; above the last, CUB's segmented sort.
+constexpr uint32_t kSmallSort = 1024;
+constexpr int kSortBins = 4; ///< (1024, 2048], (2048, 4096], (4096, 8192], above 8192
+
+/// A band on the device: offsets rebased to the band (npix + 1 values), planar channels.
+struct BandView {
+    int npix = 0;
+    uint32_t nsamp = 0;
+    const uint32_t* off = nullptr;
+    const float* z = nullptr;
+    const float* zback = nullptr; ///< nullptr: ZBack = Z
+    uint32_t* flags = nullptr;    ///< npix class bits
+    uint32_t* order = nullptr;    ///< nsamp: sorted position -> stored index (kUnsorted pixels)
+};
+
+/// One compositing pass: an alpha group and up to kPassColours of its colour channels.
+struct PassView {
+    const float* alpha = nullptr;
+    float* alpha_out = nullptr; ///< nullptr on a group's second and later passes
+    int ncol = 0;
+    const float* col[kPassColours] = {};
+    float* col_out[kPassColours] = {};
+};
+
+/// Statistics of a band that the host reads back to plan the next steps.
+struct DevStats {
+    unsigned long long nonempty;
+    unsigned long long max_depth;
+    unsigned long long unsorted_pixels;
+    unsigned long long unsorted_samples;
+    unsigned long long small_unsorted;       ///< unsorted pixels of <= kSmallSort samples
+    unsigned long long bin_count[kSortBins]; ///< larger unsorted pixels, per bin
+    unsigned long long big_samples;          ///< samples of the last bin's pixels
+    unsigned long long general_pixels;
+    unsigned long long general_samples;
+};
+
+/// Bin of an unsorted pixel of n > kSmallSort samples.
+__host__ __device__ inline int sort_bin(uint32_t n)
+{
+    return n <= 2048u ? 0 : n <= 4096u ? 1 : n <= 8192u ? 2 : 3;
+}
+
+#if defined(__CUDACC__)
+
+/// Monotone 32-bit key of a float (IEEE total order, -0 and +0 equal).
+__device__ __forceinline__ uint32_t order_key(float f)
+{
+    uint32_t u = __float_as_uint(f);
+    if (f == 0.0f)
+        u = 0u;
+    return (u & 0x80000000u) ? ~u : (u | 0x80000000u);
+}
+
+/// Inverse of order_key.
+__device__ __forceinline__ float key_float(uint32_t k)
+{
+    const uint32_t u = (k & 0x80000000u) ? (k & 0x7fffffffu) : ~k;
+    return __uint_as_float(u);
+}
+
+/// 64-bit sort key of a sample: Z, then ZBack.
+__device__ __forceinline__ uint64_t depth_key(float z, float zback)
+{
+    return (uint64_t(order_key(z)) << 32) | uint64_t(order_key(zback));
+}
+
+/// The largest p in [lo, hi] with off[p] <= i (off non-decreasing, off[lo] <= i): the pixel that
+/// holds sample i when lo..hi covers it.
+__device__ __forceinline__ int find_pixel(const uint32_t* off, int lo, int hi, uint32_t i)
+{
+    while (lo < hi) {
+        const int mid = lo + (hi - lo + 1) / 2;
+        if (off[mid] <= i)
+            lo = mid;
+        else
+            hi = mid - 1;
+    }
+    return lo;
+}
+
+/// Stored index of the sample at sorted position `pos` of a pixel with class bits `flags`.
+__device__ __forceinline__ uint32_t stored_index(const BandView& b, uint32_t flags, uint32_t pos)
+{
+    return (flags & kUnsorted) ? b.order[pos] : pos;
+}
+
+/// Effective ZBack of a sample: ZBack < Z (or no ZBack channel) is a point sample at Z, and
+/// sorts as (Z, Z), as the reference does.
+__device__ __forceinline__ float zback_of(const BandView& b, uint32_t idx, float z)
+{
+    if (!b.zback)
+        return z;
+    const float zb = b.zback[idx];
+    return zb > z ? zb : z;
+}
+
+#endif
+
+} // namespace detail
+} // namespace cuda
+FPC_NAMESPACE_END

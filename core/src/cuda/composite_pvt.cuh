@@ -1,0 +1,449 @@
+// Kernels of the simple path (sorted point samples at distinct depths) and of classification,
+// for the CUDA flatten. Included by flatten_cuda.cu only.
+#pragma once
+
+#include "cuda/band_pvt.cuh"
+
+#include <cub/block/block_scan.cuh>
+
+#include <cmath>
+#include <climits>
+
+FPC_NAMESPACE_BEGIN
+namespace cuda {
+namespace detail {
+
+/// Samples per block of the tiled (sample-parallel) kernels.
+constexpr int kTileThreads = 256;
+constexpr int kTileItems = 8;
+constexpr uint32_t kTile = kTileThreads * kTileItems;
+
+/// Per-tile partial composites of pixels cut by tile boundaries (fragment-parallel schedule).
+struct FpcPartials {
+    double* head_t = nullptr; ///< [tile]: pixel that began in an earlier tile
+    double* tail_t = nullptr; ///< [tile]: pixel that begins here and continues
+    double* head_c = nullptr; ///< [tile * kPassColours + c]
+    double* tail_c = nullptr;
+    int* last_pixel = nullptr; ///< [tile]: pixel of the tile's last sample
+};
+
+/// What the front kernel needs: every alpha channel, Z output, id channels, and the alpha and
+/// colour outputs (cleared for pixels whose samples all have zero alpha).
+struct FrontView {
+    const float* const* alphas = nullptr;
+    int alpha_count = 0;
+    float* const* composited = nullptr;
+    int composited_count = 0;
+    const uint32_t* const* ids_in = nullptr;
+    uint32_t* const* ids_out = nullptr;
+    int id_count = 0;
+    float* z_out = nullptr;
+};
+
+__device__ __forceinline__ uint32_t global_thread() { return blockIdx.x * blockDim.x + threadIdx.x; }
+
+/// Pixels of the tile [s0, s1): the ones that hold s0 and s1 - 1.
+__device__ __forceinline__ void tile_pixels(const BandView& b, uint32_t s0, uint32_t s1, int* s_pf,
+                                            int* s_pl)
+{
+    if (threadIdx.x == 0)
+        *s_pf = find_pixel(b.off, 0, b.npix - 1, s0);
+    if (threadIdx.x == 32)
+        *s_pl = find_pixel(b.off, 0, b.npix - 1, s1 - 1);
+    __syncthreads();
+}
+
+/// Pixel holding sample i, knowing that pixel p holds a sample before i and pl one at or after.
+__device__ __forceinline__ int next_pixel(const uint32_t* off, int p, int pl, uint32_t i)
+{
+    if (off[p + 1] > i)
+        return p;
+    if (off[p + 2] > i)
+        return p + 1;
+    return find_pixel(off, p + 1, pl, i);
+}
+
+__global__ void offsets_kernel(const uint64_t* src, uint32_t* dst, int count)
+{
+    const uint32_t i = global_thread();
+    if (i < uint32_t(count))
+        dst[i] = uint32_t(src[i] - src[0]);
+}
+
+__device__ __forceinline__ void mark(const BandView& b, int p, uint32_t bits)
+{
+    if (bits && (b.flags[p] & bits) != bits)
+        atomicOr(&b.flags[p], bits);
+}
+
+/// mode 0: stored order; sets kUnsorted, kVolume and kTie (kTie of unsorted pixels is cleared by
+/// stats_kernel). mode 1: after sorting; sets kTie of kUnsorted pixels in sorted order.
+__global__ void __launch_bounds__(kTileThreads) classify_kernel(BandView b, int mode)
+{
+    __shared__ int s_pf, s_pl;
+    const uint32_t s0 = blockIdx.x * kTile;
+    const uint32_t s1 = min(b.nsamp, s0 + kTile);
+    tile_pixels(b, s0, s1, &s_pf, &s_pl);
+    const int pl = s_pl;
+    const uint32_t i0 = s0 + threadIdx.x * kTileItems;
+    if (i0 >= s1)
+        return;
+    int p = find_pixel(b.off, s_pf, pl, i0);
+    uint32_t pend = b.off[p + 1];
+    uint32_t flags = b.flags[p];
+    uint32_t bits = 0;
+    for (int k = 0; k < kTileItems; ++k) {
+        const uint32_t i = i0 + k;
+        if (i >= s1)
+            break;
+        if (i >= pend) {
+            mark(b, p, bits);
+            bits = 0;
+            p = next_pixel(b.off, p, pl, i);
+            pend = b.off[p + 1];
+            flags = b.flags[p];
+        }
+        if (mode == 1 && !(flags & kUnsorted))
+            continue;
+        const uint32_t idx = mode == 1 ? b.order[i] : i;
+        const float z = b.z[idx];
+        const float zb = zback_of(b, idx, z);
+        if (mode == 0 && zb > z)
+            bits |= kVolume;
+        if (i + 1 < pend) {
+            const uint32_t next = mode == 1 ? b.order[i + 1] : i + 1;
+            const float z2 = b.z[next];
+            if (z == z2) {
+                bits |= kTie;
+                if (mode == 0 && zb > zback_of(b, next, z2))
+                    bits |= kUnsorted;
+            } else if (mode == 0 && z > z2) {
+                bits |= kUnsorted;
+            }
+        }
+    }
+    mark(b, p, bits);
+}
+
+struct BinLists {
+    uint32_t* list[kSortBins] = {};
+};
+
+__device__ __forceinline__ unsigned long long warp_sum(unsigned long long v)
+{
+#pragma unroll
+    for (int d = 16; d > 0; d /= 2)
+        v += __shfl_down_sync(0xffffffffu, v, d);
+    return v;
+}
+
+__device__ __forceinline__ unsigned long long warp_max(unsigned long long v)
+{
+#pragma unroll
+    for (int d = 16; d > 0; d /= 2) {
+        const unsigned long long o = __shfl_down_sync(0xffffffffu, v, d);
+        v = o > v ? o : v;
+    }
+    return v;
+}
+
+/// Per pixel: band statistics, bin lists of unsorted pixels (mode 0), general counts (both).
+/// mode 0 also clears kTie of unsorted pixels (their stored order says nothing about ties).
+__global__ void stats_kernel(BandView b, DevStats* st, BinLists lists, int mode)
+{
+    const uint32_t p = global_thread();
+    unsigned long long nonempty = 0, depth = 0, uns = 0, uns_s = 0, small = 0, gen = 0, gen_s = 0;
+    if (p < uint32_t(b.npix)) {
+        const uint32_t n = b.off[p + 1] - b.off[p];
+        uint32_t f = b.flags[p];
+        if (mode == 0) {
+            nonempty = n > 0;
+            depth = n;
+            if (f & kUnsorted) {
+                if (f & kTie) {
+                    f &= ~kTie;
+                    b.flags[p] = f;
+                }
+                uns = 1;
+                uns_s = n;
+                if (n <= kSmallSort) {
+                    small = 1;
+                } else {
+                    const int bin = sort_bin(n);
+                    const unsigned long long slot = atomicAdd(&st->bin_count[bin], 1ull);
+                    lists.list[bin][slot] = p;
+                    if (bin == kSortBins - 1)
+                        atomicAdd(&st->big_samples, (unsigned long long)n);
+                }
+            } else if (n > 0 && is_general(f)) {
+                gen = 1;
+                gen_s = n;
+            }
+        } else if (n > 0 && is_general(f)) {
+            gen = 1;
+            gen_s = n;
+        }
+    }
+    nonempty = warp_sum(nonempty);
+    depth = warp_max(depth);
+    uns = warp_sum(uns);
+    uns_s = warp_sum(uns_s);
+    small = warp_sum(small);
+    gen = warp_sum(gen);
+    gen_s = warp_sum(gen_s);
+    if ((threadIdx.x & 31) == 0) {
+        if (nonempty) atomicAdd(&st->nonempty, nonempty);
+        if (depth) atomicMax(&st->max_depth, depth);
+        if (uns) atomicAdd(&st->unsorted_pixels, uns);
+        if (uns_s) atomicAdd(&st->unsorted_samples, uns_s);
+        if (small) atomicAdd(&st->small_unsorted, small);
+        if (gen) atomicAdd(&st->general_pixels, gen);
+        if (gen_s) atomicAdd(&st->general_samples, gen_s);
+    }
+}
+
+// ---- pixel-parallel composite (PPC) --------------------------------------------------------
+
+/// One thread walks one simple pixel front to back: T *= (1 - a), C += T_before * c.
+template <int NC>
+__global__ void ppc_kernel(BandView b, PassView pass)
+{
+    const uint32_t p = global_thread();
+    if (p >= uint32_t(b.npix))
+        return;
+    const uint32_t f = b.flags[p];
+    const uint32_t s = b.off[p], e = b.off[p + 1];
+    if (s == e || is_general(f))
+        return;
+    double t = 1.0;
+    double c[NC > 0 ? NC : 1] = {};
+    for (uint32_t i = s; i < e; ++i) {
+        const uint32_t idx = stored_index(b, f, i);
+        const float a = pass.alpha[idx];
+#pragma unroll
+        for (int k = 0; k < NC; ++k)
+            c[k] += t * double(pass.col[k][idx]);
+        t *= 1.0 - double(a);
+        if (t == 0.0)
+            break; // opaque: nothing behind contributes (no 0 * Inf)
+    }
+    if (pass.alpha_out)
+        pass.alpha_out[p] = float(1.0 - t);
+#pragma unroll
+    for (int k = 0; k < NC; ++k)
+        pass.col_out[k][p] = float(c[k]);
+}
+
+// ---- fragment-parallel composite (FPC) -----------------------------------------------------
+
+/// A run of samples of pixel p composited front to back: transmittance t and colour c.
+template <int NC> struct OverSeg {
+    int p;
+    double t;
+    double c[NC > 0 ? NC : 1];
+};
+
+/// Segmented "over": a run followed by a run of the same pixel composites, else restarts.
+/// Associative, not commutative (BlockScan is fine with that; DeviceSegmentedReduce is not).
+template <int NC> struct OverOp {
+    __device__ __forceinline__ OverSeg<NC> operator()(const OverSeg<NC>& a, const OverSeg<NC>& b) const
+    {
+        if (a.p != b.p)
+            return b;
+        OverSeg<NC> r;
+        r.p = b.p;
+        r.t = a.t * b.t;
+#pragma unroll
+        for (int k = 0; k < NC; ++k)
+            r.c[k] = a.c[k] + a.t * b.c[k];
+        return r;
+    }
+};
+
+__device__ __forceinline__ void load_items(const float* src, uint32_t i0, bool vector,
+                                           const uint32_t (&idx)[kTileItems], float (&out)[kTileItems])
+{
+    if (vector) {
+        const float4 u = *reinterpret_cast<const float4*>(src + i0);
+        const float4 v = *reinterpret_cast<const float4*>(src + i0 + 4);
+        out[0] = u.x, out[1] = u.y, out[2] = u.z, out[3] = u.w;
+        out[4] = v.x, out[5] = v.y, out[6] = v.z, out[7] = v.w;
+    } else {
+#pragma unroll
+        for (int k = 0; k < kTileItems; ++k)
+            out[k] = idx[k] != UINT_MAX ? src[idx[k]] : 0.0f;
+    }
+}
+
+/// A tile of kTile consecutive samples: one block scans them with OverOp keyed by pixel. Pixels
+/// wholly inside the tile are written; the parts of cut pixels go to FpcPartials for the fixup.
+template <int NC>
+__global__ void __launch_bounds__(kTileThreads, 2) fpc_kernel(BandView b, PassView pass, FpcPartials part)
+{
+    using Seg = OverSeg<NC>;
+    using Scan = cub::BlockScan<Seg, kTileThreads>;
+    __shared__ typename Scan::TempStorage scan_temp;
+    __shared__ int s_pf, s_pl;
+    static_assert(kTileItems == 8, "load_items loads two float4");
+
+    const uint32_t s0 = blockIdx.x * kTile;
+    const uint32_t s1 = min(b.nsamp, s0 + kTile);
+    tile_pixels(b, s0, s1, &s_pf, &s_pl);
+    const int pf = s_pf, pl = s_pl;
+    if (threadIdx.x == 0)
+        part.last_pixel[blockIdx.x] = pl;
+
+    const uint32_t i0 = s0 + threadIdx.x * kTileItems;
+    int pix[kTileItems];
+    uint32_t idx[kTileItems];
+    uint32_t active = 0; // bit k: item k belongs to a simple pixel
+    bool gather = false;
+    {
+        int p = i0 < s1 ? find_pixel(b.off, pf, pl, i0) : pl;
+#pragma unroll
+        for (int k = 0; k < kTileItems; ++k) {
+            const uint32_t i = i0 + k;
+            if (i >= s1) {
+                pix[k] = INT_MAX; // after every real pixel: never joins one
+                idx[k] = UINT_MAX;
+                continue;
+            }
+            p = next_pixel(b.off, p, pl, i);
+            const uint32_t f = b.flags[p];
+            pix[k] = p;
+            if (!is_general(f))
+                active |= 1u << k;
+            if (f & kUnsorted) {
+                gather = true;
+                idx[k] = b.order[i];
+            } else {
+                idx[k] = i;
+            }
+        }
+    }
+    const bool vector = !gather && i0 + kTileItems <= s1;
+
+    float a[kTileItems];
+    float c[NC > 0 ? NC : 1][kTileItems];
+    load_items(pass.alpha, i0, vector, idx, a);
+#pragma unroll
+    for (int m = 0; m < NC; ++m)
+        load_items(pass.col[m], i0, vector, idx, c[m]);
+
+    auto element = [&](int k) {
+        Seg e;
+        e.p = pix[k];
+        const bool on = (active >> k) & 1u;
+        e.t = on ? 1.0 - double(a[k]) : 1.0;
+#pragma unroll
+        for (int m = 0; m < NC; ++m)
+            e.c[m] = on ? double(c[m][k]) : 0.0;
+        return e;
+    };
+    const OverOp<NC> op;
+    Seg agg = element(0);
+#pragma unroll
+    for (int k = 1; k < kTileItems; ++k)
+        agg = op(agg, element(k));
+    Seg identity;
+    identity.p = -1;
+    identity.t = 1.0;
+#pragma unroll
+    for (int m = 0; m < NC; ++m)
+        identity.c[m] = 0.0;
+    Seg run;
+    Scan(scan_temp).ExclusiveScan(agg, run, identity, op);
+
+#pragma unroll
+    for (int k = 0; k < kTileItems; ++k) {
+        run = op(run, element(k));
+        const uint32_t i = i0 + k;
+        if (!((active >> k) & 1u))
+            continue;
+        const int p = pix[k];
+        const uint32_t ps = b.off[p], pe = b.off[p + 1];
+        if (i + 1 != pe && i + 1 != s1)
+            continue; // not the pixel's last sample in this tile
+        if (ps >= s0 && pe <= s1) {
+            if (pass.alpha_out)
+                pass.alpha_out[p] = float(1.0 - run.t);
+#pragma unroll
+            for (int m = 0; m < NC; ++m)
+                pass.col_out[m][p] = float(run.c[m]);
+        } else {
+            const bool head = ps < s0;
+            (head ? part.head_t : part.tail_t)[blockIdx.x] = run.t;
+            double* pc = (head ? part.head_c : part.tail_c) + blockIdx.x * kPassColours;
+#pragma unroll
+            for (int m = 0; m < NC; ++m)
+                pc[m] = run.c[m];
+        }
+    }
+}
+
+/// Composites the parts of every pixel that crosses tiles, in tile order.
+template <int NC>
+__global__ void fpc_fixup_kernel(BandView b, PassView pass, FpcPartials part, uint32_t tiles)
+{
+    const uint32_t t = global_thread();
+    if (t >= tiles)
+        return;
+    const uint32_t s0 = t * kTile, s1 = min(b.nsamp, s0 + kTile);
+    const int p = part.last_pixel[t];
+    const uint32_t ps = b.off[p], pe = b.off[p + 1];
+    if (ps < s0 || pe <= s1 || is_general(b.flags[p]))
+        return; // not a simple pixel that begins in tile t and continues
+    double tr = part.tail_t[t];
+    double c[NC > 0 ? NC : 1];
+#pragma unroll
+    for (int m = 0; m < NC; ++m)
+        c[m] = part.tail_c[t * kPassColours + m];
+    for (uint32_t u = t + 1;; ++u) {
+#pragma unroll
+        for (int m = 0; m < NC; ++m)
+            c[m] += tr * part.head_c[u * kPassColours + m];
+        tr *= part.head_t[u];
+        if (pe <= min(b.nsamp, (u + 1) * kTile))
+            break;
+    }
+    if (pass.alpha_out)
+        pass.alpha_out[p] = float(1.0 - tr);
+#pragma unroll
+    for (int m = 0; m < NC; ++m)
+        pass.col_out[m][p] = float(c[m]);
+}
+
+// ---- front depth and ids -------------------------------------------------------------------
+
+/// Z and ids of the first sample in sorted order with non-zero alpha (any group); +inf and 0
+/// when there is none (empty pixels too). A non-empty pixel without one flattens as an empty
+/// pixel: its alpha and colour outputs are cleared (SPEC.md section 4).
+__global__ void front_kernel(BandView b, FrontView fv)
+{
+    const uint32_t p = global_thread();
+    if (p >= uint32_t(b.npix))
+        return;
+    const uint32_t f = b.flags[p];
+    const uint32_t s = b.off[p], e = b.off[p + 1];
+    uint32_t found = UINT_MAX;
+    for (uint32_t i = s; i < e && found == UINT_MAX; ++i) {
+        const uint32_t idx = stored_index(b, f, i);
+        for (int q = 0; q < fv.alpha_count; ++q) {
+            if (fv.alphas[q][idx] != 0.0f) {
+                found = idx;
+                break;
+            }
+        }
+    }
+    if (found == UINT_MAX && s != e)
+        for (int q = 0; q < fv.composited_count; ++q)
+            fv.composited[q][p] = 0.0f;
+    if (fv.z_out)
+        fv.z_out[p] = found != UINT_MAX ? b.z[found] : INFINITY;
+    for (int q = 0; q < fv.id_count; ++q)
+        fv.ids_out[q][p] = found != UINT_MAX ? fv.ids_in[q][found] : 0u;
+}
+
+} // namespace detail
+} // namespace cuda
+FPC_NAMESPACE_END

@@ -1,0 +1,594 @@
+// The CUDA flatten: host entry (cuda::flatten), dispatch (Flattener: channel plan, workspace,
+// schedule choice, launches). Kernels: composite_pvt.cuh (classify, PPC, FPC, front),
+// sort_cuda.cu (binned sorts), general_cuda.cu (volumes and coincident samples).
+#include "cuda/flatten_cuda.h"
+#include "cuda/flatten_cuda_pvt.h"
+
+#include "cuda/band_pvt.cuh"
+#include "cuda/composite_pvt.cuh"
+#include "cuda/cuda_check_pvt.cuh"
+#include "cuda/device.h"
+#include "cuda/general_pvt.cuh"
+#include "cuda/sort_pvt.cuh"
+#include "cuda/workspace_pvt.cuh"
+
+#include <fpc/error.h>
+
+#include <nvtx3/nvToolsExt.h>
+
+#include <algorithm>
+#include <cstring>
+#include <ostream>
+#include <string>
+#include <vector>
+
+FPC_NAMESPACE_BEGIN
+namespace cuda {
+
+namespace detail {
+
+[[noreturn]] void throw_cuda_error(cudaError_t err, const char* op, const char* file, int line)
+{
+    const char* base = std::strrchr(file, '/');
+    std::string message = std::string(op) + " " + (base ? base + 1 : file) + ":" +
+                          std::to_string(line) + ": " + cudaGetErrorName(err) + " (" +
+                          cudaGetErrorString(err) + ")";
+    if (err == cudaErrorMemoryAllocation) {
+        cudaGetLastError(); // not sticky: clear it
+        throw Error(ErrorCode::OutOfMemory, message);
+    }
+    throw Error(ErrorCode::Device, message);
+}
+
+void* device_alloc(size_t bytes, const char* what, const char* file, int line)
+{
+    void* ptr = nullptr;
+    const cudaError_t err = cudaMalloc(&ptr, bytes);
+    if (err != cudaSuccess) {
+        const std::string op = std::string("cudaMalloc(") + std::to_string(bytes) + " bytes, " + what + ")";
+        throw_cuda_error(err, op.c_str(), file, line);
+    }
+    return ptr;
+}
+
+DeviceBuffer::~DeviceBuffer()
+{
+    if (m_ptr)
+        cudaFree(m_ptr); // errors at process exit (runtime already unloaded) are ignored
+}
+
+void* DeviceBuffer::reserve(size_t bytes, cudaStream_t stream)
+{
+    if (bytes <= m_size && m_ptr)
+        return m_ptr;
+    FPC_CUDA_CHECK(cudaStreamSynchronize(stream));
+    if (m_ptr) {
+        FPC_CUDA_CHECK(cudaFree(m_ptr));
+        m_ptr = nullptr;
+        m_size = 0;
+    }
+    // Grow by a quarter at least, in 2 MiB steps, so that a stream of slightly larger bands does
+    // not reallocate every time.
+    size_t want = std::max(bytes, m_size + m_size / 4);
+    want = (std::max<size_t>(want, 1) + (size_t(2) << 20) - 1) / (size_t(2) << 20) * (size_t(2) << 20);
+    m_ptr = device_alloc(want, "CUDA flatten workspace", __FILE__, __LINE__);
+    m_size = want;
+    return m_ptr;
+}
+
+namespace {
+
+/// Which deep channels the flatten reads and writes, and its passes (STYLE 5: the plan comes
+/// from depth and alpha; every colour channel goes through the same weighted sum).
+struct ChannelPlan {
+    int z = -1;
+    int zback = -1;
+    std::vector<int> flat_of_deep; ///< flat channel index of each deep channel (-1: ZBack)
+    std::vector<int> alphas;       ///< deep indices of the alpha channels
+    std::vector<int> ids;          ///< deep indices of the UINT channels
+    struct Pass {
+        int alpha = -1;
+        bool first = false;
+        int ncol = 0;
+        int col[kPassColours] = {};
+    };
+    std::vector<Pass> passes;
+};
+
+ChannelPlan plan_channels(const std::vector<Channel>& channels)
+{
+    ChannelPlan plan;
+    plan.flat_of_deep.assign(channels.size(), -1);
+    int flat = 0;
+    for (size_t c = 0; c < channels.size(); ++c) {
+        const Channel& ch = channels[c];
+        if (ch.role == ChannelRole::ZBack) {
+            plan.zback = int(c);
+            continue;
+        }
+        plan.flat_of_deep[c] = flat++;
+        switch (ch.role) {
+        case ChannelRole::Z: plan.z = int(c); break;
+        case ChannelRole::Alpha: plan.alphas.push_back(int(c)); break;
+        case ChannelRole::Id: plan.ids.push_back(int(c)); break;
+        case ChannelRole::Color:
+            if (ch.alpha < 0)
+                throw Error(ErrorCode::MissingChannel,
+                            "flatten: colour channel \"" + ch.name + "\" has no associated alpha");
+            break;
+        case ChannelRole::ZBack: break;
+        }
+        if (ch.role != ChannelRole::Id && ch.type == PixelType::Uint)
+            throw Error(ErrorCode::InvalidArgument,
+                        "flatten: UINT channel \"" + ch.name + "\" is not an identifier");
+    }
+    for (int a : plan.alphas) {
+        std::vector<int> cols;
+        for (size_t c = 0; c < channels.size(); ++c)
+            if (channels[c].role == ChannelRole::Color && channels[c].alpha == a)
+                cols.push_back(int(c));
+        size_t at = 0;
+        do {
+            ChannelPlan::Pass pass;
+            pass.alpha = a;
+            pass.first = at == 0;
+            while (at < cols.size() && pass.ncol < kPassColours)
+                pass.col[pass.ncol++] = cols[at++];
+            plan.passes.push_back(pass);
+        } while (at < cols.size());
+    }
+    return plan;
+}
+
+/// Device buffers of one uploaded chunk. One routine sizes and carves them.
+struct InputBuffers {
+    uint64_t* off64 = nullptr;
+    uint32_t* off = nullptr;
+    uint32_t* flags = nullptr;
+    uint32_t* order = nullptr;
+    std::vector<float*> floats;   ///< per deep channel (nullptr for UINT)
+    std::vector<uint32_t*> uints; ///< per deep channel (nullptr for float)
+    float* zero_z = nullptr;      ///< Z = 0 when the image has no Z channel
+    std::vector<uint32_t*> out;   ///< per flat channel (float or uint32 bits)
+    FpcPartials partials;
+    DevStats* stats = nullptr;
+    BinLists lists;
+    const float** alpha_ptrs = nullptr;
+    float** composited = nullptr;
+    const uint32_t** id_in = nullptr;
+    uint32_t** id_out = nullptr;
+};
+
+InputBuffers input_layout(Layout& layout, const std::vector<Channel>& channels,
+                          const ChannelPlan& plan, int npix, uint32_t nsamp)
+{
+    InputBuffers b;
+    b.off64 = layout.take<uint64_t>(size_t(npix) + 1);
+    b.off = layout.take<uint32_t>(size_t(npix) + 1);
+    b.flags = layout.take<uint32_t>(size_t(npix));
+    b.order = layout.take<uint32_t>(nsamp);
+    b.floats.assign(channels.size(), nullptr);
+    b.uints.assign(channels.size(), nullptr);
+    for (size_t c = 0; c < channels.size(); ++c) {
+        if (channels[c].type == PixelType::Uint)
+            b.uints[c] = layout.take<uint32_t>(nsamp);
+        else
+            b.floats[c] = layout.take<float>(nsamp);
+    }
+    if (plan.z < 0)
+        b.zero_z = layout.take<float>(nsamp);
+    for (size_t c = 0; c < channels.size(); ++c)
+        if (plan.flat_of_deep[c] >= 0)
+            b.out.push_back(layout.take<uint32_t>(size_t(npix)));
+    const size_t tiles = (size_t(nsamp) + kTile - 1) / kTile + 1;
+    b.partials.head_t = layout.take<double>(tiles);
+    b.partials.tail_t = layout.take<double>(tiles);
+    b.partials.head_c = layout.take<double>(tiles * kPassColours);
+    b.partials.tail_c = layout.take<double>(tiles * kPassColours);
+    b.partials.last_pixel = layout.take<int>(tiles);
+    b.stats = layout.take<DevStats>(1);
+    const size_t list_capacity = nsamp / (kSmallSort + 1) + 1;
+    for (int bin = 0; bin < kSortBins; ++bin)
+        b.lists.list[bin] = layout.take<uint32_t>(list_capacity);
+    b.alpha_ptrs = layout.take<const float*>(plan.alphas.size() + 1);
+    b.composited = layout.take<float*>(channels.size() + 1);
+    b.id_in = layout.take<const uint32_t*>(plan.ids.size() + 1);
+    b.id_out = layout.take<uint32_t*>(plan.ids.size() + 1);
+    return b;
+}
+
+unsigned grid(uint64_t n, unsigned threads = 256) { return unsigned((n + threads - 1) / threads); }
+
+void launch_ppc(int ncol, unsigned blocks, cudaStream_t s, const BandView& b, const PassView& pv)
+{
+    switch (ncol) {
+    case 0: ppc_kernel<0><<<blocks, 256, 0, s>>>(b, pv); break;
+    case 1: ppc_kernel<1><<<blocks, 256, 0, s>>>(b, pv); break;
+    case 2: ppc_kernel<2><<<blocks, 256, 0, s>>>(b, pv); break;
+    case 3: ppc_kernel<3><<<blocks, 256, 0, s>>>(b, pv); break;
+    default: ppc_kernel<4><<<blocks, 256, 0, s>>>(b, pv); break;
+    }
+    FPC_CUDA_CHECK_LAUNCH(ppc_kernel);
+}
+
+void launch_fpc(int ncol, unsigned tiles, cudaStream_t s, const BandView& b, const PassView& pv,
+                const FpcPartials& part)
+{
+    switch (ncol) {
+    case 0: fpc_kernel<0><<<tiles, kTileThreads, 0, s>>>(b, pv, part); break;
+    case 1: fpc_kernel<1><<<tiles, kTileThreads, 0, s>>>(b, pv, part); break;
+    case 2: fpc_kernel<2><<<tiles, kTileThreads, 0, s>>>(b, pv, part); break;
+    case 3: fpc_kernel<3><<<tiles, kTileThreads, 0, s>>>(b, pv, part); break;
+    default: fpc_kernel<4><<<tiles, kTileThreads, 0, s>>>(b, pv, part); break;
+    }
+    FPC_CUDA_CHECK_LAUNCH(fpc_kernel);
+    const unsigned blocks = grid(tiles);
+    switch (ncol) {
+    case 0: fpc_fixup_kernel<0><<<blocks, 256, 0, s>>>(b, pv, part, tiles); break;
+    case 1: fpc_fixup_kernel<1><<<blocks, 256, 0, s>>>(b, pv, part, tiles); break;
+    case 2: fpc_fixup_kernel<2><<<blocks, 256, 0, s>>>(b, pv, part, tiles); break;
+    case 3: fpc_fixup_kernel<3><<<blocks, 256, 0, s>>>(b, pv, part, tiles); break;
+    default: fpc_fixup_kernel<4><<<blocks, 256, 0, s>>>(b, pv, part, tiles); break;
+    }
+    FPC_CUDA_CHECK_LAUNCH(fpc_fixup_kernel);
+}
+
+/// One named NVTX range per public entry (STYLE 7).
+struct Range {
+    explicit Range(const char* name) { nvtxRangePushA(name); }
+    ~Range() { nvtxRangePop(); }
+};
+
+} // namespace
+} // namespace detail
+
+using namespace detail;
+
+std::ostream& operator<<(std::ostream& os, const GpuSchedulePolicy& policy)
+{
+    return os << "GpuSchedulePolicy{pixel_max_mean=" << policy.pixel_max_mean
+              << ", pixel_max_depth=" << policy.pixel_max_depth << "}";
+}
+
+std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
+{
+    return os << "pixels=" << s.pixels << " nonempty=" << s.nonempty_pixels
+              << " samples=" << s.samples << " max_depth=" << s.max_depth
+              << " unsorted=" << s.unsorted_pixels << "/" << s.unsorted_samples
+              << " general=" << s.general_pixels << "/" << s.general_samples
+              << " schedule=" << to_string(s.schedule);
+}
+
+struct Flattener::Impl {
+    cudaStream_t stream = nullptr;
+    DeviceBuffer input;
+    DeviceBuffer work;
+    DevStats* h_stats = nullptr; // pinned
+
+    // The uploaded chunk.
+    std::vector<Channel> channels;
+    ChannelPlan plan;
+    InputBuffers buf;
+    int width = 0, xmin = 0, y0 = 0, y1 = -1;
+    int npix = 0;
+    uint32_t nsamp = 0;
+    int composited_count = 0;
+    GpuRunStats stats;
+
+    Impl()
+    {
+        if (usable_device_count() <= 0)
+            throw Error(ErrorCode::NoDevice, "CUDA flatten: no usable CUDA device (" +
+                                                 device_status() + ")");
+        FPC_CUDA_CHECK(cudaStreamCreateWithFlags(&stream, cudaStreamNonBlocking));
+        FPC_CUDA_CHECK(cudaMallocHost(&h_stats, sizeof(DevStats)));
+    }
+    ~Impl()
+    {
+        if (stream)
+            cudaStreamSynchronize(stream);
+        if (h_stats)
+            cudaFreeHost(h_stats);
+        if (stream)
+            cudaStreamDestroy(stream);
+    }
+
+    BandView band() const
+    {
+        BandView b;
+        b.npix = npix;
+        b.nsamp = nsamp;
+        b.off = buf.off;
+        b.z = plan.z >= 0 ? buf.floats[plan.z] : buf.zero_z;
+        b.zback = plan.zback >= 0 ? buf.floats[plan.zback] : nullptr;
+        b.flags = buf.flags;
+        b.order = buf.order;
+        return b;
+    }
+
+    std::vector<PassView> pass_views() const
+    {
+        std::vector<PassView> views;
+        for (const ChannelPlan::Pass& p : plan.passes) {
+            PassView v;
+            v.alpha = buf.floats[p.alpha];
+            v.alpha_out = p.first ? reinterpret_cast<float*>(buf.out[plan.flat_of_deep[p.alpha]]) : nullptr;
+            v.ncol = p.ncol;
+            for (int k = 0; k < p.ncol; ++k) {
+                v.col[k] = buf.floats[p.col[k]];
+                v.col_out[k] = reinterpret_cast<float*>(buf.out[plan.flat_of_deep[p.col[k]]]);
+            }
+            views.push_back(v);
+        }
+        return views;
+    }
+
+    void read_stats()
+    {
+        FPC_CUDA_CHECK(cudaMemcpyAsync(h_stats, buf.stats, sizeof(DevStats), cudaMemcpyDeviceToHost, stream));
+        FPC_CUDA_CHECK(cudaStreamSynchronize(stream));
+    }
+};
+
+Flattener::Flattener() : m_impl(std::make_unique<Impl>()) {}
+Flattener::~Flattener() = default;
+
+const GpuRunStats& Flattener::stats() const { return m_impl->stats; }
+
+void Flattener::synchronize() { FPC_CUDA_CHECK(cudaStreamSynchronize(m_impl->stream)); }
+
+void Flattener::upload(const DeepImage& src, int y0, int y1)
+{
+    Range range("fpc::cuda::Flattener::upload");
+    Impl& m = *m_impl;
+    const Box2i& dw = src.data_window();
+    if (y0 < dw.ymin || y1 > dw.ymax || y1 < y0 - 1)
+        throw Error(ErrorCode::InvalidArgument, "CUDA flatten: rows " + std::to_string(y0) + ".." +
+                                                    std::to_string(y1) + " are outside the data window");
+    const int width = dw.width();
+    const int64_t p0 = int64_t(y0 - dw.ymin) * width;
+    const int64_t p1 = int64_t(y1 - dw.ymin + 1) * width;
+    const int64_t npix = p1 - p0;
+    const uint64_t base = npix > 0 ? src.offsets()[p0] : 0;
+    const uint64_t nsamp = npix > 0 ? src.offsets()[p1] - base : 0;
+    if (npix > kMaxPixels || nsamp > kMaxSamples)
+        throw Error(ErrorCode::OutOfMemory,
+                    "CUDA flatten: rows " + std::to_string(y0) + ".." + std::to_string(y1) + " hold " +
+                        std::to_string(nsamp) + " samples in " + std::to_string(npix) +
+                        " pixels, more than one pass of the CUDA backend takes");
+
+    m.channels = src.channels();
+    m.plan = plan_channels(m.channels);
+    m.width = width;
+    m.xmin = dw.xmin;
+    m.y0 = y0;
+    m.y1 = y1;
+    m.npix = int(npix);
+    m.nsamp = uint32_t(nsamp);
+
+    Layout sizing;
+    input_layout(sizing, m.channels, m.plan, m.npix, m.nsamp);
+    void* base_ptr = m.input.reserve(sizing.size(), m.stream);
+    Layout carving(base_ptr);
+    m.buf = input_layout(carving, m.channels, m.plan, m.npix, m.nsamp);
+
+    if (npix == 0)
+        return;
+    cudaStream_t s = m.stream;
+    FPC_CUDA_CHECK(cudaMemcpyAsync(m.buf.off64, src.offsets() + p0, size_t(npix + 1) * sizeof(uint64_t),
+                                   cudaMemcpyHostToDevice, s));
+    offsets_kernel<<<grid(uint64_t(npix) + 1), 256, 0, s>>>(m.buf.off64, m.buf.off, int(npix + 1));
+    FPC_CUDA_CHECK_LAUNCH(offsets_kernel);
+    if (nsamp > 0) {
+        for (size_t c = 0; c < m.channels.size(); ++c) {
+            if (m.buf.floats[c])
+                FPC_CUDA_CHECK(cudaMemcpyAsync(m.buf.floats[c], src.floats(int(c)) + base,
+                                               nsamp * sizeof(float), cudaMemcpyHostToDevice, s));
+            else
+                FPC_CUDA_CHECK(cudaMemcpyAsync(m.buf.uints[c], src.uints(int(c)) + base,
+                                               nsamp * sizeof(uint32_t), cudaMemcpyHostToDevice, s));
+        }
+        if (m.buf.zero_z)
+            FPC_CUDA_CHECK(cudaMemsetAsync(m.buf.zero_z, 0, nsamp * sizeof(float), s));
+    }
+    std::vector<const float*> alphas;
+    for (int a : m.plan.alphas)
+        alphas.push_back(m.buf.floats[a]);
+    std::vector<float*> composited; // alpha and colour outputs
+    for (size_t c = 0; c < m.channels.size(); ++c) {
+        const ChannelRole role = m.channels[c].role;
+        if (role == ChannelRole::Alpha || role == ChannelRole::Color)
+            composited.push_back(reinterpret_cast<float*>(m.buf.out[m.plan.flat_of_deep[c]]));
+    }
+    m.composited_count = int(composited.size());
+    if (!composited.empty())
+        FPC_CUDA_CHECK(cudaMemcpyAsync(m.buf.composited, composited.data(),
+                                       composited.size() * sizeof(void*), cudaMemcpyHostToDevice, s));
+    std::vector<const uint32_t*> ids_in;
+    std::vector<uint32_t*> ids_out;
+    for (int c : m.plan.ids) {
+        ids_in.push_back(m.buf.uints[c]);
+        ids_out.push_back(m.buf.out[m.plan.flat_of_deep[c]]);
+    }
+    // Pageable sources: cudaMemcpyAsync returns once it has staged them, so the vectors may go.
+    if (!alphas.empty())
+        FPC_CUDA_CHECK(cudaMemcpyAsync(m.buf.alpha_ptrs, alphas.data(), alphas.size() * sizeof(void*),
+                                       cudaMemcpyHostToDevice, s));
+    if (!ids_in.empty()) {
+        FPC_CUDA_CHECK(cudaMemcpyAsync(m.buf.id_in, ids_in.data(), ids_in.size() * sizeof(void*),
+                                       cudaMemcpyHostToDevice, s));
+        FPC_CUDA_CHECK(cudaMemcpyAsync(m.buf.id_out, ids_out.data(), ids_out.size() * sizeof(void*),
+                                       cudaMemcpyHostToDevice, s));
+    }
+}
+
+void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& policy)
+{
+    Range range("fpc::cuda::Flattener::run");
+    Impl& m = *m_impl;
+    cudaStream_t s = m.stream;
+    GpuRunStats& st = m.stats;
+    st = GpuRunStats{};
+    st.pixels = m.npix;
+    st.samples = m.nsamp;
+    st.schedule = options.schedule == Schedule::Auto ? Schedule::Pixel : options.schedule;
+    if (m.npix == 0)
+        return;
+    const BandView b = m.band();
+    for (uint32_t* out : m.buf.out)
+        FPC_CUDA_CHECK(cudaMemsetAsync(out, 0, size_t(m.npix) * sizeof(uint32_t), s));
+    FPC_CUDA_CHECK(cudaMemsetAsync(m.buf.flags, 0, size_t(m.npix) * sizeof(uint32_t), s));
+    FPC_CUDA_CHECK(cudaMemsetAsync(m.buf.stats, 0, sizeof(DevStats), s));
+
+    std::vector<PassView> passes = m.pass_views();
+    if (m.nsamp > 0) {
+        const unsigned tiles = unsigned((uint64_t(m.nsamp) + kTile - 1) / kTile);
+        classify_kernel<<<tiles, kTileThreads, 0, s>>>(b, 0);
+        FPC_CUDA_CHECK_LAUNCH(classify_kernel);
+        stats_kernel<<<grid(uint64_t(m.npix)), 256, 0, s>>>(b, m.buf.stats, m.buf.lists, 0);
+        FPC_CUDA_CHECK_LAUNCH(stats_kernel);
+        m.read_stats();
+        DevStats h = *m.h_stats;
+        st.nonempty_pixels = int64_t(h.nonempty);
+        st.max_depth = uint32_t(h.max_depth);
+        st.unsorted_pixels = int64_t(h.unsorted_pixels);
+        st.unsorted_samples = h.unsorted_samples;
+
+        if (h.unsorted_pixels > 0) {
+            SortPlan sp;
+            sp.small_pixels = h.small_unsorted;
+            for (int bin = 0; bin < kSortBins; ++bin) {
+                sp.bin_count[bin] = h.bin_count[bin];
+                sp.bin_list[bin] = m.buf.lists.list[bin];
+            }
+            sp.big_samples = h.big_samples;
+            void* ws = m.work.reserve(sort_workspace_bytes(sp), s);
+            run_sort(b, sp, ws, s);
+            classify_kernel<<<tiles, kTileThreads, 0, s>>>(b, 1);
+            FPC_CUDA_CHECK_LAUNCH(classify_kernel);
+            FPC_CUDA_CHECK(cudaMemsetAsync(&m.buf.stats->general_pixels, 0, 2 * sizeof(unsigned long long), s));
+            stats_kernel<<<grid(uint64_t(m.npix)), 256, 0, s>>>(b, m.buf.stats, m.buf.lists, 1);
+            FPC_CUDA_CHECK_LAUNCH(stats_kernel);
+            m.read_stats();
+            h.general_pixels = m.h_stats->general_pixels;
+            h.general_samples = m.h_stats->general_samples;
+        }
+        st.general_pixels = int64_t(h.general_pixels);
+        st.general_samples = h.general_samples;
+
+        Schedule schedule = options.schedule;
+        if (schedule == Schedule::Auto) {
+            const double mean = h.nonempty ? double(m.nsamp) / double(h.nonempty) : 0.0;
+            schedule = (mean <= policy.pixel_max_mean && h.max_depth <= policy.pixel_max_depth)
+                           ? Schedule::Pixel
+                           : Schedule::Fragment;
+        }
+        st.schedule = schedule;
+
+        // Simple pixels: the paper's two schedules.
+        if (uint64_t(h.general_pixels) < h.nonempty) {
+            for (const PassView& pv : passes) {
+                if (schedule == Schedule::Pixel)
+                    launch_ppc(pv.ncol, grid(uint64_t(m.npix)), s, b, pv);
+                else
+                    launch_fpc(pv.ncol, tiles, s, b, pv, m.buf.partials);
+            }
+        }
+        // General pixels: always fragment-parallel.
+        if (h.general_pixels > 0) {
+            GeneralPlan gp;
+            gp.npix = m.npix;
+            gp.pixels = uint32_t(h.general_pixels);
+            gp.samples = uint32_t(h.general_samples);
+            void* ws = m.work.reserve(general_workspace_bytes(gp), s);
+            run_general(b, gp, passes.data(), int(passes.size()), ws, s);
+        }
+    }
+    FrontView fv;
+    fv.alphas = m.buf.alpha_ptrs;
+    fv.alpha_count = int(m.plan.alphas.size());
+    fv.composited = m.buf.composited;
+    fv.composited_count = m.composited_count;
+    fv.ids_in = m.buf.id_in;
+    fv.ids_out = m.buf.id_out;
+    fv.id_count = int(m.plan.ids.size());
+    fv.z_out = m.plan.z >= 0 ? reinterpret_cast<float*>(m.buf.out[m.plan.flat_of_deep[m.plan.z]]) : nullptr;
+    front_kernel<<<grid(uint64_t(m.npix)), 256, 0, s>>>(b, fv);
+    FPC_CUDA_CHECK_LAUNCH(front_kernel);
+}
+
+void Flattener::download(FlatImage& dst)
+{
+    Range range("fpc::cuda::Flattener::download");
+    Impl& m = *m_impl;
+    if (m.npix > 0) {
+        const Box2i& dw = dst.data_window();
+        const int rows = m.y1 - m.y0 + 1;
+        const size_t row_bytes = size_t(m.width) * sizeof(uint32_t);
+        for (size_t c = 0; c < m.channels.size(); ++c) {
+            const int fc = m.plan.flat_of_deep[c];
+            if (fc < 0)
+                continue;
+            const int dc = dst.find_channel(m.channels[c].name);
+            const bool uint_channel = m.channels[c].type == PixelType::Uint;
+            if (dc < 0 || (dst.channels()[dc].type == PixelType::Uint) != uint_channel)
+                throw Error(ErrorCode::InvalidArgument,
+                            "CUDA flatten: the flat image has no " +
+                                std::string(uint_channel ? "UINT" : "float") + " channel \"" +
+                                m.channels[c].name + "\" (make it with make_flat_image)");
+            void* host = uint_channel ? static_cast<void*>(dst.uints(dc))
+                                      : static_cast<void*>(dst.floats(dc));
+            // The chunk's first pixel sits at the source data window's xmin on row y0.
+            const int64_t first = int64_t(m.y0 - dw.ymin) * dw.width() + (m.xmin - dw.xmin);
+            char* to = static_cast<char*>(host) + first * int64_t(sizeof(uint32_t));
+            FPC_CUDA_CHECK(cudaMemcpy2DAsync(to, size_t(dw.width()) * sizeof(uint32_t), m.buf.out[fc],
+                                             row_bytes, row_bytes, size_t(rows), cudaMemcpyDeviceToHost,
+                                             m.stream));
+        }
+    }
+    FPC_CUDA_CHECK(cudaStreamSynchronize(m.stream));
+}
+
+Flattener& thread_flattener()
+{
+    thread_local Flattener flattener;
+    return flattener;
+}
+
+void flatten(FlatImage& dst, const DeepImage& src, const FlattenOptions& options)
+{
+    Range range("fpc::cuda::flatten");
+    if (!dst.data_window().contains(src.data_window()))
+        throw Error(ErrorCode::InvalidArgument,
+                    "flatten: the flat image's data window does not contain the deep image's");
+    plan_channels(src.channels()); // throws for a colour channel without alpha, before any work
+    for (const Channel& ch : src.channels())
+        if (ch.role != ChannelRole::ZBack && dst.find_channel(ch.name) < 0)
+            throw Error(ErrorCode::InvalidArgument, "flatten: the flat image has no channel \"" +
+                                                        ch.name + "\" (make it with make_flat_image)");
+    const Box2i& dw = src.data_window();
+    if (dw.empty())
+        return;
+    Flattener& f = thread_flattener();
+    const int width = dw.width();
+    const uint64_t* off = src.offsets();
+    int y = dw.ymin;
+    while (y <= dw.ymax) {
+        // Whole rows, as many as fit one pass.
+        int y1 = y;
+        const int64_t p0 = int64_t(y - dw.ymin) * width;
+        while (y1 < dw.ymax) {
+            const int64_t p1 = int64_t(y1 + 2 - dw.ymin) * width;
+            if (p1 - p0 > Flattener::kMaxPixels || off[p1] - off[p0] > Flattener::kChunkSamples)
+                break;
+            ++y1;
+        }
+        f.upload(src, y, y1);
+        f.run(options);
+        f.download(dst);
+        y = y1 + 1;
+    }
+}
+
+} // namespace cuda
+FPC_NAMESPACE_END

@@ -1,0 +1,84 @@
+// The device-resident CUDA flatten behind cuda::flatten, for tests and benchmarks that keep data
+// on the GPU. Plain C++ (no CUDA types): host entry -> dispatch (this class) -> kernels.
+#pragma once
+
+#include <fpc/config.h>
+#include <fpc/deep_image.h>
+#include <fpc/flat_image.h>
+#include <fpc/flatten.h>
+
+#include <cstdint>
+#include <iosfwd>
+#include <memory>
+
+FPC_NAMESPACE_BEGIN
+namespace cuda {
+
+/// When Schedule::Auto composites a chunk pixel-parallel on the GPU: when its pixels are
+/// shallow and even (mean depth of non-empty pixels at most pixel_max_mean and deepest pixel at
+/// most pixel_max_depth); otherwise fragment-parallel. Printable and comparable (STYLE 7).
+struct GpuSchedulePolicy {
+    double pixel_max_mean = 4.0;
+    uint32_t pixel_max_depth = 64;
+
+    friend bool operator==(const GpuSchedulePolicy& a, const GpuSchedulePolicy& b)
+    {
+        return a.pixel_max_mean == b.pixel_max_mean && a.pixel_max_depth == b.pixel_max_depth;
+    }
+    friend bool operator!=(const GpuSchedulePolicy& a, const GpuSchedulePolicy& b) { return !(a == b); }
+};
+std::ostream& operator<<(std::ostream& os, const GpuSchedulePolicy& policy);
+
+/// What the last run() found and did.
+struct GpuRunStats {
+    int64_t pixels = 0;
+    int64_t nonempty_pixels = 0;
+    uint64_t samples = 0;
+    uint32_t max_depth = 0;
+    int64_t unsorted_pixels = 0;
+    uint64_t unsorted_samples = 0;
+    int64_t general_pixels = 0; ///< pixels with volumes or coincident depths
+    uint64_t general_samples = 0;
+    Schedule schedule = Schedule::Auto; ///< the schedule that ran (never Auto)
+};
+std::ostream& operator<<(std::ostream& os, const GpuRunStats& stats);
+
+/// Device buffers, a stream and workspace, kept across calls. Not thread safe: one per thread
+/// (thread_flattener()).
+class Flattener {
+public:
+    Flattener();
+    ~Flattener();
+    Flattener(const Flattener&) = delete;
+    Flattener& operator=(const Flattener&) = delete;
+
+    /// Largest chunk upload() takes, in samples and in pixels.
+    static constexpr uint64_t kMaxSamples = uint64_t(1) << 27;
+    static constexpr int64_t kMaxPixels = int64_t(1) << 27;
+    /// cuda::flatten cuts bands into chunks of whole rows of about this many samples at most
+    /// (device memory: ~30 bytes per sample, ~430 per sample of the general path).
+    static constexpr uint64_t kChunkSamples = uint64_t(1) << 26;
+
+    /// Uploads rows [y0, y1] (absolute, inclusive) of src as device-resident planar arrays.
+    /// Throws Error(OutOfMemory) beyond kMaxSamples / kMaxPixels or the device's memory.
+    void upload(const DeepImage& src, int y0, int y1);
+    /// Flattens the uploaded chunk on the device; the results stay there. Synchronises with the
+    /// device to plan (it reads sample statistics back), so it returns with all work issued.
+    void run(const FlattenOptions& options, const GpuSchedulePolicy& policy = {});
+    /// Copies the results of the last run() into dst's rows of the chunk and waits for them.
+    void download(FlatImage& dst);
+    /// Waits for all work issued on this Flattener's stream.
+    void synchronize();
+
+    const GpuRunStats& stats() const;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> m_impl;
+};
+
+/// The calling thread's Flattener.
+Flattener& thread_flattener();
+
+} // namespace cuda
+FPC_NAMESPACE_END

@@ -1,0 +1,464 @@
+// The CUDA flatten equals the reference flatten (SPEC.md) on every random suite, under every
+// schedule, for any band split. Tolerance: |got - ref| <= 1e-5 * max(1, |ref|) for float
+// channels (GPU sums run in double, outputs are float; the reference is double), exact for
+// UINT ids, and NaN/Inf must match exactly. Skips cleanly where no CUDA device is usable.
+#include "random_deep.h"
+#include "test_support.h"
+
+#include "cuda/flatten_cuda.h"
+#include "cuda/flatten_cuda_pvt.h"
+
+#include <fpc/error.h>
+#include <fpc/exec.h>
+#include <fpc/flatten.h>
+#include <fpc/flatten_reference.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace fpc;
+using fpc_test::Alphas;
+using fpc_test::RandomDeepOptions;
+
+#define FPC_REQUIRE_CUDA()                                                                         \
+    do {                                                                                           \
+        if (!fpc::cuda_available())                                                                \
+            GTEST_SKIP() << "no CUDA device: skipped";                                             \
+    } while (0)
+
+namespace {
+
+constexpr double k_rel = 1e-5;
+
+/// |got - ref| <= 1e-5 * max(1, |ref|) on float channels, exact on UINT; names pixel, channel,
+/// and both values of the first mismatches, plus the sample count of the pixel.
+::testing::AssertionResult near_reference(const FlatImage& got, const FlatImage& ref,
+                                          const DeepImage& src)
+{
+    std::ostringstream report;
+    int64_t bad = 0;
+    double worst = 0.0;
+    const Box2i& w = src.data_window();
+    for (int rc = 0; rc < ref.channel_count(); ++rc) {
+        const Channel& ch = ref.channels()[rc];
+        const int gc = got.find_channel(ch.name);
+        if (gc < 0)
+            return ::testing::AssertionFailure() << "no channel \"" << ch.name << "\"";
+        const bool uints = ch.type == PixelType::Uint;
+        for (int y = w.ymin; y <= w.ymax; ++y) {
+            for (int x = w.xmin; x <= w.xmax; ++x) {
+                const double r = uints ? double(ref.uints(rc)[ref.pixel_index(x, y)])
+                                       : double(ref.floats(rc)[ref.pixel_index(x, y)]);
+                const double g = uints ? double(got.uints(gc)[got.pixel_index(x, y)])
+                                       : double(got.floats(gc)[got.pixel_index(x, y)]);
+                bool ok;
+                if (std::isnan(r) || std::isnan(g))
+                    ok = std::isnan(r) && std::isnan(g);
+                else if (std::isinf(r) || std::isinf(g) || uints)
+                    ok = r == g;
+                else
+                    ok = std::fabs(g - r) <= k_rel * std::max(1.0, std::fabs(r));
+                if (ok)
+                    continue;
+                if (!std::isnan(g - r))
+                    worst = std::max(worst, std::fabs(g - r));
+                if (bad++ < 8)
+                    report << "\n  pixel (" << x << ", " << y << ") with "
+                           << src.samples_in_pixel(src.pixel_index(x, y)) << " samples, channel \""
+                           << ch.name << "\": ref " << r << " got " << g;
+            }
+        }
+    }
+    if (bad == 0)
+        return ::testing::AssertionSuccess();
+    return ::testing::AssertionFailure() << bad << " values differ (|d| <= 1e-5 max(1, |ref|), worst "
+                                         << worst << "):" << report.str();
+}
+
+/// A flat image for src whose float values are NaN and ids 0xdeadbeef: unwritten outputs fail.
+FlatImage poisoned_flat(const DeepImage& src)
+{
+    FlatImage flat = make_flat_image(src);
+    for (int c = 0; c < flat.channel_count(); ++c) {
+        if (flat.channels()[c].type == PixelType::Uint)
+            std::fill_n(flat.uints(c), flat.pixel_count(), 0xdeadbeefu);
+        else
+            std::fill_n(flat.floats(c), flat.pixel_count(), std::numeric_limits<float>::quiet_NaN());
+    }
+    return flat;
+}
+
+FlatImage cuda_flatten(const DeepImage& src, Schedule schedule)
+{
+    FlatImage flat = poisoned_flat(src);
+    FlattenOptions options;
+    options.schedule = schedule;
+    Exec exec;
+    exec.backend = Backend::Cuda;
+    flatten(flat, src, options, exec);
+    return flat;
+}
+
+FlatImage reference_of(const DeepImage& src)
+{
+    FlatImage flat = make_flat_image(src);
+    flatten_reference(flat, src);
+    return flat;
+}
+
+/// Rows [y0, y1] of an image as a band of its own.
+DeepImage band_of(const DeepImage& image, int y0, int y1)
+{
+    const Box2i& w = image.data_window();
+    const Box2i rows{w.xmin, y0, w.xmax, y1};
+    DeepImage band(rows, image.display_window(), image.channels());
+    const int64_t first_pixel = image.pixel_index(w.xmin, y0);
+    std::vector<uint32_t> counts(size_t(rows.area()));
+    for (size_t p = 0; p < counts.size(); ++p)
+        counts[p] = image.samples_in_pixel(first_pixel + int64_t(p));
+    band.set_sample_counts(counts.data());
+    const uint64_t first = image.offsets()[first_pixel];
+    for (int c = 0; c < image.channel_count(); ++c) {
+        if (image.channels()[c].type == PixelType::Uint)
+            std::copy_n(image.uints(c) + first, band.sample_count(), band.uints(c));
+        else
+            std::copy_n(image.floats(c) + first, band.sample_count(), band.floats(c));
+    }
+    return band;
+}
+
+/// Scales every alpha and colour by `factor` (premultiplication is kept): tiny alphas test the
+/// precision of the accumulated transmittance.
+void scale_alphas(DeepImage& image, float factor)
+{
+    for (int c = 0; c < image.channel_count(); ++c) {
+        const ChannelRole role = image.channels()[c].role;
+        if (role != ChannelRole::Alpha && role != ChannelRole::Color)
+            continue;
+        float* v = image.floats(c);
+        for (uint64_t i = 0; i < image.sample_count(); ++i)
+            v[i] *= factor;
+    }
+}
+
+/// Point samples at distinct depths (every pixel "simple" once sorted), RGBA + Z, with the given
+/// sample counts; shuffled pixels when `unsorted`.
+DeepImage points_image(int width, int height, const std::vector<uint32_t>& counts, uint64_t seed,
+                       bool unsorted, float alpha_max)
+{
+    const Box2i window{0, 0, width - 1, height - 1};
+    DeepImage image(window, window,
+                    make_channel_table({{"R", PixelType::Half}, {"G", PixelType::Half},
+                                        {"B", PixelType::Half}, {"A", PixelType::Half},
+                                        {"Z", PixelType::Float}}));
+    image.set_sample_counts(counts.data());
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+    for (int64_t p = 0; p < image.pixel_count(); ++p) {
+        const uint64_t first = image.offsets()[p];
+        const uint32_t n = image.samples_in_pixel(p);
+        std::vector<uint32_t> rank(n);
+        for (uint32_t k = 0; k < n; ++k)
+            rank[k] = k;
+        if (unsorted)
+            std::shuffle(rank.begin(), rank.end(), rng);
+        for (uint32_t k = 0; k < n; ++k) {
+            const uint64_t i = first + k;
+            const float a = unit(rng) * alpha_max;
+            image.floats(3)[i] = a;
+            for (int c = 0; c < 3; ++c)
+                image.floats(c)[i] = a * unit(rng);
+            image.floats(4)[i] = 1.0f + 0.001f * float(rank[k]);
+        }
+    }
+    return image;
+}
+
+struct Suite {
+    const char* name;
+    RandomDeepOptions options;
+    float alpha_scale = 1.0f;
+};
+
+RandomDeepOptions base(uint64_t seed)
+{
+    RandomDeepOptions o;
+    o.seed = seed;
+    return o;
+}
+
+std::vector<Suite> suites()
+{
+    std::vector<Suite> s;
+    {
+        RandomDeepOptions o = base(101);
+        o.volume_fraction = 0;
+        o.coincident_fraction = 0;
+        o.unsorted_fraction = 0;
+        o.zback = false;
+        s.push_back({"SortedPoints", o});
+    }
+    {
+        RandomDeepOptions o = base(102);
+        o.volume_fraction = 0;
+        o.coincident_fraction = 0;
+        o.unsorted_fraction = 1;
+        s.push_back({"UnsortedPoints", o});
+    }
+    {
+        RandomDeepOptions o = base(103);
+        o.volume_fraction = 0.6;
+        o.coincident_fraction = 0.2;
+        o.mean_samples = 8;
+        s.push_back({"OverlappingAndCoincidentVolumes", o});
+    }
+    {
+        RandomDeepOptions o = base(104);
+        o.volume_fraction = 0.3;
+        o.coincident_fraction = 0.0;
+        o.mean_samples = 12;
+        o.max_samples = 128;
+        s.push_back({"PointsInsideVolumes", o});
+    }
+    {
+        RandomDeepOptions o = base(105);
+        o.volume_fraction = 0.5;
+        o.opaque_fraction = 0.3;
+        s.push_back({"OpaqueVolumes", o});
+    }
+    {
+        RandomDeepOptions o = base(106);
+        o.opaque_fraction = 0.25;
+        o.zero_alpha_fraction = 0.25;
+        s.push_back({"AlphaExactlyZeroAndOne", o});
+    }
+    {
+        RandomDeepOptions o = base(107);
+        o.alphas = Alphas::PerChannel;
+        s.push_back({"PerChannelAlpha", o});
+    }
+    {
+        RandomDeepOptions o = base(108);
+        o.alphas = Alphas::RenderMan;
+        s.push_back({"RenderManAlpha", o});
+    }
+    {
+        RandomDeepOptions o = base(109);
+        o.alphas = Alphas::Layered;
+        s.push_back({"LayeredChannels", o});
+    }
+    {
+        RandomDeepOptions o = base(110);
+        o.ids = true;
+        s.push_back({"UintIds", o});
+    }
+    {
+        RandomDeepOptions o = base(111);
+        o.empty_fraction = 0.7;
+        o.xmin = -17;
+        o.ymin = 5;
+        s.push_back({"EmptyPixelsAndOffsetWindow", o});
+    }
+    {
+        RandomDeepOptions o = base(112);
+        o.width = 32;
+        o.height = 16;
+        o.big_pixel_samples = 10000;
+        o.volume_fraction = 0.2;
+        s.push_back({"PixelWith10000Samples", o});
+    }
+    {
+        RandomDeepOptions o = base(113);
+        o.width = 96;
+        o.height = 64;
+        o.mean_samples = 30;
+        o.max_samples = 3000;
+        o.volume_fraction = 0.0;
+        o.coincident_fraction = 0.0;
+        o.unsorted_fraction = 0.3;
+        o.zback = false;
+        s.push_back({"DeepPointsLongTail", o});
+    }
+    {
+        RandomDeepOptions o = base(114);
+        o.mean_samples = 40;
+        o.max_samples = 400;
+        o.opaque_fraction = 0.0;
+        o.zero_alpha_fraction = 0.1;
+        o.ids = true;
+        s.push_back({"TinyAlphas", o, 1e-4f});
+    }
+    return s;
+}
+
+DeepImage make_suite_image(const Suite& suite)
+{
+    DeepImage image = fpc_test::random_deep(suite.options);
+    if (suite.alpha_scale != 1.0f)
+        scale_alphas(image, suite.alpha_scale);
+    return image;
+}
+
+class CudaFlattenSuite : public ::testing::TestWithParam<Suite> {};
+
+std::string suite_name(const ::testing::TestParamInfo<Suite>& info) { return info.param.name; }
+
+} // namespace
+
+TEST_P(CudaFlattenSuite, EverySchedulesEqualsReference)
+{
+    FPC_REQUIRE_CUDA();
+    const DeepImage deep = make_suite_image(GetParam());
+    const FlatImage ref = reference_of(deep);
+    for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto})
+        EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
+}
+
+TEST_P(CudaFlattenSuite, BandsOfOneThreeAndSevenRowsEqualReference)
+{
+    FPC_REQUIRE_CUDA();
+    const DeepImage deep = make_suite_image(GetParam());
+    const FlatImage ref = reference_of(deep);
+    const Box2i& w = deep.data_window();
+    for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment}) {
+        for (int rows : {1, 3, 7}) {
+            FlatImage banded = poisoned_flat(deep);
+            FlattenOptions options;
+            options.schedule = schedule;
+            for (int y = w.ymin; y <= w.ymax; y += rows) {
+                const DeepImage band = band_of(deep, y, std::min(w.ymax, y + rows - 1));
+                cuda::flatten(banded, band, options);
+            }
+            EXPECT_TRUE(near_reference(banded, ref, deep))
+                << to_string(schedule) << ", bands of " << rows << " rows";
+        }
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Random, CudaFlattenSuite, ::testing::ValuesIn(suites()), suite_name);
+
+TEST(CudaFlatten, DeviceResidentRunsAgreeAndReportWhatTheyFound)
+{
+    FPC_REQUIRE_CUDA();
+    RandomDeepOptions o = base(201);
+    o.unsorted_fraction = 1.0;
+    const DeepImage deep = fpc_test::random_deep(o);
+    const FlatImage ref = reference_of(deep);
+    cuda::Flattener& f = cuda::thread_flattener();
+    const Box2i& w = deep.data_window();
+    f.upload(deep, w.ymin, w.ymax);
+    for (int repeat = 0; repeat < 3; ++repeat) { // runs on the same upload are repeatable
+        FlattenOptions options;
+        options.schedule = repeat == 1 ? Schedule::Pixel : Schedule::Fragment;
+        f.run(options);
+        FlatImage flat = poisoned_flat(deep);
+        f.download(flat);
+        EXPECT_TRUE(near_reference(flat, ref, deep)) << "run " << repeat;
+    }
+    const cuda::GpuRunStats& st = f.stats();
+    EXPECT_EQ(st.pixels, deep.pixel_count());
+    EXPECT_EQ(st.samples, deep.sample_count());
+    EXPECT_GT(st.unsorted_pixels, 0);
+    EXPECT_GT(st.general_pixels, 0);
+    EXPECT_EQ(st.schedule, Schedule::Fragment);
+}
+
+TEST(CudaFlatten, EmptyImageAndImageWithoutSamples)
+{
+    FPC_REQUIRE_CUDA();
+    RandomDeepOptions o = base(202);
+    o.empty_fraction = 1.0;
+    const DeepImage deep = fpc_test::random_deep(o);
+    ASSERT_EQ(deep.sample_count(), 0u);
+    const FlatImage ref = reference_of(deep);
+    for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto})
+        EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep));
+}
+
+TEST(CudaFlatten, ColourWithoutAlphaThrowsMissingChannel)
+{
+    FPC_REQUIRE_CUDA();
+    const Box2i window{0, 0, 1, 1};
+    DeepImage deep(window, window, make_channel_table({{"R", PixelType::Half}, {"Z", PixelType::Float}}));
+    const uint32_t counts[4] = {1, 0, 2, 1};
+    deep.set_sample_counts(counts);
+    FlatImage flat = make_flat_image(deep);
+    try {
+        cuda::flatten(flat, deep, {});
+        FAIL() << "expected Error(MissingChannel)";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.code(), ErrorCode::MissingChannel) << e.what();
+    }
+}
+
+/// Millions of samples with every feature at once.
+TEST(CudaFlattenLarge, MillionsOfSamples)
+{
+    FPC_REQUIRE_CUDA();
+    RandomDeepOptions o = base(301);
+    o.width = 1024;
+    o.height = 512;
+    o.mean_samples = 6;
+    o.max_samples = 200;
+    o.volume_fraction = 0.2;
+    o.ids = true;
+    const DeepImage deep = fpc_test::random_deep(o);
+    ASSERT_GT(deep.sample_count(), 2000000u);
+    const FlatImage ref = reference_of(deep);
+    for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto})
+        EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
+}
+
+/// Pixels of 1 to 100,000 samples (log-uniform), point samples at distinct depths: the simple
+/// path end to end, in stored order (every sort bin) and already sorted (no sort).
+void check_wide_depth_range(bool unsorted)
+{
+    const int width = 128, height = 8;
+    std::mt19937_64 rng(unsorted ? 401 : 402);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    std::vector<uint32_t> counts(size_t(width * height));
+    for (uint32_t& c : counts)
+        c = uint32_t(std::pow(10.0, unit(rng) * 4.0)); // 1 .. 10,000
+    counts[5] = 100000;
+    counts[6] = 100000;
+    counts[7] = 8192;
+    counts[8] = 8193;
+    counts[9] = 1024;
+    counts[10] = 1025;
+    counts[11] = 0;
+    const DeepImage deep = points_image(width, height, counts, unsorted ? 403 : 404, unsorted, 0.002f);
+    const FlatImage ref = reference_of(deep);
+    for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto})
+        EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
+}
+
+TEST(CudaFlattenLarge, PixelsOf1To100000SamplesUnsorted) { FPC_REQUIRE_CUDA(); check_wide_depth_range(true); }
+TEST(CudaFlattenLarge, PixelsOf1To100000SamplesSorted) { FPC_REQUIRE_CUDA(); check_wide_depth_range(false); }
+
+/// A 100,000-sample pixel with volumes, coincident samples and stored order shuffled: the
+/// general path and CUB's segmented sort on one very deep pixel.
+TEST(CudaFlattenLarge, GeneralPixelWith100000Samples)
+{
+    FPC_REQUIRE_CUDA();
+    RandomDeepOptions o = base(501);
+    o.width = 16;
+    o.height = 8;
+    o.big_pixel_samples = 100000;
+    o.mean_samples = 500;
+    o.max_samples = 5000;
+    o.volume_fraction = 0.1;
+    o.unsorted_fraction = 1.0;
+    o.opaque_fraction = 0.0;
+    DeepImage deep = fpc_test::random_deep(o);
+    scale_alphas(deep, 0.01f);
+    const FlatImage ref = reference_of(deep);
+    for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto})
+        EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
+}
