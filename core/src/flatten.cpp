@@ -6,8 +6,11 @@
 
 #include <tbb/task_arena.h>
 
-#include <algorithm>
+#if FPC_HAVE_CUDA
+#include "cuda/flatten_cuda.h"
+#endif
 
+#include <algorithm>
 #include <ostream>
 #include <string>
 
@@ -88,6 +91,13 @@ Schedule choose_schedule(const DeepImage& src, const SchedulePolicy& policy)
 void flatten(FlatImage& dst, const DeepImage& src, const FlattenOptions& options, const Exec& exec)
 {
     const detail::FlattenLayout layout = detail::make_flatten_layout(src, dst);
+    [[maybe_unused]] const Backend backend = resolve_backend(exec.backend);
+#if FPC_HAVE_CUDA
+    if (backend == Backend::Cuda) {
+        cuda::flatten(dst, src, options);
+        return;
+    }
+#endif
     const Schedule schedule = options.schedule == Schedule::Auto
                                   ? choose_schedule(src, options.policy)
                                   : options.schedule;
