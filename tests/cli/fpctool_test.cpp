@@ -283,14 +283,17 @@ TEST(FpctoolFlatten, FlattensWithEveryBackendSetting)
                                 "-o", dir + "/fragment.exr"})
                   .status,
               0);
+    // The outputs are half: schedules and backends that agree to float rounding may still round
+    // to neighbouring halves, so the tolerance is one half ulp.
+    const fpc_test::Tolerance one_half_ulp{1e-3, 2e-3};
     EXPECT_TRUE(fpc_test::flat_near(fpc::read_flat_exr(dir + "/fragment.exr"),
-                                    fpc::read_flat_exr(dir + "/pixel.exr"), {1e-5, 1e-5}));
+                                    fpc::read_flat_exr(dir + "/pixel.exr"), one_half_ulp));
     const RunResult cuda =
         run_fpctool(dir, {input, "--flatten", "--backend", "cuda", "-o", dir + "/cuda.exr"});
     if (fpc::cuda_available()) {
         ASSERT_EQ(cuda.status, 0) << cuda.err;
         EXPECT_TRUE(fpc_test::flat_near(fpc::read_flat_exr(dir + "/cuda.exr"),
-                                        fpc::read_flat_exr(dir + "/pixel.exr"), {1e-4, 1e-4}));
+                                        fpc::read_flat_exr(dir + "/pixel.exr"), one_half_ulp));
     } else {
         expect_failure(cuda, 1, {"cuda"});
         EXPECT_FALSE(fs::exists(dir + "/cuda.exr"));
