@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,8 @@ struct Suite {
     const char* name;
     RandomDeepOptions options;
 };
+
+void PrintTo(const Suite& suite, std::ostream* os) { *os << suite.name; }
 
 RandomDeepOptions base(uint64_t seed)
 {
