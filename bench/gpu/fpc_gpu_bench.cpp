@@ -174,14 +174,15 @@ double time_gpu(cuda::Flattener& f, Schedule schedule, int reps, Schedule* picke
     return median(t);
 }
 
-double time_cpu(const DeepImage& image, Schedule schedule, int reps)
+double time_cpu(const DeepImage& image, Schedule schedule, int reps, bool warm_up)
 {
     FlatImage flat = make_flat_image(image);
     FlattenOptions options;
     options.schedule = schedule;
     Exec exec;
     exec.backend = Backend::Cpu;
-    flatten(flat, image, options, exec); // warm-up (thread pool, page faults)
+    if (warm_up)
+        flatten(flat, image, options, exec); // thread pool, page faults
     std::vector<double> t;
     for (int i = 0; i < reps; ++i) {
         const auto t0 = Clock::now();
@@ -241,10 +242,10 @@ int fig4(int argc, char** argv)
                 const uint32_t maxd = f.stats().max_depth;
                 double cp = 0, cf = 0, ca = 0;
                 if (cpu) {
-                    const int cpu_reps = n > 1e7 ? 2 : 5;
-                    cp = n / time_cpu(image, Schedule::Pixel, cpu_reps) * 1e-9;
-                    cf = n / time_cpu(image, Schedule::Fragment, cpu_reps) * 1e-9;
-                    ca = n / time_cpu(image, Schedule::Auto, cpu_reps) * 1e-9;
+                    const int cpu_reps = n > 1e7 ? 1 : 5;
+                    cp = n / time_cpu(image, Schedule::Pixel, cpu_reps, true) * 1e-9;
+                    cf = n / time_cpu(image, Schedule::Fragment, cpu_reps, false) * 1e-9;
+                    ca = n / time_cpu(image, Schedule::Auto, cpu_reps, false) * 1e-9;
                 }
                 const char* ord = order ? "unsorted" : "sorted";
                 std::printf("%10.0f %5llu %8s %9.0f | %8.2f %8.2f %8.2f %-8s | %6.3f %6.3f %6.3f | %7.3f %7.3f %7.3f | %.3f\n",

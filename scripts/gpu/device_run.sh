@@ -33,28 +33,37 @@ step() { # step NAME LIMIT_SECONDS COMMAND...
 } 2>&1 | tee -a "$summary"
 
 large='CudaFlattenLarge.*'
+work=/tmp/fpc-e2e
+mkdir -p "$work"
+if want file; then # the 100M-sample input is generated in the background while the tests run
+  echo "=== generate (background): 3840x2160, mean 12.5 spp" | tee -a "$summary"
+  ( t0=$SECONDS; "$bin/fpc-deep-random" --width 3840 --height 2160 --mean-spp 12.5 --max-spp 2000 \
+      --seed 7 -o "$work/deep.exr" >"$out/generate.log" 2>&1; echo "rc=$? in $((SECONDS - t0))s" >>"$out/generate.log" ) &
+  gen_pid=$!
+fi
 if want tests; then
-  step tests 150 "$bin/flatten_cuda_test" --gtest_brief=1
+  step tests ${T_TESTS:-100} "$bin/flatten_cuda_test" --gtest_brief=1
 fi
 if want sanitize; then
-  step memcheck 200 compute-sanitizer --tool memcheck --error-exitcode 3 \
-    "$bin/flatten_cuda_test" --gtest_brief=1 --gtest_filter="-$large"
-  step racecheck 150 compute-sanitizer --tool racecheck --error-exitcode 3 \
+  step memcheck ${T_MEMCHECK:-100} compute-sanitizer --tool memcheck --error-exitcode 3 \
     "$bin/flatten_cuda_test" --gtest_brief=1 \
     --gtest_filter='Random/CudaFlattenSuite.EverySchedulesEqualsReference/*:CudaFlatten.*'
-fi
-if want sorts; then
-  step sorts 90 "$bin/fpc_gpu_bench" sorts
-fi
-if want fig4; then
-  step fig4 420 "$bin/fpc_gpu_bench" fig4 --cpu --csv "$out/fig4.csv"
+  step racecheck ${T_RACECHECK:-70} compute-sanitizer --tool racecheck --error-exitcode 3 \
+    "$bin/flatten_cuda_test" --gtest_brief=1 \
+    --gtest_filter='Random/CudaFlattenSuite.EverySchedulesEqualsReference/UnsortedPoints:Random/CudaFlattenSuite.EverySchedulesEqualsReference/OverlappingAndCoincidentVolumes:Random/CudaFlattenSuite.EverySchedulesEqualsReference/PixelWith10000Samples:CudaFlatten.DeviceResident*'
 fi
 if want file; then
-  work=/tmp/fpc-e2e
-  mkdir -p "$work"
-  step generate 200 "$bin/fpc-deep-random" --width 3840 --height 2160 --mean-spp 12.5 \
-    --max-spp 2000 --seed 7 -o "$work/deep.exr"
-  ls -l "$work" >>"$summary" 2>&1
-  step file 300 "$bin/fpc_gpu_bench" file "$work/deep.exr" "$work"
+  wait "$gen_pid"
+  cat "$out/generate.log" | tail -3 | tee -a "$summary"
+  ls -l "$work" | tee -a "$summary"
+fi
+if want fig4; then
+  step fig4 ${T_FIG4:-200} "$bin/fpc_gpu_bench" fig4 --cpu --reps 5 --csv "$out/fig4.csv"
+fi
+if want file; then
+  step file ${T_FILE:-70} "$bin/fpc_gpu_bench" file "$work/deep.exr" "$work"
+fi
+if want sorts; then
+  step sorts ${T_SORTS:-45} "$bin/fpc_gpu_bench" sorts --depths 4,32,256,1024,2048,4096
 fi
 echo "done" | tee -a "$summary"

@@ -147,27 +147,32 @@ __device__ __forceinline__ unsigned long long warp_max(unsigned long long v)
     return v;
 }
 
-/// Per pixel: band statistics, bin lists of unsorted pixels (mode 0), general counts (both).
-/// mode 0 also clears kTie of unsorted pixels (their stored order says nothing about ties).
-__global__ void stats_kernel(BandView b, DevStats* st, BinLists lists, int mode)
+/// Band statistics, bin lists of unsorted pixels (mode 0), general counts (both modes), over a
+/// grid-stride loop of pixels with one set of atomics per block (same-address atomics per warp
+/// would serialise: 2M of them for 64M pixels). mode 0 also clears kTie of unsorted pixels
+/// (their stored order says nothing about ties).
+constexpr int kStatsThreads = 256;
+constexpr int kStatsFields = 7;
+
+__global__ void __launch_bounds__(kStatsThreads) stats_kernel(BandView b, DevStats* st, BinLists lists, int mode)
 {
-    const uint32_t p = global_thread();
-    unsigned long long nonempty = 0, depth = 0, uns = 0, uns_s = 0, small = 0, gen = 0, gen_s = 0;
-    if (p < uint32_t(b.npix)) {
+    // nonempty, max depth, unsorted pixels, unsorted samples, small unsorted, general, general samples
+    unsigned long long v[kStatsFields] = {};
+    for (uint32_t p = global_thread(); p < uint32_t(b.npix); p += gridDim.x * blockDim.x) {
         const uint32_t n = b.off[p + 1] - b.off[p];
         uint32_t f = b.flags[p];
         if (mode == 0) {
-            nonempty = n > 0;
-            depth = n;
+            v[0] += n > 0;
+            v[1] = v[1] > n ? v[1] : n;
             if (f & kUnsorted) {
                 if (f & kTie) {
                     f &= ~kTie;
                     b.flags[p] = f;
                 }
-                uns = 1;
-                uns_s = n;
+                v[2] += 1;
+                v[3] += n;
                 if (n <= kSmallSort) {
-                    small = 1;
+                    v[4] += 1;
                 } else {
                     const int bin = sort_bin(n);
                     const unsigned long long slot = atomicAdd(&st->bin_count[bin], 1ull);
@@ -175,30 +180,36 @@ __global__ void stats_kernel(BandView b, DevStats* st, BinLists lists, int mode)
                     if (bin == kSortBins - 1)
                         atomicAdd(&st->big_samples, (unsigned long long)n);
                 }
-            } else if (n > 0 && is_general(f)) {
-                gen = 1;
-                gen_s = n;
+                continue; // its ties are found after sorting
             }
-        } else if (n > 0 && is_general(f)) {
-            gen = 1;
-            gen_s = n;
+        }
+        if (n > 0 && is_general(f)) {
+            v[5] += 1;
+            v[6] += n;
         }
     }
-    nonempty = warp_sum(nonempty);
-    depth = warp_max(depth);
-    uns = warp_sum(uns);
-    uns_s = warp_sum(uns_s);
-    small = warp_sum(small);
-    gen = warp_sum(gen);
-    gen_s = warp_sum(gen_s);
-    if ((threadIdx.x & 31) == 0) {
-        if (nonempty) atomicAdd(&st->nonempty, nonempty);
-        if (depth) atomicMax(&st->max_depth, depth);
-        if (uns) atomicAdd(&st->unsorted_pixels, uns);
-        if (uns_s) atomicAdd(&st->unsorted_samples, uns_s);
-        if (small) atomicAdd(&st->small_unsorted, small);
-        if (gen) atomicAdd(&st->general_pixels, gen);
-        if (gen_s) atomicAdd(&st->general_samples, gen_s);
+    __shared__ unsigned long long s_v[kStatsThreads / 32][kStatsFields];
+#pragma unroll
+    for (int k = 0; k < kStatsFields; ++k)
+        v[k] = k == 1 ? warp_max(v[k]) : warp_sum(v[k]);
+    if ((threadIdx.x & 31) == 0)
+        for (int k = 0; k < kStatsFields; ++k)
+            s_v[threadIdx.x / 32][k] = v[k];
+    __syncthreads();
+    if (threadIdx.x < kStatsFields) {
+        const int k = threadIdx.x;
+        unsigned long long t = 0;
+        for (int w = 0; w < kStatsThreads / 32; ++w)
+            t = k == 1 ? (t > s_v[w][k] ? t : s_v[w][k]) : t + s_v[w][k];
+        if (t) {
+            unsigned long long* field[kStatsFields] = {&st->nonempty, &st->max_depth, &st->unsorted_pixels,
+                                                       &st->unsorted_samples, &st->small_unsorted,
+                                                       &st->general_pixels, &st->general_samples};
+            if (k == 1)
+                atomicMax(field[k], t);
+            else
+                atomicAdd(field[k], t);
+        }
     }
 }
 
@@ -416,8 +427,9 @@ __global__ void fpc_fixup_kernel(BandView b, PassView pass, FpcPartials part, ui
 // ---- front depth and ids -------------------------------------------------------------------
 
 /// Z and ids of the first sample in sorted order with non-zero alpha (any group); +inf and 0
-/// when there is none (empty pixels too). A non-empty pixel without one flattens as an empty
-/// pixel: its alpha and colour outputs are cleared (SPEC.md section 4).
+/// when there is none. Such pixels (empty, or only zero alpha) get alpha and colour 0 here: the
+/// composite kernels do not write empty pixels, and a pixel of zero alphas flattens as an empty
+/// one (SPEC.md section 4). Every output of every pixel is written once per run.
 __global__ void front_kernel(BandView b, FrontView fv)
 {
     const uint32_t p = global_thread();
@@ -435,7 +447,7 @@ __global__ void front_kernel(BandView b, FrontView fv)
             }
         }
     }
-    if (found == UINT_MAX && s != e)
+    if (found == UINT_MAX) // empty, or only zero alpha: nothing else wrote its outputs
         for (int q = 0; q < fv.composited_count; ++q)
             fv.composited[q][p] = 0.0f;
     if (fv.z_out)

@@ -273,6 +273,7 @@ struct Flattener::Impl {
     int npix = 0;
     uint32_t nsamp = 0;
     int composited_count = 0;
+    unsigned stats_blocks = 1024; ///< grid of the stats kernel: a few blocks per multiprocessor
     GpuRunStats stats;
 
     Impl()
@@ -282,6 +283,10 @@ struct Flattener::Impl {
                                                  device_status() + ")");
         FPC_CUDA_CHECK(cudaStreamCreateWithFlags(&stream, cudaStreamNonBlocking));
         FPC_CUDA_CHECK(cudaMallocHost(&h_stats, sizeof(DevStats)));
+        int device = 0, sms = 0;
+        FPC_CUDA_CHECK(cudaGetDevice(&device));
+        FPC_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device));
+        stats_blocks = unsigned(std::max(1, sms) * 4);
     }
     ~Impl()
     {
@@ -435,17 +440,16 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
     if (m.npix == 0)
         return;
     const BandView b = m.band();
-    for (uint32_t* out : m.buf.out)
-        FPC_CUDA_CHECK(cudaMemsetAsync(out, 0, size_t(m.npix) * sizeof(uint32_t), s));
     FPC_CUDA_CHECK(cudaMemsetAsync(m.buf.flags, 0, size_t(m.npix) * sizeof(uint32_t), s));
     FPC_CUDA_CHECK(cudaMemsetAsync(m.buf.stats, 0, sizeof(DevStats), s));
 
     std::vector<PassView> passes = m.pass_views();
     if (m.nsamp > 0) {
         const unsigned tiles = unsigned((uint64_t(m.nsamp) + kTile - 1) / kTile);
+        const unsigned stats_grid = std::min(grid(uint64_t(m.npix), kStatsThreads), m.stats_blocks);
         classify_kernel<<<tiles, kTileThreads, 0, s>>>(b, 0);
         FPC_CUDA_CHECK_LAUNCH(classify_kernel);
-        stats_kernel<<<grid(uint64_t(m.npix)), 256, 0, s>>>(b, m.buf.stats, m.buf.lists, 0);
+        stats_kernel<<<stats_grid, kStatsThreads, 0, s>>>(b, m.buf.stats, m.buf.lists, 0);
         FPC_CUDA_CHECK_LAUNCH(stats_kernel);
         m.read_stats();
         DevStats h = *m.h_stats;
@@ -467,7 +471,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             classify_kernel<<<tiles, kTileThreads, 0, s>>>(b, 1);
             FPC_CUDA_CHECK_LAUNCH(classify_kernel);
             FPC_CUDA_CHECK(cudaMemsetAsync(&m.buf.stats->general_pixels, 0, 2 * sizeof(unsigned long long), s));
-            stats_kernel<<<grid(uint64_t(m.npix)), 256, 0, s>>>(b, m.buf.stats, m.buf.lists, 1);
+            stats_kernel<<<stats_grid, kStatsThreads, 0, s>>>(b, m.buf.stats, m.buf.lists, 1);
             FPC_CUDA_CHECK_LAUNCH(stats_kernel);
             m.read_stats();
             h.general_pixels = m.h_stats->general_pixels;
