@@ -38,8 +38,11 @@ struct ExrPartInfo {
 std::vector<ExrPartInfo> read_exr_parts(const std::string& path);
 
 /// Reads one deep part of an EXR file in bands of rows. Rows are absolute y coordinates of the
-/// data window. Decoding of the chunks of a band runs on `threads` threads (0 = one per core).
-/// Errors name the file and the part. Not thread safe: one reader per thread.
+/// data window. Decoding of the chunks of a band runs on `threads` threads (0 = one per core):
+/// OpenEXR's global thread pool, which the reader resizes for the whole process. Channels come
+/// in the file's order (sorted by name); half channels are read as float. Errors name the file
+/// and the part; after a failed read the reader starts afresh, so other rows can still be read.
+/// Not thread safe: one reader per thread.
 class DeepExrReader {
 public:
     /// Opens part `part` (an index). Throws Error(NotDeep) for a flat part.

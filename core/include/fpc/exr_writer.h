@@ -34,7 +34,9 @@ struct DeepPart {
 };
 
 /// Writes `image` as a deep EXR. Sets deepImageState from image.state() when it is not Messy.
-/// Channels are written with their Channel::type (half channels are rounded to half).
+/// Channels are written with their Channel::type (half channels are rounded to half), in
+/// OpenEXR's order (sorted by name), which is the order a reader gives them back in.
+/// `attributes` are carried as write_flat_exr carries them.
 void write_deep_exr(const std::string& path, const DeepImage& image,
                     const DeepWriteOptions& options = {}, const ExrHeader* attributes = nullptr);
 /// Writes several deep parts into one multipart file.
