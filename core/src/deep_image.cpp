@@ -24,6 +24,17 @@ DeepImage::DeepImage(Box2i data_window, Box2i display_window, std::vector<Channe
 {
 }
 
+void DeepImage::reset(Box2i data_window, Box2i display_window, std::vector<Channel> channels)
+{
+    m_data_window = data_window;
+    m_display_window = display_window;
+    m_channels = std::move(channels);
+    m_state = DeepState::Messy;
+    m_offsets.assign(size_t(data_window.area()) + 1, 0);
+    m_floats.resize(m_channels.size());
+    m_uints.resize(m_channels.size());
+}
+
 void DeepImage::set_sample_counts(const uint32_t* counts)
 {
     const int64_t n = pixel_count();
@@ -34,10 +45,12 @@ void DeepImage::set_sample_counts(const uint32_t* counts)
     try {
         for (size_t c = 0; c < m_channels.size(); ++c) {
             if (m_channels[c].type == PixelType::Uint) {
-                m_uints[c].assign(total, 0u);
+                m_uints[c].clear();
+                m_uints[c].resize(total);
                 m_floats[c].clear();
             } else {
-                m_floats[c].assign(total, 0.0f);
+                m_floats[c].clear();
+                m_floats[c].resize(total);
                 m_uints[c].clear();
             }
         }

@@ -283,10 +283,10 @@ struct DeepExrReader::Impl {
     int step_end(int y, int last) const;
     std::vector<detail::SampleArray> sample_arrays(DeepImage* image, int y0) const;
     void read_samples(int y0, int y1);
-    DeepImage allocate(const Box2i& region, const std::vector<uint32_t>& counts) const;
+    void allocate(DeepImage& image, const Box2i& region, const std::vector<uint32_t>& counts) const;
     void decode_step(DeepImage& image, const uint32_t* counts, int s0, int s1);
-    DeepImage read_region(int r0, int r1);
-    DeepImage read_band(int y0, int y1);
+    void read_region(int r0, int r1, DeepImage& image);
+    void read_band(int y0, int y1, DeepImage& band);
     std::string locate_failure(int y0, int y1);
     [[noreturn]] void rethrow_band_error(int y0, int y1);
 };
@@ -481,15 +481,14 @@ void DeepExrReader::Impl::read_samples(int y0, int y1)
         lib->scanlines->readPixels(y0, y1);
 }
 
-// An image laid out by `counts`, once they are known to be sane.
-DeepImage DeepExrReader::Impl::allocate(const Box2i& region,
-                                        const std::vector<uint32_t>& counts) const
+// Lays `image` out by `counts`, once they are known to be sane, reusing its memory.
+void DeepExrReader::Impl::allocate(DeepImage& image, const Box2i& region,
+                                   const std::vector<uint32_t>& counts) const
 {
     check_sample_total(counts);
-    DeepImage image(region, info.display_window, info.channels);
+    image.reset(region, info.display_window, info.channels);
     image.set_sample_counts(counts.data());
     image.set_state(info.state);
-    return image;
 }
 
 // Decodes rows [s0, s1] of `image`, whose arrays were laid out by `counts` (one per pixel of the
@@ -519,7 +518,7 @@ void DeepExrReader::Impl::decode_step(DeepImage& image, const uint32_t* counts, 
 // counts are read once, through the frame buffer that then reads the samples (its pointer
 // tables are filled in between); otherwise they are read for the whole region first, to lay the
 // image out, and again step by step.
-DeepImage DeepExrReader::Impl::read_region(int r0, int r1)
+void DeepExrReader::Impl::read_region(int r0, int r1, DeepImage& image)
 {
     const Box2i region{info.data_window.xmin, r0, info.data_window.xmax, r1};
     std::vector<uint32_t> counts(size_t(region.area()));
@@ -529,27 +528,29 @@ DeepImage DeepExrReader::Impl::read_region(int r0, int r1)
         load_counts(detail::deep_frame_buffer(region, info.channels, arrays, counts.data(),
                                               pointers.data()),
                     r0, r1);
-        DeepImage image = allocate(region, counts);
+        allocate(image, region, counts);
         arrays = sample_arrays(&image, r0);
         detail::fill_pointer_tables(image.offsets(), counts.size(), arrays, pointers.data());
         read_samples(r0, r1);
-        return image;
+        return;
     }
     read_counts(region, counts.data());
-    DeepImage image = allocate(region, counts);
+    allocate(image, region, counts);
     for (int s0 = r0; s0 <= r1; s0 = step_end(s0, r1) + 1)
         decode_step(image, counts.data(), s0, step_end(s0, r1));
-    return image;
 }
 
-DeepImage DeepExrReader::Impl::read_band(int y0, int y1)
+void DeepExrReader::Impl::read_band(int y0, int y1, DeepImage& band)
 {
     const int r0 = region_start(y0);
     const int r1 = region_end(y1);
-    DeepImage region = read_region(r0, r1);
-    if (r0 == y0 && r1 == y1)
-        return region;
-    return crop_rows(region, y0, y1);
+    if (r0 == y0 && r1 == y1) {
+        read_region(r0, r1, band);
+        return;
+    }
+    DeepImage region;
+    read_region(r0, r1, region);
+    band = crop_rows(region, y0, y1);
 }
 
 // Decodes rows [y0, y1] chunk by chunk (tile row by tile row) to name the first one that fails,
@@ -559,7 +560,9 @@ std::string DeepExrReader::Impl::locate_failure(int y0, int y1)
     recover();
     for (int y = y0; y <= y1; y = chunk_last(y) + 1) {
         try {
-            read_region(region_start(y), info.tiled ? chunk_last(y) : std::min(chunk_last(y), y1));
+            DeepImage scratch;
+            read_region(region_start(y), info.tiled ? chunk_last(y) : std::min(chunk_last(y), y1),
+                        scratch);
         } catch (...) {
             recover();
             return (info.tiled ? "corrupt tile row at " : "corrupt chunk at ") +
@@ -600,9 +603,16 @@ void DeepExrReader::read_sample_counts(int y0, int y1, uint32_t* counts)
 
 DeepImage DeepExrReader::read_rows(int y0, int y1)
 {
+    DeepImage band;
+    read_rows(y0, y1, band);
+    return band;
+}
+
+void DeepExrReader::read_rows(int y0, int y1, DeepImage& band)
+{
     m_impl->check_rows(y0, y1);
     try {
-        return m_impl->read_band(y0, y1);
+        m_impl->read_band(y0, y1, band);
     } catch (...) {
         m_impl->rethrow_band_error(y0, y1);
     }

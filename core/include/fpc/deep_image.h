@@ -57,8 +57,14 @@ public:
         return int64_t(y - m_data_window.ymin) * m_data_window.width() + (x - m_data_window.xmin);
     }
 
-    /// Sets every pixel's sample count (pixel_count() values) and allocates the channel arrays,
-    /// zero-filled. Throws Error(OutOfMemory) when the total cannot be allocated.
+    /// Makes this an image with the given windows and channels and no samples, keeping the
+    /// memory of its arrays for the next set_sample_counts(): streaming bands through one image
+    /// then allocates (and page-faults) only when a band is larger than any before it.
+    void reset(Box2i data_window, Box2i display_window, std::vector<Channel> channels);
+
+    /// Sets every pixel's sample count (pixel_count() values) and sizes the channel arrays,
+    /// zero-filled, reusing their memory where it is large enough. Throws Error(OutOfMemory)
+    /// when the total cannot be allocated.
     void set_sample_counts(const uint32_t* counts);
 
     /// Planar sample data of a half or float channel (nullptr for a UINT channel).

@@ -62,6 +62,9 @@ public:
     /// For tiled parts, y0 and y1 + 1 should fall on tile-row boundaries (or the window's end);
     /// otherwise the covering tile rows are decoded and cropped.
     DeepImage read_rows(int y0, int y1);
+    /// The same into `band`, reusing its memory (DeepImage::reset): streaming a file through
+    /// one or two band images allocates only for the largest band.
+    void read_rows(int y0, int y1, DeepImage& band);
     /// The whole part.
     DeepImage read_all();
 

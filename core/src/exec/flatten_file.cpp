@@ -82,16 +82,22 @@ FlattenFileResult flatten_exr_file(const std::string& path, const FlattenFileOpt
         detail::make_flatten_layout(DeepImage(Box2i{}, Box2i{}, info.channels), result.image);
         const std::vector<Band> bands = plan_bands(reader, options.band_samples);
         result.bands = int(bands.size());
-        std::future<DeepImage> next;
+        // Two band images, alternating: band b + 1 decodes into one while band b, in the other,
+        // is validated and flattened. Both keep their memory from band to band.
+        DeepImage buffers[2];
+        const auto read_band = [&](size_t b) {
+            return std::async(std::launch::async, [&, b] {
+                reader.read_rows(bands[b].y0, bands[b].y1, buffers[b % 2]);
+            });
+        };
+        std::future<void> next;
         if (!bands.empty())
-            next = std::async(std::launch::async,
-                              [&] { return reader.read_rows(bands[0].y0, bands[0].y1); });
+            next = read_band(0);
         for (size_t b = 0; b < bands.size(); ++b) {
-            DeepImage band = next.get();
+            next.get();
             if (b + 1 < bands.size())
-                next = std::async(std::launch::async, [&, b] {
-                    return reader.read_rows(bands[b + 1].y0, bands[b + 1].y1);
-                });
+                next = read_band(b + 1);
+            const DeepImage& band = buffers[b % 2];
             if (options.validate)
                 validate_samples(band);
             flatten(result.image, band, options.flatten, band_exec);
