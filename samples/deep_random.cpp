@@ -1,0 +1,364 @@
+/// fpc-deep-random: writes a synthetic deep EXR for benchmarks.
+///
+/// Usage:
+///   fpc-deep-random [--width W] [--height H] [--mean-spp M] [--max-spp N] [--seed S]
+///                   [--volumes FRACTION] [--unsorted FRACTION] -o OUT.exr
+///
+///   --width W, --height H  data and display window size (default 1920 x 1080)
+///   --mean-spp M           mean samples per pixel over all pixels, empty ones included
+///                          (default 20)
+///   --max-spp N            the most samples any pixel gets (default 400)
+///   --seed S               random seed; the same options and seed give the same file (default 1)
+///   --volumes FRACTION     fraction of samples that are volume samples, ZBack > Z; they may
+///                          overlap the samples behind them (default 0: point samples only)
+///   --unsorted FRACTION    fraction of non-empty pixels whose samples are stored in random order
+///                          (default 0: Z increases within every pixel)
+///   -o OUT.exr             the output file (required)
+///
+/// Samples per pixel: about 5% of the pixels are empty, about 2% take a long tail (log-uniform
+/// between the mean and the maximum), the rest spread log-normally around the mean (sigma 0.35),
+/// so the overall mean is close to M. Channels are R, G, B, A (half) and Z (float), plus ZBack
+/// (float) when --volumes is above 0. Colours are premultiplied: each is alpha times an albedo in
+/// [0, 1]; alpha lies in (0, 1], mostly low, with about 0.5% of the samples opaque. Point depths
+/// are distinct within a pixel. deepImageState is TIDY for point samples in order, SORTED with
+/// volumes, MESSY with unsorted pixels. Compression is ZIPS.
+///
+/// Generation is parallel by rows (oneTBB); each row draws from its own generator, seeded from
+/// the seed and the row, so the file does not depend on the thread count. The program prints the
+/// sample count and the time spent generating and writing.
+
+#include <fpc/channel.h>
+#include <fpc/deep_image.h>
+#include <fpc/error.h>
+#include <fpc/exr_writer.h>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace {
+
+constexpr const char* kProgram = "fpc-deep-random";
+
+constexpr const char* kUsage =
+    "usage: fpc-deep-random [--width W] [--height H] [--mean-spp M] [--max-spp N] [--seed S]\n"
+    "                       [--volumes FRACTION] [--unsorted FRACTION] -o OUT.exr\n";
+
+/// Shape of the samples-per-pixel distribution.
+constexpr double kEmptyFraction = 0.05; ///< pixels with no samples
+constexpr double kTailFraction = 0.02;  ///< pixels drawn from the long tail
+constexpr double kBodySigma = 0.35;     ///< log-normal sigma of the other pixels
+
+/// Sample values.
+constexpr float kMinAlpha = 1.0f / 512.0f; ///< stays above 0 once rounded to half
+constexpr double kOpaqueFraction = 0.005;  ///< samples with alpha exactly 1
+constexpr float kFrontMin = 1.0f;          ///< first sample depth lies in [kFrontMin, +kFrontRange)
+constexpr float kFrontRange = 9.0f;
+constexpr float kGapMin = 0.05f; ///< depth step between consecutive samples: [kGapMin, +kGapRange)
+constexpr float kGapRange = 0.45f;
+constexpr float kVolumeMaxLength = 1.1f; ///< volume lengths lie in [0.1, 1] times this (4 mean gaps)
+
+struct Options {
+    int width = 1920;
+    int height = 1080;
+    double mean_spp = 20.0;
+    uint32_t max_spp = 400;
+    uint64_t seed = 1;
+    double volumes = 0.0;
+    double unsorted = 0.0;
+    std::string output;
+};
+
+/// splitmix64 (Steele, Lea, Flood 2014): a small, fast generator whose output is the same on every
+/// platform, unlike the std distributions.
+class Rng {
+public:
+    explicit Rng(uint64_t seed) : m_state(seed) {}
+
+    uint64_t next()
+    {
+        uint64_t z = (m_state += 0x9E3779B97F4A7C15ull);
+        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+        z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+        return z ^ (z >> 31);
+    }
+    /// Uniform in [0, 1).
+    double uniform() { return double(next() >> 11) * 0x1.0p-53; }
+    /// Uniform in [0, 1), single precision.
+    float uniform_float() { return float(next() >> 40) * 0x1.0p-24f; }
+    /// Uniform integer in [0, n).
+    uint32_t below(uint32_t n) { return uint32_t((next() >> 32) * n >> 32); }
+    /// Standard normal (Box-Muller).
+    double normal()
+    {
+        const double u1 = 1.0 - uniform(); // (0, 1]
+        const double u2 = uniform();
+        return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+    }
+
+private:
+    uint64_t m_state;
+};
+
+/// Independent streams per (seed, row, purpose): counts and samples are drawn in separate passes.
+enum class Stream : uint64_t { Counts = 1, Samples = 2 };
+
+Rng row_rng(uint64_t seed, int row, Stream stream)
+{
+    Rng mix(seed ^ (uint64_t(uint32_t(row)) << 8) ^ uint64_t(stream));
+    mix.next();
+    return Rng(mix.next());
+}
+
+/// Draws samples per pixel so that the mean over all pixels is close to `mean`.
+class DepthDistribution {
+public:
+    DepthDistribution(double mean, uint32_t max) : m_max(max)
+    {
+        const double hi = double(max);
+        // Log-uniform over [mean, max] has mean (max - mean) / ln(max / mean).
+        m_tail = hi > 2.0 * mean && mean >= 1.0;
+        const double tail_mean = m_tail ? (hi - mean) / std::log(hi / mean) : 0.0;
+        const double tail_fraction = m_tail ? kTailFraction : 0.0;
+        const double body_mean =
+            std::max(1.0, (mean - tail_fraction * tail_mean) / (1.0 - kEmptyFraction - tail_fraction));
+        m_tail_lo = std::log(std::max(mean, 1.0));
+        m_tail_span = std::log(hi) - m_tail_lo;
+        m_body_mu = std::log(body_mean) - 0.5 * kBodySigma * kBodySigma;
+    }
+
+    uint32_t draw(Rng& rng) const
+    {
+        const double pick = rng.uniform();
+        if (pick < kEmptyFraction)
+            return 0;
+        double n;
+        if (m_tail && pick < kEmptyFraction + kTailFraction)
+            n = std::exp(m_tail_lo + m_tail_span * rng.uniform());
+        else
+            n = std::exp(m_body_mu + kBodySigma * rng.normal());
+        return uint32_t(std::clamp(std::floor(n + 0.5), 1.0, double(m_max)));
+    }
+
+private:
+    uint32_t m_max;
+    bool m_tail = false;
+    double m_tail_lo = 0.0;
+    double m_tail_span = 0.0;
+    double m_body_mu = 0.0;
+};
+
+/// A number as the user would write it ("0.5", "1e+06").
+std::string to_text(double value)
+{
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", value);
+    return text;
+}
+
+[[noreturn]] void bad_argument(const std::string& message)
+{
+    throw fpc::Error(fpc::ErrorCode::InvalidArgument, message);
+}
+
+/// The value after option `argv[i]`; advances i.
+const char* option_value(int argc, char** argv, int& i)
+{
+    if (i + 1 >= argc)
+        bad_argument(std::string("option \"") + argv[i] + "\" needs a value");
+    return argv[++i];
+}
+
+double parse_number(const char* option, const char* text, double lo, double hi)
+{
+    char* end = nullptr;
+    const double value = std::strtod(text, &end);
+    if (end == text || *end != '\0' || !(value >= lo && value <= hi))
+        bad_argument(std::string("option \"") + option + "\": \"" + text +
+                     "\" is not a number in [" + to_text(lo) + ", " + to_text(hi) + "]");
+    return value;
+}
+
+uint64_t parse_unsigned(const char* option, const char* text, uint64_t lo, uint64_t hi)
+{
+    char* end = nullptr;
+    const unsigned long long value = std::strtoull(text, &end, 10);
+    if (end == text || *end != '\0' || text[0] == '-' || value < lo || value > hi)
+        bad_argument(std::string("option \"") + option + "\": \"" + text +
+                     "\" is not an integer in [" + std::to_string(lo) + ", " +
+                     std::to_string(hi) + "]");
+    return value;
+}
+
+Options parse_options(int argc, char** argv)
+{
+    Options o;
+    for (int i = 1; i < argc; ++i) {
+        const std::string arg = argv[i];
+        const char* name = argv[i];
+        if (arg == "--width")
+            o.width = int(parse_unsigned(name, option_value(argc, argv, i), 1, 1u << 20));
+        else if (arg == "--height")
+            o.height = int(parse_unsigned(name, option_value(argc, argv, i), 1, 1u << 20));
+        else if (arg == "--mean-spp")
+            o.mean_spp = parse_number(name, option_value(argc, argv, i), 0.0, 1e6);
+        else if (arg == "--max-spp")
+            o.max_spp = uint32_t(parse_unsigned(name, option_value(argc, argv, i), 1, 1u << 24));
+        else if (arg == "--seed")
+            o.seed = parse_unsigned(name, option_value(argc, argv, i), 0, UINT64_MAX);
+        else if (arg == "--volumes")
+            o.volumes = parse_number(name, option_value(argc, argv, i), 0.0, 1.0);
+        else if (arg == "--unsorted")
+            o.unsorted = parse_number(name, option_value(argc, argv, i), 0.0, 1.0);
+        else if (arg == "-o")
+            o.output = option_value(argc, argv, i);
+        else
+            bad_argument("unknown argument \"" + arg + "\"");
+    }
+    if (o.output.empty())
+        bad_argument("no output file (-o OUT.exr)");
+    if (o.mean_spp > double(o.max_spp))
+        bad_argument("--mean-spp " + to_text(o.mean_spp) + " exceeds --max-spp " +
+                     std::to_string(o.max_spp));
+    return o;
+}
+
+/// Fills the samples of one pixel, [begin, end) of every channel array.
+struct PixelWriter {
+    float* r;
+    float* g;
+    float* b;
+    float* a;
+    float* z;
+    float* zback; ///< nullptr without volumes
+    double volumes;
+
+    void fill(Rng& rng, uint64_t begin, uint64_t end, bool shuffle) const
+    {
+        float depth = kFrontMin + kFrontRange * rng.uniform_float();
+        for (uint64_t s = begin; s < end; ++s) {
+            const float u = rng.uniform_float();
+            const float alpha = rng.uniform() < kOpaqueFraction
+                                    ? 1.0f
+                                    : kMinAlpha + (1.0f - kMinAlpha) * u * u * u;
+            a[s] = alpha;
+            r[s] = alpha * rng.uniform_float();
+            g[s] = alpha * rng.uniform_float();
+            b[s] = alpha * rng.uniform_float();
+            z[s] = depth;
+            if (zback) {
+                const bool volume = rng.uniform() < volumes;
+                zback[s] = volume ? depth + kVolumeMaxLength * (0.1f + 0.9f * rng.uniform_float())
+                                  : depth;
+            }
+            depth += kGapMin + kGapRange * rng.uniform_float();
+        }
+        if (!shuffle)
+            return;
+        // Colours and alphas are independent of depth, so permuting the depths alone gives a
+        // pixel whose samples are in random order.
+        for (uint64_t s = end - 1; s > begin; --s) {
+            const uint64_t t = begin + rng.below(uint32_t(s - begin + 1));
+            std::swap(z[s], z[t]);
+            if (zback)
+                std::swap(zback[s], zback[t]);
+        }
+    }
+};
+
+double seconds_since(std::chrono::steady_clock::time_point start)
+{
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+void run(const Options& o)
+{
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<fpc::ChannelSpec> specs = {{"R", fpc::PixelType::Half},
+                                           {"G", fpc::PixelType::Half},
+                                           {"B", fpc::PixelType::Half},
+                                           {"A", fpc::PixelType::Half},
+                                           {"Z", fpc::PixelType::Float}};
+    if (o.volumes > 0.0)
+        specs.push_back({"ZBack", fpc::PixelType::Float});
+    const fpc::Box2i window{0, 0, o.width - 1, o.height - 1};
+    fpc::DeepImage image(window, window, fpc::make_channel_table(specs));
+
+    const size_t width = size_t(o.width);
+    std::vector<uint32_t> counts(width * size_t(o.height));
+    const DepthDistribution depth(o.mean_spp, o.max_spp);
+    tbb::parallel_for(tbb::blocked_range<int>(0, o.height), [&](const tbb::blocked_range<int>& rows) {
+        for (int y = rows.begin(); y < rows.end(); ++y) {
+            Rng rng = row_rng(o.seed, y, Stream::Counts);
+            uint32_t* row = counts.data() + size_t(y) * width;
+            for (size_t x = 0; x < width; ++x)
+                row[x] = depth.draw(rng);
+        }
+    });
+    image.set_sample_counts(counts.data());
+
+    const PixelWriter writer{image.floats(image.find_channel("R")),
+                             image.floats(image.find_channel("G")),
+                             image.floats(image.find_channel("B")),
+                             image.floats(image.find_channel("A")),
+                             image.floats(image.find_channel("Z")),
+                             o.volumes > 0.0 ? image.floats(image.find_channel("ZBack")) : nullptr,
+                             o.volumes};
+    const uint64_t* offsets = image.offsets();
+    tbb::parallel_for(tbb::blocked_range<int>(0, o.height), [&](const tbb::blocked_range<int>& rows) {
+        for (int y = rows.begin(); y < rows.end(); ++y) {
+            Rng rng = row_rng(o.seed, y, Stream::Samples);
+            for (size_t p = size_t(y) * width, e = p + width; p < e; ++p) {
+                const uint64_t begin = offsets[p];
+                const uint64_t end = offsets[p + 1];
+                if (begin == end)
+                    continue;
+                const bool shuffle = o.unsorted > 0.0 && rng.uniform() < o.unsorted;
+                writer.fill(rng, begin, end, shuffle);
+            }
+        }
+    });
+    image.set_state(o.unsorted > 0.0  ? fpc::DeepState::Messy
+                    : o.volumes > 0.0 ? fpc::DeepState::Sorted
+                                      : fpc::DeepState::Tidy);
+    const double generate_s = seconds_since(start);
+
+    const auto write_start = std::chrono::steady_clock::now();
+    fpc::write_deep_exr(o.output, image);
+    const double write_s = seconds_since(write_start);
+
+    std::printf("%s: %dx%d, %llu samples (%.2f per pixel, max %u), %s: generated in %.2f s, "
+                "written in %.2f s\n",
+                o.output.c_str(), o.width, o.height,
+                static_cast<unsigned long long>(image.sample_count()),
+                double(image.sample_count()) / double(image.pixel_count()),
+                *std::max_element(counts.begin(), counts.end()), fpc::to_string(image.state()),
+                generate_s, write_s);
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+    try {
+        run(parse_options(argc, argv));
+        return 0;
+    } catch (const fpc::Error& e) {
+        std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
+        if (e.code() == fpc::ErrorCode::InvalidArgument)
+            std::fputs(kUsage, stderr);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
+    }
+    return 1;
+}
