@@ -5,6 +5,19 @@
 #include <string>
 
 FPC_NAMESPACE_BEGIN
+namespace {
+
+/// Sizes an array for `n` samples without touching memory it already has: values it held stay
+/// (the caller overwrites them), growth leaves a quarter of slack so that a stream of bands of
+/// slightly different sizes settles on one allocation instead of faulting in fresh pages.
+template <class T> void resize_reusing(std::vector<T>& v, uint64_t n)
+{
+    if (n > v.capacity())
+        v.reserve(n + n / 4);
+    v.resize(n);
+}
+
+} // namespace
 
 const char* to_string(DeepState state) noexcept
 {
@@ -45,12 +58,10 @@ void DeepImage::set_sample_counts(const uint32_t* counts)
     try {
         for (size_t c = 0; c < m_channels.size(); ++c) {
             if (m_channels[c].type == PixelType::Uint) {
-                m_uints[c].clear();
-                m_uints[c].resize(total);
+                resize_reusing(m_uints[c], total);
                 m_floats[c].clear();
             } else {
-                m_floats[c].clear();
-                m_floats[c].resize(total);
+                resize_reusing(m_floats[c], total);
                 m_uints[c].clear();
             }
         }

@@ -62,9 +62,10 @@ public:
     /// then allocates (and page-faults) only when a band is larger than any before it.
     void reset(Box2i data_window, Box2i display_window, std::vector<Channel> channels);
 
-    /// Sets every pixel's sample count (pixel_count() values) and sizes the channel arrays,
-    /// zero-filled, reusing their memory where it is large enough. Throws Error(OutOfMemory)
-    /// when the total cannot be allocated.
+    /// Sets every pixel's sample count (pixel_count() values) and sizes the channel arrays.
+    /// A new image's samples are zero; memory kept by reset() is reused as it is, holding stale
+    /// values for the caller to overwrite. Throws Error(OutOfMemory) when the total cannot be
+    /// allocated.
     void set_sample_counts(const uint32_t* counts);
 
     /// Planar sample data of a half or float channel (nullptr for a UINT channel).
