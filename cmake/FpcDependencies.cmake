@@ -3,6 +3,27 @@
 find_package(OpenEXR 3.1 CONFIG REQUIRED)   # also brings Imath::Imath
 find_package(TBB CONFIG REQUIRED)
 
+# libdeflate decodes the zlib streams of deep ZIPS chunks (the reader's fast path). Debian's
+# libdeflate-dev ships a .pc file; without one, look for the library and header directly.
+find_package(PkgConfig QUIET)
+if(PKG_CONFIG_FOUND)
+  pkg_check_modules(LIBDEFLATE QUIET IMPORTED_TARGET libdeflate)
+endif()
+if(TARGET PkgConfig::LIBDEFLATE)
+  add_library(fpc_libdeflate INTERFACE IMPORTED)
+  target_link_libraries(fpc_libdeflate INTERFACE PkgConfig::LIBDEFLATE)
+else()
+  find_path(FPC_LIBDEFLATE_INCLUDE_DIR libdeflate.h)
+  find_library(FPC_LIBDEFLATE_LIBRARY deflate)
+  if(NOT FPC_LIBDEFLATE_INCLUDE_DIR OR NOT FPC_LIBDEFLATE_LIBRARY)
+    message(FATAL_ERROR "fpc needs libdeflate (Debian: apt-get install libdeflate-dev)")
+  endif()
+  add_library(fpc_libdeflate UNKNOWN IMPORTED)
+  set_target_properties(fpc_libdeflate PROPERTIES
+    IMPORTED_LOCATION ${FPC_LIBDEFLATE_LIBRARY}
+    INTERFACE_INCLUDE_DIRECTORIES ${FPC_LIBDEFLATE_INCLUDE_DIR})
+endif()
+
 if(FPC_BUILD_TESTS)
   find_package(GTest CONFIG REQUIRED)
 endif()

@@ -22,6 +22,7 @@ set(FPC_CORE_PUBLIC_HEADERS
 set(FPC_CORE_SOURCES
   src/atomic_file.cpp
   src/channel.cpp
+  src/deep_chunk_decoder.cpp
   src/deep_image.cpp
   src/deep_stats.cpp
   src/error.cpp
@@ -51,7 +52,7 @@ target_include_directories(fpc_core
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(fpc_core PRIVATE OpenEXR::OpenEXR TBB::tbb)
+target_link_libraries(fpc_core PRIVATE OpenEXR::OpenEXR TBB::tbb fpc_libdeflate)
 fpc_set_warnings(fpc_core)
 
 if(FPC_HAVE_CUDA)

@@ -4,6 +4,12 @@
 // then (after DeepImage::set_sample_counts has laid out the planar arrays) the samples, through
 // a DeepFrameBuffer of per-pixel pointers into those arrays. The library decompresses the
 // chunks of one readPixels/readTiles call on its global thread pool.
+//
+// Deep scanline parts with NONE or ZIPS compression (one scanline per chunk: what real deep files
+// use) take a fast path instead (deep_chunk_decoder_pvt.h): each chunk of a band is read raw once,
+// its count table decoded, the band laid out, and its samples decoded straight into the planar
+// arrays, in parallel on oneTBB.
+#include "deep_chunk_decoder_pvt.h"
 #include "exr_header_pvt.h"
 
 #include <fpc/exr_reader.h>
@@ -265,6 +271,7 @@ struct DeepExrReader::Impl {
     uint64_t file_size = 0;
     int threads = 1;
     std::unique_ptr<OpenPart> lib;
+    std::unique_ptr<detail::DeepChunkBandReader> fast; ///< set where the fast path applies
     std::vector<char*> pointers;       ///< per-pixel sample pointers of the rows being decoded
     std::vector<uint32_t> step_counts; ///< their sample counts, as the library reads them again
 
@@ -285,6 +292,8 @@ struct DeepExrReader::Impl {
     void read_samples(int y0, int y1);
     void allocate(DeepImage& image, const Box2i& region, const std::vector<uint32_t>& counts) const;
     void decode_step(DeepImage& image, const uint32_t* counts, int s0, int s1);
+    bool use_fast_path() const;
+    void read_region_fast(int r0, int r1, DeepImage& image);
     void read_region(int r0, int r1, DeepImage& image);
     void read_band(int y0, int y1, DeepImage& band);
     std::string locate_failure(int y0, int y1);
@@ -311,6 +320,16 @@ void DeepExrReader::Impl::open_part(int part)
     if (info.rows_per_chunk < 1 || info.data_window.empty())
         throw Error(ErrorCode::Corrupt, "invalid tile size or data window");
     lib->attach(part, info.tiled);
+    const Imf::Header& header = lib->file.header(part);
+    if (detail::deep_chunk_fast_path_applies(info.tiled, header.compression())) {
+        detail::DeepChunkFormat format;
+        format.xmin = info.data_window.xmin;
+        format.width = info.data_window.width();
+        format.zips = header.compression() == Imf::ZIPS_COMPRESSION;
+        for (const Channel& c : info.channels)
+            format.types.push_back(c.type);
+        fast = std::make_unique<detail::DeepChunkBandReader>(std::move(format), file_size, threads);
+    }
 }
 
 // After the library fails inside a read, its part object keeps the failure (a flag in a line
@@ -514,12 +533,31 @@ void DeepExrReader::Impl::decode_step(DeepImage& image, const uint32_t* counts, 
     read_samples(s0, s1);
 }
 
+bool DeepExrReader::Impl::use_fast_path() const
+{
+    return fast && lib->scanlines && detail::deep_chunk_fast_path_enabled();
+}
+
+// Rows [r0, r1] of a scanline part through the fast path: every chunk read once.
+void DeepExrReader::Impl::read_region_fast(int r0, int r1, DeepImage& image)
+{
+    const Box2i region{info.data_window.xmin, r0, info.data_window.xmax, r1};
+    std::vector<uint32_t> counts(size_t(region.area()));
+    fast->read_counts(*lib->scanlines, r0, r1, counts.data());
+    allocate(image, region, counts);
+    fast->read_samples(*lib->scanlines, image);
+}
+
 // Rows [r0, r1], which for a tiled part must be whole tile rows. When they fit one step, the
 // counts are read once, through the frame buffer that then reads the samples (its pointer
 // tables are filled in between); otherwise they are read for the whole region first, to lay the
 // image out, and again step by step.
 void DeepExrReader::Impl::read_region(int r0, int r1, DeepImage& image)
 {
+    if (use_fast_path()) {
+        read_region_fast(r0, r1, image);
+        return;
+    }
     const Box2i region{info.data_window.xmin, r0, info.data_window.xmax, r1};
     std::vector<uint32_t> counts(size_t(region.area()));
     if (step_end(r0, r1) == r1) {
@@ -574,6 +612,13 @@ std::string DeepExrReader::Impl::locate_failure(int y0, int y1)
 
 void DeepExrReader::Impl::rethrow_band_error(int y0, int y1)
 {
+    try {
+        throw;
+    } catch (const detail::DeepChunkError&) {
+        // The fast path's own message already names the chunk.
+        detail::rethrow_with_context(label, ErrorCode::Corrupt);
+    } catch (...) {
+    }
     const std::string where =
         is_decode_error() ? locate_failure(y0, y1) : "reading " + rows_text(y0, y1);
     detail::rethrow_with_context(label + ": " + where, ErrorCode::Corrupt);
