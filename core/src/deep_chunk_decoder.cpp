@@ -8,8 +8,8 @@
 // Imath's, which keeps signalling NaNs signalling).
 #include "deep_chunk_decoder_pvt.h"
 
-#include <OpenEXR/ImfDeepScanLineInputPart.h>
 #include <Imath/half.h>
+#include <OpenEXR/ImfDeepScanLineInputPart.h>
 #include <libdeflate.h>
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cstring>
+#include <limits>
 #include <new>
 #include <string>
 
@@ -34,10 +35,6 @@ namespace detail {
 namespace {
 
 constexpr size_t chunk_header_bytes = 4 + 3 * 8;
-
-// Raw chunks of a band kept between the two passes, at most about this many bytes; chunks past
-// it are read again by the second pass (a band of a few hundred rows of a 2K image fits).
-constexpr uint64_t keep_budget = uint64_t(256) << 20;
 
 constexpr bool little_endian_host()
 {
@@ -85,8 +82,8 @@ ChunkHeader parse_header(int y, const char* chunk, size_t size)
     const uint64_t body = size - chunk_header_bytes;
     if (h.table_size > body || h.packed_size != body - h.table_size)
         corrupt(y, "the chunk's sizes (count table " + std::to_string(h.table_size) +
-                       ", sample data " + std::to_string(h.packed_size) + " bytes) do not add up to its " +
-                       std::to_string(body) + " bytes");
+                       ", sample data " + std::to_string(h.packed_size) +
+                       " bytes) do not add up to its " + std::to_string(body) + " bytes");
     h.table = p + chunk_header_bytes;
     h.data = h.table + h.table_size;
     return h;
@@ -149,7 +146,7 @@ void halves_to_floats_scalar(const unsigned char* src, size_t n, float* dst)
 
 #if FPC_DECODER_X86
 __attribute__((target("avx,f16c"))) void halves_to_floats_f16c(const unsigned char* src, size_t n,
-                                                                  float* dst)
+                                                               float* dst)
 {
     const __m128i exponent = _mm_set1_epi16(0x7c00);
     size_t i = 0;
@@ -308,12 +305,13 @@ void decode_chunk_samples(const DeepChunkFormat& format, int y, const char* chun
                        " bytes where the row's " + std::to_string(samples) + " samples need " +
                        std::to_string(samples * format.bytes_per_sample()));
     DeepChunkScratch::Impl& s = scratch.impl();
-    const unsigned char* data = s.unpack(format, y, "sample data", h.data, h.packed_size,
-                                         h.unpacked_size, s.samples);
+    const unsigned char* data =
+        s.unpack(format, y, "sample data", h.data, h.packed_size, h.unpacked_size, s.samples);
     for (int c = 0; c < band.channel_count(); ++c) {
         const PixelType type = format.types[size_t(c)];
         if (band.channels()[size_t(c)].type != type)
-            throw Error(ErrorCode::InvalidArgument, "the band's channel types differ from the part's");
+            throw Error(ErrorCode::InvalidArgument,
+                        "the band's channel types differ from the part's");
         const size_t n = size_t(samples);
         switch (type) {
         case PixelType::Half: halves_to_floats(data, n, band.floats(c) + first); break;
@@ -335,7 +333,8 @@ size_t read_raw_chunk(Imf::DeepScanLineInputPart& part, int y, uint64_t file_siz
     part.rawPixelData(y, buf.empty() ? nullptr : buf.data(), size);
     if (size <= buf.size())
         return size_t(size);
-    if (size > file_size)
+    // The library reads a chunk with one int-sized read.
+    if (size > file_size || size > uint64_t(std::numeric_limits<int>::max()))
         corrupt(y, "the chunk claims " + std::to_string(size) + " bytes, more than the file's " +
                        std::to_string(file_size));
     buf.resize(size_t(size));
@@ -357,21 +356,23 @@ struct DeepChunkBandReader::Impl {
 
     DeepChunkFormat format;
     uint64_t file_size = 0;
+    uint64_t keep_bytes = 0;
     tbb::task_arena arena;
     tbb::enumerable_thread_specific<DeepChunkScratch> scratch;
     std::vector<RawChunk> chunks; ///< one per row of the band
     int y0 = 0;
     int y1 = -1;
 
-    Impl(DeepChunkFormat f, uint64_t size, int threads)
-        : format(std::move(f)), file_size(size),
+    Impl(DeepChunkFormat f, uint64_t size, int threads, uint64_t keep)
+        : format(std::move(f)), file_size(size), keep_bytes(keep),
           arena(threads > 0 ? threads : tbb::task_arena::automatic)
     {
     }
 };
 
-DeepChunkBandReader::DeepChunkBandReader(DeepChunkFormat format, uint64_t file_size, int threads)
-    : m_impl(std::make_unique<Impl>(std::move(format), file_size, threads))
+DeepChunkBandReader::DeepChunkBandReader(DeepChunkFormat format, uint64_t file_size, int threads,
+                                         uint64_t keep_bytes)
+    : m_impl(std::make_unique<Impl>(std::move(format), file_size, threads, keep_bytes))
 {
 }
 
@@ -402,7 +403,7 @@ void DeepChunkBandReader::read_counts(Imf::DeepScanLineInputPart& part, int y0, 
                               DeepChunkScratch& s = m.scratch.local();
                               for (int i = r.begin(); i != r.end(); ++i) {
                                   Impl::RawChunk& c = m.chunks[size_t(i)];
-                                  c.kept = kept_bytes.load() < keep_budget;
+                                  c.kept = kept_bytes.load() < m.keep_bytes;
                                   std::vector<char>& buf = c.kept ? c.bytes : s.impl().chunk;
                                   c.size = read_raw_chunk(part, y0 + i, m.file_size, buf);
                                   kept_bytes += c.kept ? c.size : 0;
@@ -425,30 +426,28 @@ void DeepChunkBandReader::read_samples(Imf::DeepScanLineInputPart& part, DeepIma
     const int y0 = m.y0;
     const size_t width = size_t(m.format.width);
     m.arena.execute([&] {
-        tbb::parallel_for(tbb::blocked_range<int>(0, rows, grain_rows),
-                          [&](const tbb::blocked_range<int>& r) {
-                              DeepChunkScratch& s = m.scratch.local();
-                              DeepChunkScratch::Impl& si = s.impl();
-                              for (int i = r.begin(); i != r.end(); ++i) {
-                                  const Impl::RawChunk& c = m.chunks[size_t(i)];
-                                  const int y = y0 + i;
-                                  if (c.kept) {
-                                      decode_chunk_samples(m.format, y, c.bytes.data(), c.size,
-                                                           band, s);
-                                      continue;
-                                  }
-                                  // Read again: its counts must be those the band was laid out by.
-                                  const size_t size = read_raw_chunk(part, y, m.file_size, si.chunk);
-                                  si.counts.resize(width);
-                                  decode_chunk_counts(m.format, y, si.chunk.data(), size,
-                                                      si.counts.data(), s);
-                                  const int64_t p0 = int64_t(i) * int64_t(width);
-                                  for (size_t x = 0; x < width; ++x)
-                                      if (band.samples_in_pixel(p0 + int64_t(x)) != si.counts[x])
-                                          corrupt(y, "the sample counts changed between two reads");
-                                  decode_chunk_samples(m.format, y, si.chunk.data(), size, band, s);
-                              }
-                          });
+        tbb::parallel_for(
+            tbb::blocked_range<int>(0, rows, grain_rows), [&](const tbb::blocked_range<int>& r) {
+                DeepChunkScratch& s = m.scratch.local();
+                DeepChunkScratch::Impl& si = s.impl();
+                for (int i = r.begin(); i != r.end(); ++i) {
+                    const Impl::RawChunk& c = m.chunks[size_t(i)];
+                    const int y = y0 + i;
+                    if (c.kept) {
+                        decode_chunk_samples(m.format, y, c.bytes.data(), c.size, band, s);
+                        continue;
+                    }
+                    // Read again: its counts must be those the band was laid out by.
+                    const size_t size = read_raw_chunk(part, y, m.file_size, si.chunk);
+                    si.counts.resize(width);
+                    decode_chunk_counts(m.format, y, si.chunk.data(), size, si.counts.data(), s);
+                    const int64_t p0 = int64_t(i) * int64_t(width);
+                    for (size_t x = 0; x < width; ++x)
+                        if (band.samples_in_pixel(p0 + int64_t(x)) != si.counts[x])
+                            corrupt(y, "the sample counts changed between two reads");
+                    decode_chunk_samples(m.format, y, si.chunk.data(), size, band, s);
+                }
+            });
     });
 }
 

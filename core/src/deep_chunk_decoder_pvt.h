@@ -42,9 +42,9 @@ public:
 
 /// What the decoder needs of a deep scanline part: its row width and channel types.
 struct DeepChunkFormat {
-    int xmin = 0;               ///< the data window's first column
-    int width = 0;              ///< pixels per scanline
-    bool zips = false;          ///< ZIPS (true) or NONE (false)
+    int xmin = 0;                 ///< the data window's first column
+    int width = 0;                ///< pixels per scanline
+    bool zips = false;            ///< ZIPS (true) or NONE (false)
     std::vector<PixelType> types; ///< channel types in the file's (header) order
     /// Bytes of one sample over all channels in the unpacked data.
     size_t bytes_per_sample() const;
@@ -92,9 +92,14 @@ void decode_chunk_samples(const DeepChunkFormat& format, int y, const char* chun
 /// two passes and reuses its memory across bands. Not thread safe: one per reader.
 class DeepChunkBandReader {
 public:
+    /// Raw chunks a band keeps between the two passes, at most about this many bytes (a band of
+    /// a few hundred rows of a 2K image); the second pass reads the others again.
+    static constexpr uint64_t default_keep_bytes = uint64_t(256) << 20;
+
     /// `file_size` bounds the size a chunk may claim; `threads` sizes the decoding arena
-    /// (0 = one per core).
-    DeepChunkBandReader(DeepChunkFormat format, uint64_t file_size, int threads);
+    /// (0 = one per core); `keep_bytes` is the budget above.
+    DeepChunkBandReader(DeepChunkFormat format, uint64_t file_size, int threads,
+                        uint64_t keep_bytes = default_keep_bytes);
     ~DeepChunkBandReader();
     DeepChunkBandReader(const DeepChunkBandReader&) = delete;
     DeepChunkBandReader& operator=(const DeepChunkBandReader&) = delete;

@@ -9,6 +9,8 @@
 #include <fpc/exr_reader.h>
 #include <fpc/exr_writer.h>
 
+#include <OpenEXR/ImfDeepScanLineInputPart.h>
+#include <OpenEXR/ImfMultiPartInputFile.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -44,7 +46,8 @@ public:
         if (a.offsets()[p] != b.offsets()[p])
             return ::testing::AssertionFailure() << "sample counts differ before pixel " << p;
     for (int c = 0; c < a.channel_count(); ++c) {
-        if (a.channels()[c].name != b.channels()[c].name || a.channels()[c].type != b.channels()[c].type)
+        if (a.channels()[c].name != b.channels()[c].name ||
+            a.channels()[c].type != b.channels()[c].type)
             return ::testing::AssertionFailure() << "channel " << c << " differs";
         const bool uint = a.channels()[c].type == PixelType::Uint;
         const char* da = uint ? reinterpret_cast<const char*>(a.uints(c))
@@ -53,8 +56,8 @@ public:
                               : reinterpret_cast<const char*>(b.floats(c));
         for (uint64_t s = 0; s < a.sample_count(); ++s)
             if (std::memcmp(da + 4 * s, db + 4 * s, 4) != 0)
-                return ::testing::AssertionFailure()
-                       << "sample " << s << " of channel \"" << a.channels()[c].name << "\" differs";
+                return ::testing::AssertionFailure() << "sample " << s << " of channel \""
+                                                     << a.channels()[c].name << "\" differs";
     }
     return ::testing::AssertionSuccess();
 }
@@ -207,11 +210,11 @@ TEST(DeepChunkDecoder, WrittenImagesRoundTrip)
 {
     const std::string dir = fpc_test::scratch_dir("DeepChunkDecoderRoundTrip");
     const std::vector<Channel> channels = channels_of({{"A", PixelType::Half},
-                                                      {"B", PixelType::Half},
-                                                      {"G", PixelType::Float},
-                                                      {"R", PixelType::Half},
-                                                      {"Z", PixelType::Float},
-                                                      {"id", PixelType::Uint}});
+                                                       {"B", PixelType::Half},
+                                                       {"G", PixelType::Float},
+                                                       {"R", PixelType::Half},
+                                                       {"Z", PixelType::Float},
+                                                       {"id", PixelType::Uint}});
     const Box2i windows[] = {{0, 0, 0, 0}, {-7, 3, 25, 40}, {100, -50, 100, -20}, {0, 0, 200, 9}};
     unsigned seed = 1;
     for (Compression compression : {Compression::None, Compression::Zips}) {
@@ -228,6 +231,40 @@ TEST(DeepChunkDecoder, WrittenImagesRoundTrip)
                 LibraryPathOnly library_only;
                 EXPECT_TRUE(same_bits(DeepExrReader(path).read_all(), image)) << path;
             }
+        }
+    }
+}
+
+TEST(DeepChunkDecoder, ChunksPastTheKeepBudgetAreReadAgain)
+{
+    // A band too large to keep its raw chunks between the passes reads some of them again.
+    for (const char* file : {"Balls_LowResLeftView.exr", "Trunks_Stereo_multipart.exr"}) {
+        const std::string path = fpc_test::data_path(std::string("deep/") + file);
+        DeepImage library;
+        {
+            LibraryPathOnly library_only;
+            library = DeepExrReader(path).read_all();
+        }
+        const ExrPartInfo info = read_exr_parts(path).front();
+        detail::DeepChunkFormat format;
+        format.xmin = info.data_window.xmin;
+        format.width = info.data_window.width();
+        format.zips = info.compression == "zips";
+        for (const Channel& c : info.channels)
+            format.types.push_back(c.type);
+        for (uint64_t keep : {uint64_t(0), uint64_t(20000), uint64_t(1) << 40}) {
+            Imf::MultiPartInputFile exr(path.c_str());
+            Imf::DeepScanLineInputPart part(exr, 0);
+            detail::DeepChunkBandReader reader(format, fs::file_size(path), 2, keep);
+            const Box2i& w = info.data_window;
+            std::vector<uint32_t> counts(size_t(w.area()));
+            reader.read_counts(part, w.ymin, w.ymax, counts.data());
+            DeepImage band(w, info.display_window, info.channels);
+            band.set_sample_counts(counts.data());
+            reader.read_samples(part, band);
+            EXPECT_TRUE(same_bits(band, library)) << file << " keeping " << keep << " bytes";
+            DeepImage other({w.xmin, w.ymin, w.xmax, w.ymin}, info.display_window, info.channels);
+            EXPECT_THROW(reader.read_samples(part, other), Error);
         }
     }
 }
@@ -278,7 +315,9 @@ TEST(DeepChunkDecoder, MalformedChunksNameTheScanline)
             ADD_FAILURE() << what << ": no error";
         } catch (const Error& e) {
             EXPECT_EQ(e.code(), ErrorCode::Corrupt) << what;
-            EXPECT_EQ(std::string(e.what()).rfind("corrupt chunk at scanline " + std::to_string(y) + ": ", 0), 0u)
+            EXPECT_EQ(std::string(e.what()).rfind(
+                          "corrupt chunk at scanline " + std::to_string(y) + ": ", 0),
+                      0u)
                 << e.what();
         }
     };
@@ -307,7 +346,8 @@ TEST(DeepChunkDecoder, CorruptFilesGiveErrorsNeverCrashes)
         none.compression = Compression::None;
         write_deep_exr(dir + "/none.exr",
                        random_image({-3, 2, 30, 20},
-                                    channels_of({{"A", PixelType::Half}, {"Z", PixelType::Float},
+                                    channels_of({{"A", PixelType::Half},
+                                                 {"Z", PixelType::Float},
                                                  {"id", PixelType::Uint}}),
                                     6, 99),
                        none);
