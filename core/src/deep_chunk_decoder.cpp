@@ -180,6 +180,22 @@ void halves_to_floats(const unsigned char* src, size_t n, float* dst)
     halves_to_floats_scalar(src, n, dst);
 }
 
+// Memory for raw chunks: grown (uninitialised: the library fills it), never shrunk.
+class ChunkBuffer {
+public:
+    char* data() const { return m_bytes.get(); }
+    size_t size() const { return m_size; }
+    void grow(size_t n)
+    {
+        m_bytes.reset(new char[n]);
+        m_size = n;
+    }
+
+private:
+    std::unique_ptr<char[]> m_bytes;
+    size_t m_size = 0;
+};
+
 size_t type_bytes(PixelType type)
 {
     return type == PixelType::Half ? 2 : 4;
@@ -195,7 +211,7 @@ struct DeepChunkScratch::Impl {
     std::vector<unsigned char> inflated; ///< zlib output, before the predictor and interleave
     std::vector<unsigned char> table;    ///< a decoded count table
     std::vector<unsigned char> samples;  ///< decoded sample data
-    std::vector<char> chunk;             ///< a raw chunk read again by the second pass
+    ChunkBuffer chunk;                   ///< a raw chunk read again by the second pass
     std::vector<uint32_t> counts;        ///< its counts
 
     // The `raw_size` bytes that `size` stored bytes of a chunk part hold: the stored bytes when
@@ -326,18 +342,18 @@ namespace {
 
 // Reads the raw chunk of scanline y into `buf` (grown as needed, never shrunk) through the
 // library, which seeks under its stream lock: safe from several threads. Returns its size.
-size_t read_raw_chunk(Imf::DeepScanLineInputPart& part, int y, uint64_t file_size,
-                      std::vector<char>& buf)
+size_t read_raw_chunk(Imf::DeepScanLineInputPart& part, int y, uint64_t file_size, ChunkBuffer& buf)
 {
     uint64_t size = buf.size();
-    part.rawPixelData(y, buf.empty() ? nullptr : buf.data(), size);
+    part.rawPixelData(y, buf.data(), size);
     if (size <= buf.size())
         return size_t(size);
     // The library reads a chunk with one int-sized read.
     if (size > file_size || size > uint64_t(std::numeric_limits<int>::max()))
         corrupt(y, "the chunk claims " + std::to_string(size) + " bytes, more than the file's " +
                        std::to_string(file_size));
-    buf.resize(size_t(size));
+    // With slack, so that the chunks of the next bands (of similar sizes) fit.
+    buf.grow(size_t(size + size / 8));
     uint64_t again = buf.size();
     part.rawPixelData(y, buf.data(), again);
     if (again != size)
@@ -349,7 +365,7 @@ size_t read_raw_chunk(Imf::DeepScanLineInputPart& part, int y, uint64_t file_siz
 
 struct DeepChunkBandReader::Impl {
     struct RawChunk {
-        std::vector<char> bytes;
+        ChunkBuffer bytes;
         size_t size = 0;
         bool kept = false;
     };
@@ -404,7 +420,7 @@ void DeepChunkBandReader::read_counts(Imf::DeepScanLineInputPart& part, int y0, 
                               for (int i = r.begin(); i != r.end(); ++i) {
                                   Impl::RawChunk& c = m.chunks[size_t(i)];
                                   c.kept = kept_bytes.load() < m.keep_bytes;
-                                  std::vector<char>& buf = c.kept ? c.bytes : s.impl().chunk;
+                                  ChunkBuffer& buf = c.kept ? c.bytes : s.impl().chunk;
                                   c.size = read_raw_chunk(part, y0 + i, m.file_size, buf);
                                   kept_bytes += c.kept ? c.size : 0;
                                   decode_chunk_counts(m.format, y0 + i, buf.data(), c.size,
