@@ -47,7 +47,7 @@ fi
 if want sanitize; then
   step memcheck ${T_MEMCHECK:-100} compute-sanitizer --tool memcheck --error-exitcode 3 \
     "$bin/flatten_cuda_test" --gtest_brief=1 \
-    --gtest_filter='Random/CudaFlattenSuite.EverySchedulesEqualsReference/*:CudaFlatten.*'
+    --gtest_filter="${MEMCHECK_FILTER:-Random/CudaFlattenSuite.EverySchedulesEqualsReference/*:CudaFlatten.*}"
   step racecheck ${T_RACECHECK:-70} compute-sanitizer --tool racecheck --error-exitcode 3 \
     "$bin/flatten_cuda_test" --gtest_brief=1 \
     --gtest_filter='Random/CudaFlattenSuite.EverySchedulesEqualsReference/UnsortedPoints:Random/CudaFlattenSuite.EverySchedulesEqualsReference/OverlappingAndCoincidentVolumes:Random/CudaFlattenSuite.EverySchedulesEqualsReference/PixelWith10000Samples:CudaFlatten.DeviceResident*'
@@ -57,13 +57,15 @@ if want file; then
   cat "$out/generate.log" | tail -3 | tee -a "$summary"
   ls -l "$work" | tee -a "$summary"
 fi
-if want fig4; then
-  step fig4 ${T_FIG4:-200} "$bin/fpc_gpu_bench" fig4 --cpu --reps 5 --csv "$out/fig4.csv"
+if want fig4; then # the whole sweep; FIG4_64M_DEPTHS trims the 64M one when device time is short
+  step fig4_1M ${T_FIG4:-200} "$bin/fpc_gpu_bench" fig4 --cpu --reps 7 --fragments 1M --csv "$out/fig4_1M.csv"
+  step fig4_64M ${T_FIG4:-200} "$bin/fpc_gpu_bench" fig4 --cpu --reps 5 --fragments 64M \
+    --depths "${FIG4_64M_DEPTHS:-1,2,4,8,16,32,64,128,256,512,1024,2048,4096}" --csv "$out/fig4_64M.csv"
 fi
 if want file; then
   step file ${T_FILE:-70} "$bin/fpc_gpu_bench" file "$work/deep.exr" "$work"
 fi
 if want sorts; then
-  step sorts ${T_SORTS:-45} "$bin/fpc_gpu_bench" sorts --depths 4,32,256,1024,2048,4096
+  step sorts ${T_SORTS:-45} "$bin/fpc_gpu_bench" sorts --depths "${SORT_DEPTHS:-4,32,256,1024,2048,4096}"
 fi
 echo "done" | tee -a "$summary"

@@ -20,10 +20,10 @@ mkdir -p "$bundle/bin" "$bundle/lib"
 bins=("$build/tests/flatten_cuda_test" "$build/bench/gpu/fpc_gpu_bench" "$build/samples/fpc-deep-random")
 cp "${bins[@]}" "$bundle/bin/"
 # Non-system libraries: fpc itself, OpenEXR 3.1 (+ Iex, IlmThread, Imath), oneTBB, the CUDA
-# runtime. glibc, libstdc++, libgcc_s, libz are on the device machine already.
+# runtime, libdeflate. glibc, libstdc++, libgcc_s, libz are on the device machine already.
 for lib in $(ldd "${bins[@]}" | awk '/=>/ {print $3}' | sort -u); do
   case "$(basename "$lib")" in
-    libfpc_core*|libOpenEXR*|libIex*|libIlmThread*|libImath*|libtbb*|libcudart*|libgtest*)
+    libfpc_core*|libOpenEXR*|libIex*|libIlmThread*|libImath*|libtbb*|libcudart*|libgtest*|libdeflate*)
       cp -L "$lib" "$bundle/lib/" ;;
   esac
 done
