@@ -7,9 +7,9 @@
 //   uint64 unpacked sample data size, the count table, the sample data,
 // all little-endian. The count table holds, per pixel of the line, the running total of samples
 // (uint32). The unpacked sample data holds, channel after channel in header order, every pixel's
-// samples (half 2 bytes, float and uint 4). A part of a ZIPS file compresses either when that
-// makes it smaller (zlib stream, then OpenEXR's byte predictor and two-half interleave);
-// otherwise, and always for NONE, it is stored as it is.
+// samples (half 2 bytes, float and uint 4). In a ZIPS part, the table and the data are each
+// compressed when that makes them smaller (a zlib stream of the bytes after OpenEXR's two-half
+// interleave and byte predictor); otherwise, and always for NONE, they are stored as they are.
 //
 // A band is decoded in two passes, both parallel over its scanlines on the caller's oneTBB arena:
 // read_counts() reads every chunk once and decodes its count table; once the caller has laid the
@@ -50,7 +50,7 @@ struct DeepChunkFormat {
     size_t bytes_per_sample() const;
 };
 
-/// Whether a part with this compression, tiling and channels can go through the fast path:
+/// Whether a deep part with this tiling and compression can go through the fast path:
 /// scanlines, NONE or ZIPS, on a little-endian host.
 bool deep_chunk_fast_path_applies(bool tiled, Imf::Compression compression) noexcept;
 
