@@ -14,7 +14,8 @@
 # (~166M samples, "4x"), seed 1, sorted point samples with one alpha: oiiotool's flatten is right
 # on such files (SPEC.md section 8), so the outputs are compared on R, G, B, A.
 # Each run is measured with GNU time (/usr/bin/time -f '%e %M': wall seconds, peak RSS in KiB);
-# the table holds medians. Both tools use every core (their default). Targets: fpc/oiiotool wall
+# the table (markdown, for docs/PERFORMANCE.md) holds medians and the median over rounds of the
+# per-round wall ratio. Both tools use every core (their default). Targets: fpc/oiiotool wall
 # <= 0.2 and peak memory <= 0.25; fpctool peak memory 4x/1x <= 1.5. Nothing here asserts a
 # timing: the script fails only when a program fails or the outputs differ.
 
@@ -27,6 +28,7 @@ runs=3
 
 usage() { sed -n '4,11p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 while [[ $# -gt 0 ]]; do
+  [[ $# -ge 2 ]] || usage
   case $1 in
     --build) build=$2; shift 2 ;;
     --scratch) scratch=$2; shift 2 ;;
@@ -42,11 +44,11 @@ fpctool=$build/oiio-plugin/fpctool
 for program in "$timer" "$generator" "$fpctool" "$(command -v oiiotool || echo oiiotool)"; do
   [[ -x $program ]] || { echo "flatten_vs_oiiotool: missing program $program" >&2; exit 1; }
 done
-mkdir -p "$scratch"
-case $(cd "$scratch" && pwd)/ in
+case $(realpath -m "$scratch")/ in
   "$repo"/*) echo "flatten_vs_oiiotool: scratch folder $scratch is inside the repository" >&2
              exit 1 ;;
 esac
+mkdir -p "$scratch"
 
 # name -> generator options
 declare -A spp=([1x]=20 [4x]=80)
@@ -71,6 +73,9 @@ measure() {
 
 median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
 column_median() { awk -v c="$2" '{ print $c }' "$1" | median; }
+# Median over rounds of fpc wall / oiiotool wall within the round: steadier than the ratio of
+# the medians when the machine's load changes between rounds.
+round_ratio_median() { paste "$1" "$2" | awk '{ print $1 / $3 }' | median; }
 ratio() { awk -v a="$1" -v b="$2" 'BEGIN { printf "%.3f", a / b }'; }
 mib() { awk -v k="$1" 'BEGIN { printf "%.0f", k / 1024 }'; }
 verdict() { awk -v r="$1" -v t="$2" 'BEGIN { print (r <= t) ? "meets" : "misses" }'; }
@@ -116,8 +121,8 @@ echo "machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -
 echo "fpctool: $fpctool; oiiotool $(oiiotool --version); medians of $runs runs"
 echo
 echo "| input | samples | fpctool wall s | oiiotool wall s | wall fpc/oiio (<= 0.2) |" \
-     "fpctool peak MiB | oiiotool peak MiB | memory fpc/oiio (<= 0.25) |"
-echo "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
+     "wall ratio, median of rounds | fpctool peak MiB | oiiotool peak MiB | memory fpc/oiio (<= 0.25) |"
+echo "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"
 declare -A fpc_peak
 for name in "${names[@]}"; do
   input=$scratch/deep_random_$name.exr
@@ -128,9 +133,10 @@ for name in "${names[@]}"; do
   om=$(column_median "$scratch/oiio_$name.log" 2)
   fpc_peak[$name]=$fm
   wr=$(ratio "$fw" "$ow")
+  rr=$(round_ratio_median "$scratch/fpc_$name.log" "$scratch/oiio_$name.log" | xargs printf '%.3f')
   mr=$(ratio "$fm" "$om")
-  echo "| $name | $samples | $fw | $ow | $wr ($(verdict "$wr" 0.2)) | $(mib "$fm") | $(mib "$om") |" \
-       "$mr ($(verdict "$mr" 0.25)) |"
+  echo "| $name | $samples | $fw | $ow | $wr ($(verdict "$wr" 0.2)) | $rr |" \
+       "$(mib "$fm") | $(mib "$om") | $mr ($(verdict "$mr" 0.25)) |"
 done
 growth=$(ratio "${fpc_peak[4x]}" "${fpc_peak[1x]}")
 echo

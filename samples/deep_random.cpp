@@ -62,11 +62,14 @@ constexpr double kBodySigma = 0.35;     ///< log-normal sigma of the other pixel
 /// Sample values.
 constexpr float kMinAlpha = 1.0f / 512.0f; ///< stays above 0 once rounded to half
 constexpr double kOpaqueFraction = 0.005;  ///< samples with alpha exactly 1
-constexpr float kFrontMin = 1.0f;          ///< first sample depth lies in [kFrontMin, +kFrontRange)
+/// A pixel's first depth lies in [kFrontMin, kFrontMin + kFrontRange); each next one is deeper by
+/// [kGapMin, kGapMin + kGapRange); volume lengths lie in [0.1, 1] times kVolumeMaxLength (up to
+/// 4 mean gaps, so a volume overlaps a few of the samples behind it).
+constexpr float kFrontMin = 1.0f;
 constexpr float kFrontRange = 9.0f;
-constexpr float kGapMin = 0.05f; ///< depth step between consecutive samples: [kGapMin, +kGapRange)
+constexpr float kGapMin = 0.05f;
 constexpr float kGapRange = 0.45f;
-constexpr float kVolumeMaxLength = 1.1f; ///< volume lengths lie in [0.1, 1] times this (4 mean gaps)
+constexpr float kVolumeMaxLength = 1.1f;
 
 struct Options {
     int width = 1920;
@@ -130,8 +133,8 @@ public:
         m_tail = hi > 2.0 * mean && mean >= 1.0;
         const double tail_mean = m_tail ? (hi - mean) / std::log(hi / mean) : 0.0;
         const double tail_fraction = m_tail ? kTailFraction : 0.0;
-        const double body_mean =
-            std::max(1.0, (mean - tail_fraction * tail_mean) / (1.0 - kEmptyFraction - tail_fraction));
+        const double body_mean = std::max(1.0, (mean - tail_fraction * tail_mean) /
+                                                   (1.0 - kEmptyFraction - tail_fraction));
         m_tail_lo = std::log(std::max(mean, 1.0));
         m_tail_span = std::log(hi) - m_tail_lo;
         m_body_mu = std::log(body_mean) - 0.5 * kBodySigma * kBodySigma;
@@ -195,8 +198,8 @@ uint64_t parse_unsigned(const char* option, const char* text, uint64_t lo, uint6
     const unsigned long long value = std::strtoull(text, &end, 10);
     if (end == text || *end != '\0' || text[0] == '-' || value < lo || value > hi)
         bad_argument(std::string("option \"") + option + "\": \"" + text +
-                     "\" is not an integer in [" + std::to_string(lo) + ", " +
-                     std::to_string(hi) + "]");
+                     "\" is not an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                     "]");
     return value;
 }
 
@@ -248,9 +251,8 @@ struct PixelWriter {
         float depth = kFrontMin + kFrontRange * rng.uniform_float();
         for (uint64_t s = begin; s < end; ++s) {
             const float u = rng.uniform_float();
-            const float alpha = rng.uniform() < kOpaqueFraction
-                                    ? 1.0f
-                                    : kMinAlpha + (1.0f - kMinAlpha) * u * u * u;
+            const float alpha =
+                rng.uniform() < kOpaqueFraction ? 1.0f : kMinAlpha + (1.0f - kMinAlpha) * u * u * u;
             a[s] = alpha;
             r[s] = alpha * rng.uniform_float();
             g[s] = alpha * rng.uniform_float();
@@ -258,8 +260,8 @@ struct PixelWriter {
             z[s] = depth;
             if (zback) {
                 const bool volume = rng.uniform() < volumes;
-                zback[s] = volume ? depth + kVolumeMaxLength * (0.1f + 0.9f * rng.uniform_float())
-                                  : depth;
+                zback[s] =
+                    volume ? depth + kVolumeMaxLength * (0.1f + 0.9f * rng.uniform_float()) : depth;
             }
             depth += kGapMin + kGapRange * rng.uniform_float();
         }
@@ -297,14 +299,15 @@ void run(const Options& o)
     const size_t width = size_t(o.width);
     std::vector<uint32_t> counts(width * size_t(o.height));
     const DepthDistribution depth(o.mean_spp, o.max_spp);
-    tbb::parallel_for(tbb::blocked_range<int>(0, o.height), [&](const tbb::blocked_range<int>& rows) {
+    const auto draw_counts = [&](const tbb::blocked_range<int>& rows) {
         for (int y = rows.begin(); y < rows.end(); ++y) {
             Rng rng = row_rng(o.seed, y, Stream::Counts);
             uint32_t* row = counts.data() + size_t(y) * width;
             for (size_t x = 0; x < width; ++x)
                 row[x] = depth.draw(rng);
         }
-    });
+    };
+    tbb::parallel_for(tbb::blocked_range<int>(0, o.height), draw_counts);
     image.set_sample_counts(counts.data());
 
     const PixelWriter writer{image.floats(image.find_channel("R")),
@@ -315,7 +318,7 @@ void run(const Options& o)
                              o.volumes > 0.0 ? image.floats(image.find_channel("ZBack")) : nullptr,
                              o.volumes};
     const uint64_t* offsets = image.offsets();
-    tbb::parallel_for(tbb::blocked_range<int>(0, o.height), [&](const tbb::blocked_range<int>& rows) {
+    const auto draw_samples = [&](const tbb::blocked_range<int>& rows) {
         for (int y = rows.begin(); y < rows.end(); ++y) {
             Rng rng = row_rng(o.seed, y, Stream::Samples);
             for (size_t p = size_t(y) * width, e = p + width; p < e; ++p) {
@@ -327,7 +330,8 @@ void run(const Options& o)
                 writer.fill(rng, begin, end, shuffle);
             }
         }
-    });
+    };
+    tbb::parallel_for(tbb::blocked_range<int>(0, o.height), draw_samples);
     image.set_state(o.unsorted > 0.0  ? fpc::DeepState::Messy
                     : o.volumes > 0.0 ? fpc::DeepState::Sorted
                                       : fpc::DeepState::Tidy);
