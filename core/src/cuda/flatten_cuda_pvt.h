@@ -18,7 +18,9 @@ namespace cuda {
 /// shallow and even (mean depth of non-empty pixels at most pixel_max_mean and deepest pixel at
 /// most pixel_max_depth); otherwise fragment-parallel. Printable and comparable (STYLE 7).
 struct GpuSchedulePolicy {
-    double pixel_max_mean = 4.0;
+    /// Measured on an H100 (docs/PERFORMANCE.md, Figure 4): PPC wins up to a mean depth of
+    /// about 8 (at depth 4, 64M fragments: 51.7 G/s against FPC's 25.7), FPC from 16 on.
+    double pixel_max_mean = 8.0;
     uint32_t pixel_max_depth = 64;
 
     friend bool operator==(const GpuSchedulePolicy& a, const GpuSchedulePolicy& b)
