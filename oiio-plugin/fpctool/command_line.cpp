@@ -21,6 +21,7 @@ enum class OptionId {
     Stats,
     Flatten,
     Output,
+    DataType,
     Part,
     Backend,
     Schedule,
@@ -52,6 +53,9 @@ constexpr OptionSpec k_options[] = {
      "composite the deep image into a flat one (sorted, split and merged as the OpenEXR deep "
      "spec says; Z = front depth)"},
     {OptionId::Output, "-o", "", "FILE", "write the flattened image to FILE (after --flatten)"},
+    {OptionId::DataType, "-d", "", "float|half",
+     "pixel type of EXR outputs (default float: the composite is computed in double and half "
+     "would round it by up to 2.4e-4; UINT ids stay UINT)"},
     {OptionId::Part, "--part", "", "N|NAME",
      "use the part with index N or name NAME (default: 0; --stats without --part covers every "
      "deep part)"},
@@ -217,6 +221,14 @@ Options parse_command_line(const std::vector<std::string>& args)
                                  "\" comes before --flatten: fpctool writes "
                                  "flat images only (IN.exr --flatten -o OUT)");
             options.outputs.push_back(value);
+            break;
+        case OptionId::DataType:
+            if (value == "float")
+                options.exr_type = PixelType::Float;
+            else if (value == "half")
+                options.exr_type = PixelType::Half;
+            else
+                throw UsageError("-d \"" + value + "\": expected float or half");
             break;
         case OptionId::Part:
             options.part = -1;

@@ -92,9 +92,12 @@ std::string describe(const Box2i& b)
            std::to_string(b.xmax) + ", " + std::to_string(b.ymax) + ")";
 }
 
-OutputReport write_exr(const std::string& path, const FlatImage& image, const ExrHeader& header)
+OutputReport write_exr(const std::string& path, const FlatImage& image, const ExrHeader& header,
+                       PixelType type)
 {
-    write_flat_exr(path, image, &header);
+    FlatWriteOptions options;
+    options.force_type = type;
+    write_flat_exr(path, image, &header, options);
     OutputReport report;
     report.format = "openexr";
     for (const Channel& c : image.channels())
@@ -205,9 +208,9 @@ void check_output_path(const std::string& path)
 }
 
 OutputReport write_flat_output(const std::string& path, const FlatImage& image,
-                               const ExrHeader& header)
+                               const ExrHeader& header, PixelType exr_type)
 {
-    return is_exr(path) ? write_exr(path, image, header) : write_with_oiio(path, image);
+    return is_exr(path) ? write_exr(path, image, header, exr_type) : write_with_oiio(path, image);
 }
 
 } // namespace oiio

@@ -26,13 +26,14 @@ struct OutputReport {
 
 /// Writes `image` to `path`, atomically (a temporary file in the same folder, then a rename):
 /// on failure no file is left behind and an existing file at `path` is unchanged.
-/// - ".exr": every channel, through write_flat_exr with `header` (the deep part's metadata).
+/// - ".exr": every channel, through write_flat_exr with `header` (the deep part's metadata),
+///   half and float channels as `exr_type`, UINT channels as UINT.
 /// - any other extension: R, G, B, A (those present) through an OpenImageIO ImageOutput, linear
 ///   premultiplied floats converted by OpenImageIO to the format's type; formats without display
 ///   windows get the display window, formats without alpha lose A.
 /// Throws Error(Io) naming the file.
 OutputReport write_flat_output(const std::string& path, const FlatImage& image,
-                               const ExrHeader& header);
+                               const ExrHeader& header, PixelType exr_type);
 
 } // namespace oiio
 FPC_NAMESPACE_END
