@@ -1,4 +1,13 @@
-# OpenImageIO adapters: the fpctool command line. OpenImageIO stays out of fpc::core.
+# OpenImageIO adapters: the fpctool command line. OpenImageIO stays out of fpc::core, and out of
+# fpctool's own link line: its writers for non-EXR outputs live in a module loaded on first use
+# (fpctool/oiio_module_pvt.h says why).
+
+add_library(fpctool_oiio MODULE fpctool/oiio_output.cpp)
+set_target_properties(fpctool_oiio PROPERTIES PREFIX "" OUTPUT_NAME "fpctool-oiio"
+  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_link_libraries(fpctool_oiio PRIVATE fpc::core OpenImageIO::OpenImageIO)
+target_link_options(fpctool_oiio PRIVATE -Wl,--no-undefined)
+fpc_set_warnings(fpctool_oiio)
 
 add_executable(fpctool
   fpctool/main.cpp
@@ -10,7 +19,14 @@ add_executable(fpctool
   fpctool/flatten_command.cpp
   fpctool/flat_output.cpp
   fpctool/flat_output_pvt.h
+  fpctool/oiio_module.cpp
+  fpctool/oiio_module_pvt.h
 )
-target_link_libraries(fpctool PRIVATE fpc::core OpenImageIO::OpenImageIO TBB::tbb)
+# Headers only (the OpenImageIO version for --version): no OpenImageIO library is linked.
+target_include_directories(fpctool PRIVATE
+  $<TARGET_PROPERTY:OpenImageIO::OpenImageIO,INTERFACE_INCLUDE_DIRECTORIES>)
+target_link_libraries(fpctool PRIVATE fpc::core TBB::tbb ${CMAKE_DL_LIBS})
+add_dependencies(fpctool fpctool_oiio)
 fpc_set_warnings(fpctool)
 install(TARGETS fpctool RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS fpctool_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/fpc)

@@ -22,6 +22,7 @@
 #include <initializer_list>
 #include <iterator>
 #include <limits>
+#include <map>
 #include <set>
 #include <sstream>
 #include <string>
@@ -269,6 +270,30 @@ TEST(FpctoolFlatten, KeepsMetadata)
     const auto kept = attributes(in);
     EXPECT_GE(kept.size(), 3u); // pixelAspectRatio and the screen window are required
     EXPECT_EQ(attributes(flat), kept);
+}
+
+TEST(FpctoolFlatten, WritesFloatByDefaultHalfOnRequestAndIdsAsUint)
+{
+    const std::string dir = test_dir();
+    const std::string input = deep("11.deep.exr"); // half R, G, B, A, Z and UINT ids
+    const auto types = [](const std::string& path) {
+        std::map<std::string, fpc::PixelType> t;
+        const std::vector<fpc::ExrPartInfo> parts = fpc::read_exr_parts(path);
+        for (const fpc::Channel& c : parts.at(0).channels)
+            t[c.name] = c.type;
+        return t;
+    };
+    ASSERT_EQ(run_fpctool(dir, {input, "--flatten", "-o", dir + "/f.exr"}).status, 0);
+    ASSERT_EQ(run_fpctool(dir, {input, "--flatten", "-d", "half", "-o", dir + "/h.exr"}).status, 0);
+    const auto f = types(dir + "/f.exr"), h = types(dir + "/h.exr");
+    EXPECT_EQ(f.at("R"), fpc::PixelType::Float);
+    EXPECT_EQ(f.at("A"), fpc::PixelType::Float);
+    EXPECT_EQ(f.at("Z"), fpc::PixelType::Float);
+    EXPECT_EQ(f.at("id"), fpc::PixelType::Uint);
+    EXPECT_EQ(h.at("R"), fpc::PixelType::Half);
+    EXPECT_EQ(h.at("id"), fpc::PixelType::Uint);
+    expect_failure(run_fpctool(dir, {input, "--flatten", "-d", "double", "-o", dir + "/x.exr"}),
+                   2, {"-d", "double"});
 }
 
 TEST(FpctoolFlatten, FlattensWithEveryBackendSetting)
