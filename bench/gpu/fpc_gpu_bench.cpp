@@ -16,10 +16,9 @@
 ///   fpc_gpu_bench file IN.exr OUT_DIR
 ///       End to end: decode only, then flatten_exr_file + write_flat_exr with CUDA and with the
 ///       CPU (every core); prints how much of the GPU work hid behind decoding.
-#include "gpu_bench_pvt.h"
-
 #include "cuda/flatten_cuda.h"
 #include "cuda/flatten_cuda_pvt.h"
+#include "gpu_bench_pvt.h"
 
 #include <fpc/error.h>
 #include <fpc/exec.h>
@@ -88,8 +87,10 @@ DeepImage scatter(uint64_t fragments, double depth, uint64_t seed)
     const double mean = double(fragments) / (double(width) * height);
     const Box2i window{0, 0, width - 1, height - 1};
     DeepImage image(window, window,
-                    make_channel_table({{"R", PixelType::Half}, {"G", PixelType::Half},
-                                        {"B", PixelType::Half}, {"A", PixelType::Half},
+                    make_channel_table({{"R", PixelType::Half},
+                                        {"G", PixelType::Half},
+                                        {"B", PixelType::Half},
+                                        {"A", PixelType::Half},
                                         {"Z", PixelType::Float}}));
     std::vector<uint32_t> counts(size_t(width) * size_t(height));
     tbb::parallel_for(0, height, [&](int y) {
@@ -132,18 +133,19 @@ DeepImage scatter(uint64_t fragments, double depth, uint64_t seed)
 void shuffle_pixels(DeepImage& image, uint64_t seed)
 {
     const int64_t npix = image.pixel_count();
-    tbb::parallel_for(tbb::blocked_range<int64_t>(0, npix, 4096), [&](const tbb::blocked_range<int64_t>& r) {
-        std::mt19937_64 rng(seed + uint64_t(r.begin()));
-        for (int64_t p = r.begin(); p < r.end(); ++p) {
-            const uint64_t first = image.offsets()[p];
-            const uint32_t n = image.samples_in_pixel(p);
-            for (uint32_t k = n; k > 1; --k) {
-                const uint32_t j = uint32_t(rng() % k);
-                for (int c = 0; c < image.channel_count(); ++c)
-                    std::swap(image.floats(c)[first + k - 1], image.floats(c)[first + j]);
+    tbb::parallel_for(
+        tbb::blocked_range<int64_t>(0, npix, 4096), [&](const tbb::blocked_range<int64_t>& r) {
+            std::mt19937_64 rng(seed + uint64_t(r.begin()));
+            for (int64_t p = r.begin(); p < r.end(); ++p) {
+                const uint64_t first = image.offsets()[p];
+                const uint32_t n = image.samples_in_pixel(p);
+                for (uint32_t k = n; k > 1; --k) {
+                    const uint32_t j = uint32_t(rng() % k);
+                    for (int c = 0; c < image.channel_count(); ++c)
+                        std::swap(image.floats(c)[first + k - 1], image.floats(c)[first + j]);
+                }
             }
-        }
-    });
+        });
     image.set_state(DeepState::Messy);
 }
 
@@ -203,26 +205,42 @@ int fig4(int argc, char** argv)
     std::string csv_path;
     for (int i = 2; i < argc; ++i) {
         const std::string a = argv[i];
-        if (a == "--fragments" && i + 1 < argc) sizes = parse_list(argv[++i]);
-        else if (a == "--depths" && i + 1 < argc) depths = parse_list(argv[++i]);
-        else if (a == "--reps" && i + 1 < argc) reps = std::atoi(argv[++i]);
-        else if (a == "--cpu") cpu = true;
-        else if (a == "--csv" && i + 1 < argc) csv_path = argv[++i];
-        else { std::cerr << "fig4: unknown argument " << a << "\n"; return 2; }
+        if (a == "--fragments" && i + 1 < argc)
+            sizes = parse_list(argv[++i]);
+        else if (a == "--depths" && i + 1 < argc)
+            depths = parse_list(argv[++i]);
+        else if (a == "--reps" && i + 1 < argc)
+            reps = std::atoi(argv[++i]);
+        else if (a == "--cpu")
+            cpu = true;
+        else if (a == "--csv" && i + 1 < argc)
+            csv_path = argv[++i];
+        else {
+            std::cerr << "fig4: unknown argument " << a << "\n";
+            return 2;
+        }
     }
     const double bw = fpc_bench::copy_bandwidth(size_t(1) << 30);
     std::printf("device: %s\n", fpc_bench::device_description().c_str());
     std::printf("device-to-device copy: %.3f TB/s (bytes read + written)\n", bw * 1e-12);
-    std::printf("policy: %s\n", [] { std::ostringstream s; s << cuda::GpuSchedulePolicy{}; return s.str(); }().c_str());
+    std::printf("policy: %s\n",
+                [] {
+                    std::ostringstream s;
+                    s << cuda::GpuSchedulePolicy{};
+                    return s.str();
+                }()
+                    .c_str());
     std::ofstream csv;
     if (!csv_path.empty()) {
         csv.open(csv_path);
-        csv << "fragments,depth,order,pixels,max_depth,gpu_pixel_gfs,gpu_fragment_gfs,gpu_auto_gfs,auto_picked,"
-               "roof_pixel,roof_fragment,roof_auto,cpu_pixel_gfs,cpu_fragment_gfs,cpu_auto_gfs,gpu_auto_ms\n";
+        csv << "fragments,depth,order,pixels,max_depth,gpu_pixel_gfs,gpu_fragment_gfs,gpu_auto_gfs,"
+               "auto_picked,"
+               "roof_pixel,roof_fragment,roof_auto,cpu_pixel_gfs,cpu_fragment_gfs,cpu_auto_gfs,gpu_"
+               "auto_ms\n";
     }
-    std::printf("%10s %5s %8s %9s | %8s %8s %8s %-8s | %6s %6s %6s | %7s %7s %7s | %s\n", "fragments", "depth",
-                "order", "pixels", "PPC", "FPC", "auto", "picked", "roofP", "roofF", "roofA", "cpuPPC",
-                "cpuFPC", "cpuAuto", "auto ms");
+    std::printf("%10s %5s %8s %9s | %8s %8s %8s %-8s | %6s %6s %6s | %7s %7s %7s | %s\n",
+                "fragments", "depth", "order", "pixels", "PPC", "FPC", "auto", "picked", "roofP",
+                "roofF", "roofA", "cpuPPC", "cpuFPC", "cpuAuto", "auto ms");
     cuda::Flattener& f = cuda::thread_flattener();
     for (uint64_t size : sizes) {
         for (uint64_t depth : depths) {
@@ -248,16 +266,18 @@ int fig4(int argc, char** argv)
                     ca = n / time_cpu(image, Schedule::Auto, cpu_reps, false) * 1e-9;
                 }
                 const char* ord = order ? "unsorted" : "sorted";
-                std::printf("%10.0f %5llu %8s %9.0f | %8.2f %8.2f %8.2f %-8s | %6.3f %6.3f %6.3f | %7.3f %7.3f %7.3f | %.3f\n",
+                std::printf("%10.0f %5llu %8s %9.0f | %8.2f %8.2f %8.2f %-8s | %6.3f %6.3f %6.3f | "
+                            "%7.3f %7.3f %7.3f | %.3f\n",
                             n, (unsigned long long)depth, ord, npix, n / tp * 1e-9, n / tf * 1e-9,
-                            n / ta * 1e-9, to_string(picked), roof / tp, roof / tf, roof / ta, cp, cf, ca,
-                            ta * 1e3);
+                            n / ta * 1e-9, to_string(picked), roof / tp, roof / tf, roof / ta, cp,
+                            cf, ca, ta * 1e3);
                 std::fflush(stdout);
                 if (csv)
                     csv << n << "," << depth << "," << ord << "," << npix << "," << maxd << ","
                         << n / tp * 1e-9 << "," << n / tf * 1e-9 << "," << n / ta * 1e-9 << ","
-                        << to_string(picked) << "," << roof / tp << "," << roof / tf << "," << roof / ta
-                        << "," << cp << "," << cf << "," << ca << "," << ta * 1e3 << "\n";
+                        << to_string(picked) << "," << roof / tp << "," << roof / tf << ","
+                        << roof / ta << "," << cp << "," << cf << "," << ca << "," << ta * 1e3
+                        << "\n";
             }
         }
     }
@@ -271,12 +291,18 @@ int sorts(int argc, char** argv)
     std::vector<uint64_t> depths = {2, 8, 32, 128, 512, 1024, 2048, 4096};
     for (int i = 2; i < argc; ++i) {
         const std::string a = argv[i];
-        if (a == "--fragments" && i + 1 < argc) sizes = parse_list(argv[++i]);
-        else if (a == "--depths" && i + 1 < argc) depths = parse_list(argv[++i]);
-        else { std::cerr << "sorts: unknown argument " << a << "\n"; return 2; }
+        if (a == "--fragments" && i + 1 < argc)
+            sizes = parse_list(argv[++i]);
+        else if (a == "--depths" && i + 1 < argc)
+            depths = parse_list(argv[++i]);
+        else {
+            std::cerr << "sorts: unknown argument " << a << "\n";
+            return 2;
+        }
     }
-    std::printf("%10s %6s | %8s %8s %8s %8s  (G samples/s, sort of every pixel, keys built inside)\n",
-                "fragments", "depth", "binned", "cubseg64", "cubseg32", "radix");
+    std::printf(
+        "%10s %6s | %8s %8s %8s %8s  (G samples/s, sort of every pixel, keys built inside)\n",
+        "fragments", "depth", "binned", "cubseg64", "cubseg32", "radix");
     for (uint64_t size : sizes) {
         for (uint64_t depth : depths) {
             DeepImage image = scatter(size, double(depth), 555 + depth);
@@ -299,10 +325,10 @@ int sorts(int argc, char** argv)
         for (auto* img : {&image, &tail}) {
             const fpc_bench::SortTimes t = fpc_bench::time_sorts(*img, 5);
             const double n = double(img->sample_count());
-            std::printf("%10.0f %6s | %8.2f %8.2f %8.2f %8.2f %s\n", n, img == &image ? "6" : "3000",
-                        n / t.binned_ms * 1e-6, n / t.cub_segmented64_ms * 1e-6,
-                        n / t.cub_segmented32_ms * 1e-6, n / t.global_radix_ms * 1e-6,
-                        t.binned_ok ? "" : "BINNED SORT WRONG");
+            std::printf("%10.0f %6s | %8.2f %8.2f %8.2f %8.2f %s\n", n,
+                        img == &image ? "6" : "3000", n / t.binned_ms * 1e-6,
+                        n / t.cub_segmented64_ms * 1e-6, n / t.cub_segmented32_ms * 1e-6,
+                        n / t.global_radix_ms * 1e-6, t.binned_ok ? "" : "BINNED SORT WRONG");
         }
     }
     return 0;
@@ -356,11 +382,13 @@ int file(int argc, char** argv)
         FlattenFileResult result = flatten_exr_file(in, {}, exec);
         const double flat_s = seconds_since(t0);
         const auto t1 = Clock::now();
-        write_flat_exr(out_dir + "/flat_" + to_string(backend) + ".exr", result.image, &result.header);
+        write_flat_exr(out_dir + "/flat_" + to_string(backend) + ".exr", result.image,
+                       &result.header);
         const double write_s = seconds_since(t1);
-        std::printf("%-4s: flatten_exr_file %.3f s (%d bands, %.1f M samples/s), write_flat_exr %.3f s, total %.3f s\n",
-                    to_string(backend), flat_s, result.bands, double(samples) / flat_s * 1e-6, write_s,
-                    flat_s + write_s);
+        std::printf("%-4s: flatten_exr_file %.3f s (%d bands, %.1f M samples/s), write_flat_exr "
+                    "%.3f s, total %.3f s\n",
+                    to_string(backend), flat_s, result.bands, double(samples) / flat_s * 1e-6,
+                    write_s, flat_s + write_s);
         if (backend == Backend::Cuda)
             cuda_total = flat_s;
     }
@@ -372,9 +400,12 @@ int file(int argc, char** argv)
         const auto t0 = Clock::now();
         cuda::flatten(flat, all, {});
         const double gpu = seconds_since(t0);
-        std::printf("CUDA flatten of the whole image from memory (upload, flatten, download): %.3f s\n", gpu);
+        std::printf(
+            "CUDA flatten of the whole image from memory (upload, flatten, download): %.3f s\n",
+            gpu);
         const double hidden = std::max(0.0, decode + gpu - cuda_total);
-        std::printf("GPU work hidden behind decoding: %.3f s of %.3f s (%.0f%%)\n", std::min(hidden, gpu), gpu,
+        std::printf("GPU work hidden behind decoding: %.3f s of %.3f s (%.0f%%)\n",
+                    std::min(hidden, gpu), gpu,
                     gpu > 0 ? 100.0 * std::min(hidden, gpu) / gpu : 0.0);
     }
     return 0;
@@ -396,7 +427,8 @@ int main(int argc, char** argv)
             return sorts(argc, argv);
         if (cmd == "file")
             return file(argc, argv);
-        std::cerr << "usage: fpc_gpu_bench fig4|sorts|file ... (see the top of fpc_gpu_bench.cpp)\n";
+        std::cerr
+            << "usage: fpc_gpu_bench fig4|sorts|file ... (see the top of fpc_gpu_bench.cpp)\n";
         return 2;
     } catch (const std::exception& e) {
         std::cerr << "fpc_gpu_bench: " << e.what() << "\n";

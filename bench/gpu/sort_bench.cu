@@ -1,9 +1,8 @@
 // Sort methods measured on the same unsorted deep data, and the copy-bandwidth ceiling.
-#include "gpu_bench_pvt.h"
-
 #include "cuda/band_pvt.cuh"
 #include "cuda/cuda_check_pvt.cuh"
 #include "cuda/sort_pvt.cuh"
+#include "gpu_bench_pvt.h"
 
 #include <cub/device/device_radix_sort.cuh>
 #include <cub/device/device_segmented_sort.cuh>
@@ -40,7 +39,8 @@ template <class F> double median_ms(int reps, cudaStream_t s, F&& work)
 
 template <class T> T* dalloc(size_t n)
 {
-    return static_cast<T*>(device_alloc(std::max<size_t>(n, 1) * sizeof(T), "bench", __FILE__, __LINE__));
+    return static_cast<T*>(
+        device_alloc(std::max<size_t>(n, 1) * sizeof(T), "bench", __FILE__, __LINE__));
 }
 
 __global__ void keys64_kernel(const float* z, uint32_t n, uint64_t* keys, uint32_t* vals)
@@ -81,7 +81,8 @@ double copy_bandwidth(size_t bytes)
     FPC_CUDA_CHECK(cudaMemset(a, 1, bytes));
     cudaStream_t s;
     FPC_CUDA_CHECK(cudaStreamCreate(&s));
-    const double ms = median_ms(9, s, [&] { FPC_CUDA_CHECK(cudaMemcpyAsync(b, a, bytes, cudaMemcpyDeviceToDevice, s)); });
+    const double ms = median_ms(
+        9, s, [&] { FPC_CUDA_CHECK(cudaMemcpyAsync(b, a, bytes, cudaMemcpyDeviceToDevice, s)); });
     cudaStreamDestroy(s);
     cudaFree(a);
     cudaFree(b);
@@ -94,8 +95,9 @@ std::string device_description()
     FPC_CUDA_CHECK(cudaGetDeviceProperties(&prop, 0));
     int driver = 0;
     cudaDriverGetVersion(&driver);
-    return std::string(prop.name) + ", " + std::to_string(prop.multiProcessorCount) + " SMs, CUDA driver " +
-           std::to_string(driver / 1000) + "." + std::to_string((driver % 1000) / 10);
+    return std::string(prop.name) + ", " + std::to_string(prop.multiProcessorCount) +
+           " SMs, CUDA driver " + std::to_string(driver / 1000) + "." +
+           std::to_string((driver % 1000) / 10);
 }
 
 SortTimes time_sorts(const fpc::DeepImage& image, int reps)
@@ -139,7 +141,8 @@ SortTimes time_sorts(const fpc::DeepImage& image, int reps)
     uint32_t* d_lists[kSortBins];
     for (int bin = 0; bin < kSortBins; ++bin) {
         d_lists[bin] = dalloc<uint32_t>(lists[bin].size());
-        FPC_CUDA_CHECK(cudaMemcpy(d_lists[bin], lists[bin].data(), lists[bin].size() * 4, cudaMemcpyHostToDevice));
+        FPC_CUDA_CHECK(cudaMemcpy(d_lists[bin], lists[bin].data(), lists[bin].size() * 4,
+                                  cudaMemcpyHostToDevice));
         plan.bin_count[bin] = lists[bin].size();
         plan.bin_list[bin] = d_lists[bin];
     }
@@ -172,7 +175,8 @@ SortTimes time_sorts(const fpc::DeepImage& image, int reps)
     const int64_t nseg = int64_t(seg_begin.size());
     uint32_t* d_begin = dalloc<uint32_t>(seg_begin.size());
     uint32_t* d_end = dalloc<uint32_t>(seg_end.size());
-    FPC_CUDA_CHECK(cudaMemcpy(d_begin, seg_begin.data(), seg_begin.size() * 4, cudaMemcpyHostToDevice));
+    FPC_CUDA_CHECK(
+        cudaMemcpy(d_begin, seg_begin.data(), seg_begin.size() * 4, cudaMemcpyHostToDevice));
     FPC_CUDA_CHECK(cudaMemcpy(d_end, seg_end.data(), seg_end.size() * 4, cudaMemcpyHostToDevice));
     uint64_t* k64 = dalloc<uint64_t>(n);
     uint64_t* k64o = dalloc<uint64_t>(n);
@@ -180,42 +184,48 @@ SortTimes time_sorts(const fpc::DeepImage& image, int reps)
     uint32_t* vo = dalloc<uint32_t>(n);
     const unsigned grid = (n + 255) / 256;
     size_t bytes = 0;
-    FPC_CUDA_CHECK(cub::DeviceSegmentedSort::StableSortPairs(nullptr, bytes, k64, k64o, v, vo, int64_t(n), nseg, d_begin, d_end, s));
+    FPC_CUDA_CHECK(cub::DeviceSegmentedSort::StableSortPairs(nullptr, bytes, k64, k64o, v, vo,
+                                                             int64_t(n), nseg, d_begin, d_end, s));
     void* temp = dalloc<char>(bytes);
     size_t have = bytes;
     out.cub_segmented64_ms = median_ms(reps, s, [&] {
         keys64_kernel<<<grid, 256, 0, s>>>(d_z, n, k64, v);
         size_t t = have;
-        FPC_CUDA_CHECK(cub::DeviceSegmentedSort::StableSortPairs(temp, t, k64, k64o, v, vo, int64_t(n), nseg, d_begin, d_end, s));
+        FPC_CUDA_CHECK(cub::DeviceSegmentedSort::StableSortPairs(
+            temp, t, k64, k64o, v, vo, int64_t(n), nseg, d_begin, d_end, s));
     });
     cudaFree(temp);
     uint32_t* k32 = reinterpret_cast<uint32_t*>(k64);
     uint32_t* k32o = reinterpret_cast<uint32_t*>(k64o);
-    FPC_CUDA_CHECK(cub::DeviceSegmentedSort::StableSortPairs(nullptr, bytes, k32, k32o, v, vo, int64_t(n), nseg, d_begin, d_end, s));
+    FPC_CUDA_CHECK(cub::DeviceSegmentedSort::StableSortPairs(nullptr, bytes, k32, k32o, v, vo,
+                                                             int64_t(n), nseg, d_begin, d_end, s));
     temp = dalloc<char>(bytes);
     have = bytes;
     out.cub_segmented32_ms = median_ms(reps, s, [&] {
         keys32_kernel<<<grid, 256, 0, s>>>(d_z, n, k32, v);
         size_t t = have;
-        FPC_CUDA_CHECK(cub::DeviceSegmentedSort::StableSortPairs(temp, t, k32, k32o, v, vo, int64_t(n), nseg, d_begin, d_end, s));
+        FPC_CUDA_CHECK(cub::DeviceSegmentedSort::StableSortPairs(
+            temp, t, k32, k32o, v, vo, int64_t(n), nseg, d_begin, d_end, s));
     });
     cudaFree(temp);
     int bits = 0;
     while (bits < 32 && (int64_t(1) << bits) < npix)
         ++bits;
-    FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, bytes, k64, k64o, v, vo, int64_t(n), 0, 32 + bits, s));
+    FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, bytes, k64, k64o, v, vo, int64_t(n), 0,
+                                                   32 + bits, s));
     temp = dalloc<char>(bytes);
     have = bytes;
     out.global_radix_ms = median_ms(reps, s, [&] {
         pixel_keys_kernel<<<grid, 256, 0, s>>>(d_off, npix, d_z, n, k64, v);
         size_t t = have;
-        FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(temp, t, k64, k64o, v, vo, int64_t(n), 0, 32 + bits, s));
+        FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(temp, t, k64, k64o, v, vo, int64_t(n), 0,
+                                                       32 + bits, s));
     });
     cudaFree(temp);
     for (void* p : {static_cast<void*>(d_begin), static_cast<void*>(d_end), static_cast<void*>(k64),
                     static_cast<void*>(k64o), static_cast<void*>(v), static_cast<void*>(vo),
-                    static_cast<void*>(d_off), static_cast<void*>(d_flags), static_cast<void*>(d_order),
-                    static_cast<void*>(d_z)})
+                    static_cast<void*>(d_off), static_cast<void*>(d_flags),
+                    static_cast<void*>(d_order), static_cast<void*>(d_z)})
         cudaFree(p);
     for (uint32_t* l : d_lists)
         cudaFree(l);

@@ -31,9 +31,9 @@ const char* to_string(DeepState state) noexcept
 }
 
 DeepImage::DeepImage(Box2i data_window, Box2i display_window, std::vector<Channel> channels)
-    : m_data_window(data_window), m_display_window(display_window),
-      m_channels(std::move(channels)), m_offsets(size_t(data_window.area()) + 1, 0),
-      m_floats(m_channels.size()), m_uints(m_channels.size())
+    : m_data_window(data_window), m_display_window(display_window), m_channels(std::move(channels)),
+      m_offsets(size_t(data_window.area()) + 1, 0), m_floats(m_channels.size()),
+      m_uints(m_channels.size())
 {
 }
 
@@ -66,9 +66,9 @@ void DeepImage::set_sample_counts(const uint32_t* counts)
             }
         }
     } catch (const std::bad_alloc&) {
-        throw Error(ErrorCode::OutOfMemory,
-                    std::to_string(total) + " samples in " + std::to_string(m_channels.size()) +
-                        " channels do not fit in memory");
+        throw Error(ErrorCode::OutOfMemory, std::to_string(total) + " samples in " +
+                                                std::to_string(m_channels.size()) +
+                                                " channels do not fit in memory");
     } catch (const std::length_error&) {
         throw Error(ErrorCode::OutOfMemory,
                     std::to_string(total) + " samples do not fit in memory");

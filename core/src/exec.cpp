@@ -48,8 +48,8 @@ Backend resolve_backend(Backend requested)
     case Backend::Cuda:
         if (!cuda_available()) {
 #if FPC_HAVE_CUDA
-            throw Error(ErrorCode::NoDevice, "--backend cuda: no usable CUDA device (" +
-                                                 cuda::device_status() + ")");
+            throw Error(ErrorCode::NoDevice,
+                        "--backend cuda: no usable CUDA device (" + cuda::device_status() + ")");
 #else
             throw Error(ErrorCode::NoDevice,
                         "--backend cuda: this build of fpc has no CUDA backend");

@@ -36,7 +36,10 @@ bool depth_less(const Sample& a, const Sample& b)
     return a.zback < b.zback;
 }
 
-bool same_depth(const Sample& a, const Sample& b) { return a.z == b.z && a.zback == b.zback; }
+bool same_depth(const Sample& a, const Sample& b)
+{
+    return a.z == b.z && a.zback == b.zback;
+}
 
 /// A source channel and where its result goes in dst.
 struct Slot {
@@ -71,9 +74,8 @@ int dst_channel(const FlatImage& dst, const Channel& channel)
     const bool dst_uint = dst.channels()[index].type == PixelType::Uint;
     const bool src_uint = channel.type == PixelType::Uint;
     if (dst_uint != src_uint)
-        throw Error(ErrorCode::InvalidArgument,
-                    "flatten_reference: channel \"" + channel.name +
-                        "\" is UINT in one image and not in the other");
+        throw Error(ErrorCode::InvalidArgument, "flatten_reference: channel \"" + channel.name +
+                                                    "\" is UINT in one image and not in the other");
     return index;
 }
 
@@ -89,9 +91,9 @@ Layout make_layout(const FlatImage& dst, const DeepImage& src)
         const Channel& channel = channels[c];
         const bool depth = channel.role == ChannelRole::Z || channel.role == ChannelRole::ZBack;
         if (depth && channel.type == PixelType::Uint)
-            throw Error(ErrorCode::InvalidArgument,
-                        "flatten_reference: depth channel \"" + channel.name +
-                            "\" is UINT (expected half or float)");
+            throw Error(ErrorCode::InvalidArgument, "flatten_reference: depth channel \"" +
+                                                        channel.name +
+                                                        "\" is UINT (expected half or float)");
         switch (channel.role) {
         case ChannelRole::ZBack: layout.zback = c; break;
         case ChannelRole::Z:
@@ -187,10 +189,7 @@ struct MergeState {
     double colour = 0.0;
 
     /// v = u / a of the merged samples so far; 1 when transparent.
-    double emission_weight() const
-    {
-        return detail::is_transparent(alpha) ? 1.0 : depth / alpha;
-    }
+    double emission_weight() const { return detail::is_transparent(alpha) ? 1.0 : depth / alpha; }
 };
 
 MergeState merge_start(double alpha, double colour)

@@ -26,9 +26,10 @@ struct Options {
     bool stats = false;
     bool flatten = false;
     std::vector<std::string> outputs; ///< flat images to write (after --flatten)
-    PixelType exr_type = PixelType::Float; ///< -d: type of the colour, alpha and Z channels of EXR outputs
-    int part = -1;                    ///< --part N; -1 when not given
-    std::string part_name;            ///< --part NAME
+    PixelType exr_type =
+        PixelType::Float;  ///< -d: type of the colour, alpha and Z channels of EXR outputs
+    int part = -1;         ///< --part N; -1 when not given
+    std::string part_name; ///< --part NAME
     Backend backend = Backend::Auto;
     Schedule schedule = Schedule::Auto;
     int threads = 0; ///< 0 = one per core

@@ -59,7 +59,8 @@ void run_flatten(const Options& options, std::ostream& log)
     }
     for (const std::string& output : options.outputs) {
         const Clock::time_point write_start = Clock::now();
-        const OutputReport report = write_flat_output(output, result.image, result.header, options.exr_type);
+        const OutputReport report =
+            write_flat_output(output, result.image, result.header, options.exr_type);
         if (!options.verbose)
             continue;
         log << "write \"" << output << "\" (" << report.format << "): " << join(report.written);

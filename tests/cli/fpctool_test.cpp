@@ -292,8 +292,8 @@ TEST(FpctoolFlatten, WritesFloatByDefaultHalfOnRequestAndIdsAsUint)
     EXPECT_EQ(f.at("id"), fpc::PixelType::Uint);
     EXPECT_EQ(h.at("R"), fpc::PixelType::Half);
     EXPECT_EQ(h.at("id"), fpc::PixelType::Uint);
-    expect_failure(run_fpctool(dir, {input, "--flatten", "-d", "double", "-o", dir + "/x.exr"}),
-                   2, {"-d", "double"});
+    expect_failure(run_fpctool(dir, {input, "--flatten", "-d", "double", "-o", dir + "/x.exr"}), 2,
+                   {"-d", "double"});
 }
 
 TEST(FpctoolFlatten, FlattensWithEveryBackendSetting)

@@ -73,8 +73,8 @@ TEST(ChannelTable, LayerLookupWalksOutwards)
 
 TEST(ChannelTable, LayeredZIsAuxiliaryAndUintIsId)
 {
-    std::vector<ChannelSpec> specs = {{"depth.Z", PixelType::Float}, {"A", PixelType::Half},
-                                      {"id", PixelType::Uint}};
+    std::vector<ChannelSpec> specs = {
+        {"depth.Z", PixelType::Float}, {"A", PixelType::Half}, {"id", PixelType::Uint}};
     auto t = make_channel_table(specs);
     EXPECT_EQ(t[0].role, ChannelRole::Color);
     EXPECT_EQ(alpha_of(t, "depth.Z"), "A");

@@ -24,7 +24,7 @@ namespace {
 struct RealFile {
     const char* file;
     int part;
-    const char* oiio_ref;      ///< oiiotool's flatten, or nullptr when there is none
+    const char* oiio_ref; ///< oiiotool's flatten, or nullptr when there is none
     int ref_part;
     std::vector<std::string> oiio_right; ///< channels where oiiotool follows the spec
 };
@@ -49,9 +49,15 @@ std::vector<RealFile> real_files()
 }
 
 /// Names the file in test logs instead of printing the parameter's bytes.
-void PrintTo(const RealFile& f, std::ostream* os) { *os << f.file << " part " << f.part; }
+void PrintTo(const RealFile& f, std::ostream* os)
+{
+    *os << f.file << " part " << f.part;
+}
 
-std::string label(const RealFile& f) { return std::string(f.file) + " part " + std::to_string(f.part); }
+std::string label(const RealFile& f)
+{
+    return std::string(f.file) + " part " + std::to_string(f.part);
+}
 
 /// Pixels where oiiotool's stored-order composite is not the spec's: samples out of order,
 /// coincident samples (the spec merges them) or overlapping volumes (the spec splits them).

@@ -80,7 +80,10 @@ double at(const FlatImage& image, const char* name, int x = 0)
 }
 
 /// Volume split (SPEC.md section 3): alpha of the fraction x of a sample of alpha a.
-double split_a(double a, double x) { return 1.0 - std::pow(1.0 - a, x); }
+double split_a(double a, double x)
+{
+    return 1.0 - std::pow(1.0 - a, x);
+}
 
 const std::vector<ChannelSpec> k_rgbaz = {{"R"}, {"G"}, {"B"}, {"A"}, {"Z"}};
 const std::vector<ChannelSpec> k_raz = {{"R"}, {"A"}, {"Z"}};
@@ -134,8 +137,7 @@ TEST(ReferenceFlatten, AlphaExactlyZeroAndOne)
     // pixel 0: Z=1 a = 0, R = 0 (transparent), then Z=2 a = 1, R = 0.6.
     //   A = 0 + 1 * 1 = 1;  R = 0 + 1 * 0.6 = 0.6;  Z = 2 (the first sample with non-zero alpha).
     // pixel 1: a lone opaque sample: A = 1 exactly, R = 0.6.
-    const DeepImage src =
-        make_deep(k_raz, {{{0.0, 0.0, 1.0}, {0.6, 1.0, 2.0}}, {{0.6, 1.0, 5.0}}});
+    const DeepImage src = make_deep(k_raz, {{{0.0, 0.0, 1.0}, {0.6, 1.0, 2.0}}, {{0.6, 1.0, 5.0}}});
     const FlatImage out = flatten_ref(src);
     EXPECT_EQ(at(out, "A", 0), 1.0);
     EXPECT_NEAR(at(out, "R", 0), 0.6, k_tol);
@@ -226,9 +228,9 @@ TEST(ReferenceFlatten, CoincidentPointsWithOpaqueTakeMeanOfOpaque)
     //   Merged: a = 1 exactly, c = mean of the opaque colours = (0.2 + 0.6) / 2 = 0.4.
     //   The sample behind adds nothing: A = 1, R = 0.4.
     // pixel 1: one opaque and one not at Z=1: c = the opaque one's, 0.7.
-    const DeepImage src = make_deep(
-        k_raz, {{{0.2, 1.0, 1.0}, {0.9, 0.5, 2.0}, {0.4, 0.5, 1.0}, {0.6, 1.0, 1.0}},
-                {{0.3, 0.5, 1.0}, {0.7, 1.0, 1.0}}});
+    const DeepImage src =
+        make_deep(k_raz, {{{0.2, 1.0, 1.0}, {0.9, 0.5, 2.0}, {0.4, 0.5, 1.0}, {0.6, 1.0, 1.0}},
+                          {{0.3, 0.5, 1.0}, {0.7, 1.0, 1.0}}});
     const FlatImage out = flatten_ref(src);
     EXPECT_EQ(at(out, "A", 0), 1.0);
     EXPECT_NEAR(at(out, "R", 0), 0.4, k_tol);
@@ -329,8 +331,8 @@ TEST(ReferenceFlatten, NestedVolumeAndPointAtItsBack)
     const double c_m = a_m / (u1 + k_ln2) * (c1 * u1 / a1 + 0.2 * 2 * k_ln2);
     const double t1 = 1 - a1, t2 = t1 * (1 - a_m), t3 = t2 * 0.5;
     const double expected_r = c1 + t1 * c_m + t2 * 0.2 + t3 * 0.9;
-    const DeepImage src = make_deep(
-        k_razb, {{{0.9, 1.0, 4.0, 4.0}, {0.2, 0.5, 1.0, 2.0}, {0.3, 0.75, 0.0, 4.0}}});
+    const DeepImage src =
+        make_deep(k_razb, {{{0.9, 1.0, 4.0, 4.0}, {0.2, 0.5, 1.0, 2.0}, {0.3, 0.75, 0.0, 4.0}}});
     const FlatImage out = flatten_ref(src);
     EXPECT_EQ(at(out, "A"), 1.0);
     EXPECT_NEAR(at(out, "R"), expected_r, k_tol);
@@ -344,10 +346,9 @@ TEST(ReferenceFlatten, OpaqueVolume)
     //   a = 1 exactly and c = the opaque one's: A = 1, R = 0.7.
     // pixel 2: a point at Z=1 (a = 0.5, R = 0.2) in front of an opaque volume [1, 3) R = 0.7
     //   (the point touches its front): R = 0.2 + 0.5 * 0.7 = 0.55, A = 1.
-    const DeepImage src = make_deep(
-        k_razb, {{{0.7, 1.0, 0.0, 2.0}, {0.5, 0.5, 1.0, 1.0}},
-                 {{0.4, 0.5, 0.0, 2.0}, {0.7, 1.0, 0.0, 2.0}},
-                 {{0.7, 1.0, 1.0, 3.0}, {0.2, 0.5, 1.0, 1.0}}});
+    const DeepImage src = make_deep(k_razb, {{{0.7, 1.0, 0.0, 2.0}, {0.5, 0.5, 1.0, 1.0}},
+                                             {{0.4, 0.5, 0.0, 2.0}, {0.7, 1.0, 0.0, 2.0}},
+                                             {{0.7, 1.0, 1.0, 3.0}, {0.2, 0.5, 1.0, 1.0}}});
     const FlatImage out = flatten_ref(src);
     EXPECT_EQ(at(out, "A", 0), 1.0);
     EXPECT_NEAR(at(out, "R", 0), 0.7, k_tol);
@@ -373,7 +374,8 @@ TEST(ReferenceFlatten, ZBackBeforeZIsAPointSample)
 TEST(ReferenceFlatten, ZeroAlphaVolumeEmitsLinearly)
 {
     // Volume [0, 4): a = 0, R = 0.8 (emissive); point at Z=1: a = 0.5, R = 0.1.
-    // a <= FLT_MIN splits linearly: front [0,1) c = 0.8 * 1/4 = 0.2, back [1,4) c = 0.8 * 3/4 = 0.6.
+    // a <= FLT_MIN splits linearly: front [0,1) c = 0.8 * 1/4 = 0.2, back [1,4) c = 0.8 * 3/4 =
+    // 0.6.
     //   R = 0.2 + 1 * 0.1 + (1 - 0.5) * 0.6 = 0.6;  A = 0.5.
     //   Z = 1: the volume has zero alpha, the point is the first with non-zero alpha.
     const DeepImage src = make_deep(k_razb, {{{0.8, 0.0, 0.0, 4.0}, {0.1, 0.5, 1.0, 1.0}}});
@@ -388,8 +390,8 @@ TEST(ReferenceFlatten, ZeroAlphaVolumeMergesAdditively)
     // Two coincident zero-alpha volumes [0, 1) with R = 0.25 and 0.5: u1 = u2 = 0, v = 1,
     // w = 1 (u1 + u2 == 0): c = 0.25 + 0.5 = 0.75, a = 0. Then an opaque point at Z=1 with
     // R = 0.1: R = 0.75 + 1 * 0.1 = 0.85, A = 1.
-    const DeepImage src = make_deep(
-        k_razb, {{{0.25, 0.0, 0.0, 1.0}, {0.1, 1.0, 1.0, 1.0}, {0.5, 0.0, 0.0, 1.0}}});
+    const DeepImage src =
+        make_deep(k_razb, {{{0.25, 0.0, 0.0, 1.0}, {0.1, 1.0, 1.0, 1.0}, {0.5, 0.0, 0.0, 1.0}}});
     const FlatImage out = flatten_ref(src);
     EXPECT_NEAR(at(out, "R"), 0.85, k_tol);
     EXPECT_EQ(at(out, "A"), 1.0);
@@ -400,8 +402,7 @@ TEST(ReferenceFlatten, AllZeroAlphaPixelIsEmpty)
     // SPEC.md section 4: a pixel whose samples all have zero alpha flattens like an empty one,
     // even when they carry colour: R = 0, A = 0, Z = +inf. (The same zero-alpha samples next to
     // a visible one do add their colour: see ZeroAlphaVolumeMergesAdditively.)
-    const DeepImage src =
-        make_deep(k_razb, {{{0.25, 0.0, 0.0, 1.0}, {0.5, 0.0, 2.0, 2.0}}});
+    const DeepImage src = make_deep(k_razb, {{{0.25, 0.0, 0.0, 1.0}, {0.5, 0.0, 2.0, 2.0}}});
     const FlatImage out = flatten_ref(src);
     EXPECT_EQ(at(out, "R"), 0.0);
     EXPECT_EQ(at(out, "A"), 0.0);
@@ -421,9 +422,8 @@ TEST(ReferenceFlatten, PerChannelAlphaArAgAb)
         const std::vector<ChannelSpec> specs = {
             {"R"}, {"G"}, {"B"}, {exr ? "AR" : "RA"}, {exr ? "AG" : "GA"}, {exr ? "AB" : "BA"},
             {"A"}, {"Z"}};
-        const DeepImage src =
-            make_deep(specs, {{{0.2, 0.4, 0.9, 0.5, 0.5, 0.5, 0.5, 2.0},
-                               {0.5, 0.25, 0.3, 0.5, 0.25, 1.0, 0.5, 1.0}}});
+        const DeepImage src = make_deep(specs, {{{0.2, 0.4, 0.9, 0.5, 0.5, 0.5, 0.5, 2.0},
+                                                 {0.5, 0.25, 0.3, 0.5, 0.25, 1.0, 0.5, 1.0}}});
         const FlatImage out = flatten_ref(src);
         EXPECT_NEAR(at(out, "R"), 0.6, k_tol) << style;
         EXPECT_NEAR(at(out, "G"), 0.55, k_tol) << style;
@@ -447,8 +447,8 @@ TEST(ReferenceFlatten, PerChannelAlphaSplitsWithOwnAlpha)
     //    and G = 0.234 + 0.5 * 0.234 = 0.351)
     //   A: pieces 1 - 0.5^0.5 each: A = 1 - 0.5^0.5 * 0.5 * 0.5^0.5 = 0.75
     const std::vector<ChannelSpec> specs = {{"R"}, {"G"}, {"AR"}, {"AG"}, {"A"}, {"Z"}, {"ZBack"}};
-    const DeepImage src = make_deep(specs, {{{0.6, 0.4, 0.75, 0.0, 0.5, 0.0, 2.0},
-                                             {0.0, 0.0, 0.5, 0.5, 0.5, 1.0, 1.0}}});
+    const DeepImage src = make_deep(
+        specs, {{{0.6, 0.4, 0.75, 0.0, 0.5, 0.0, 2.0}, {0.0, 0.0, 0.5, 0.5, 0.5, 1.0, 1.0}}});
     const FlatImage out = flatten_ref(src);
     EXPECT_NEAR(at(out, "R"), 0.5, k_tol);
     EXPECT_NEAR(at(out, "AR"), 0.875, k_tol);
@@ -467,8 +467,8 @@ TEST(ReferenceFlatten, LayeredChannelsUseTheirLayersAlpha)
     // depth.Z has no depth.A: it takes A. depth.Z = 1 + 0.5 * 4 = 3
     const std::vector<ChannelSpec> specs = {{"R"},         {"A"},       {"diffuse.R"},
                                             {"diffuse.A"}, {"depth.Z"}, {"Z"}};
-    const DeepImage src = make_deep(
-        specs, {{{0.5, 0.5, 0.25, 0.25, 1.0, 1.0}, {0.2, 1.0, 0.4, 0.5, 4.0, 2.0}}});
+    const DeepImage src =
+        make_deep(specs, {{{0.5, 0.5, 0.25, 0.25, 1.0, 1.0}, {0.2, 1.0, 0.4, 0.5, 4.0, 2.0}}});
     const FlatImage out = flatten_ref(src);
     EXPECT_NEAR(at(out, "R"), 0.6, k_tol);
     EXPECT_EQ(at(out, "A"), 1.0);
@@ -485,15 +485,14 @@ TEST(ReferenceFlatten, IdOfFirstSampleWithNonZeroAlpha)
     // pixel 1: all alphas 0 -> id 0, Z = +inf, A = 0.
     // pixel 2: per-channel alphas: (Z=1, AR=0, AG=0.1, id 5), (Z=2, AR=0.5, AG=0.5, id 6):
     //   the first sample counts (AG is non-zero): id 5, Z = 1.
-    const std::vector<ChannelSpec> specs = {{"R"}, {"G"},  {"AR"},
+    const std::vector<ChannelSpec> specs = {{"R"},  {"G"}, {"AR"},
                                             {"AG"}, {"Z"}, {"id", PixelType::Uint}};
-    const DeepImage src = make_deep(specs, {{{0.1, 0.1, 0.5, 0.5, 3.0, 30.0},
-                                             {0.0, 0.0, 0.0, 0.0, 1.0, 10.0},
-                                             {0.1, 0.1, 0.25, 0.25, 2.0, 20.0}},
-                                            {{0.0, 0.0, 0.0, 0.0, 1.0, 11.0},
-                                             {0.0, 0.0, 0.0, 0.0, 2.0, 12.0}},
-                                            {{0.0, 0.05, 0.0, 0.1, 1.0, 5.0},
-                                             {0.2, 0.2, 0.5, 0.5, 2.0, 6.0}}});
+    const DeepImage src =
+        make_deep(specs, {{{0.1, 0.1, 0.5, 0.5, 3.0, 30.0},
+                           {0.0, 0.0, 0.0, 0.0, 1.0, 10.0},
+                           {0.1, 0.1, 0.25, 0.25, 2.0, 20.0}},
+                          {{0.0, 0.0, 0.0, 0.0, 1.0, 11.0}, {0.0, 0.0, 0.0, 0.0, 2.0, 12.0}},
+                          {{0.0, 0.05, 0.0, 0.1, 1.0, 5.0}, {0.2, 0.2, 0.5, 0.5, 2.0, 6.0}}});
     const FlatImage out = flatten_ref(src);
     EXPECT_EQ(at(out, "id", 0), 20.0);
     EXPECT_EQ(at(out, "Z", 0), 2.0);
@@ -508,9 +507,9 @@ TEST(ReferenceFlatten, ZIsFrontOfFirstVisibleSample)
 {
     // pixel 0: volume [2, 5) a = 0.5, point at Z=3 a = 0.5, zero-alpha point at Z=1: Z = 2.
     // pixel 1: points at Z = 4 (a = 1) and Z = 0.5 (a = 0.1): Z = 0.5 (front, not opaque depth).
-    const DeepImage src = make_deep(
-        k_razb, {{{0.1, 0.5, 2.0, 5.0}, {0.1, 0.5, 3.0, 3.0}, {0.0, 0.0, 1.0, 1.0}},
-                 {{0.5, 1.0, 4.0, 4.0}, {0.05, 0.1, 0.5, 0.5}}});
+    const DeepImage src =
+        make_deep(k_razb, {{{0.1, 0.5, 2.0, 5.0}, {0.1, 0.5, 3.0, 3.0}, {0.0, 0.0, 1.0, 1.0}},
+                           {{0.5, 1.0, 4.0, 4.0}, {0.05, 0.1, 0.5, 0.5}}});
     const FlatImage out = flatten_ref(src);
     EXPECT_EQ(at(out, "Z", 0), 2.0);
     EXPECT_EQ(at(out, "Z", 1), 0.5);
@@ -596,9 +595,9 @@ TEST(ReferenceFlatten, RandomPointsMatchPlainSortThenOver)
         if (!ok) {
             ++failures;
             ADD_FAILURE() << "pixel " << p << ": ref R " << at(out, "R", p) << " G "
-                          << at(out, "G", p) << " A " << at(out, "A", p) << " Z "
-                          << at(out, "Z", p) << "; plain R " << acc_r << " G " << acc_g << " A "
-                          << acc_a << " Z " << front;
+                          << at(out, "G", p) << " A " << at(out, "A", p) << " Z " << at(out, "Z", p)
+                          << "; plain R " << acc_r << " G " << acc_g << " A " << acc_a << " Z "
+                          << front;
         }
     }
 }

@@ -27,7 +27,10 @@ struct Suite {
     RandomDeepOptions options;
 };
 
-void PrintTo(const Suite& suite, std::ostream* os) { *os << suite.name; }
+void PrintTo(const Suite& suite, std::ostream* os)
+{
+    *os << suite.name;
+}
 
 RandomDeepOptions base(uint64_t seed)
 {
@@ -176,8 +179,8 @@ TEST_P(FlattenSuite, PixelScheduleEqualsReference)
 TEST_P(FlattenSuite, FragmentScheduleEqualsReference)
 {
     const DeepImage deep = fpc_test::random_deep(GetParam().options);
-    EXPECT_TRUE(fpc_test::flat_near(flatten_with(deep, Schedule::Fragment, 0),
-                                    reference_of(deep), k_tolerance));
+    EXPECT_TRUE(fpc_test::flat_near(flatten_with(deep, Schedule::Fragment, 0), reference_of(deep),
+                                    k_tolerance));
 }
 
 TEST_P(FlattenSuite, AutoScheduleEqualsReference)

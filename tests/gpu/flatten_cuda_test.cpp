@@ -2,11 +2,10 @@
 // schedule, for any band split. Tolerance: |got - ref| <= 1e-5 * max(1, |ref|) for float
 // channels (GPU sums run in double, outputs are float; the reference is double), exact for
 // UINT ids, and NaN/Inf must match exactly. Skips cleanly where no CUDA device is usable.
-#include "random_deep.h"
-#include "test_support.h"
-
 #include "cuda/flatten_cuda.h"
 #include "cuda/flatten_cuda_pvt.h"
+#include "random_deep.h"
+#include "test_support.h"
 
 #include <fpc/error.h>
 #include <fpc/exec.h>
@@ -78,8 +77,9 @@ constexpr double k_rel = 1e-5;
     }
     if (bad == 0)
         return ::testing::AssertionSuccess();
-    return ::testing::AssertionFailure() << bad << " values differ (|d| <= 1e-5 max(1, |ref|), worst "
-                                         << worst << "):" << report.str();
+    return ::testing::AssertionFailure()
+           << bad << " values differ (|d| <= 1e-5 max(1, |ref|), worst " << worst
+           << "):" << report.str();
 }
 
 /// A flat image for src whose float values are NaN and ids 0xdeadbeef: unwritten outputs fail.
@@ -90,7 +90,8 @@ FlatImage poisoned_flat(const DeepImage& src)
         if (flat.channels()[c].type == PixelType::Uint)
             std::fill_n(flat.uints(c), flat.pixel_count(), 0xdeadbeefu);
         else
-            std::fill_n(flat.floats(c), flat.pixel_count(), std::numeric_limits<float>::quiet_NaN());
+            std::fill_n(flat.floats(c), flat.pixel_count(),
+                        std::numeric_limits<float>::quiet_NaN());
     }
     return flat;
 }
@@ -155,8 +156,10 @@ DeepImage points_image(int width, int height, const std::vector<uint32_t>& count
 {
     const Box2i window{0, 0, width - 1, height - 1};
     DeepImage image(window, window,
-                    make_channel_table({{"R", PixelType::Half}, {"G", PixelType::Half},
-                                        {"B", PixelType::Half}, {"A", PixelType::Half},
+                    make_channel_table({{"R", PixelType::Half},
+                                        {"G", PixelType::Half},
+                                        {"B", PixelType::Half},
+                                        {"A", PixelType::Half},
                                         {"Z", PixelType::Float}}));
     image.set_sample_counts(counts.data());
     std::mt19937_64 rng(seed);
@@ -308,7 +311,10 @@ DeepImage make_suite_image(const Suite& suite)
 
 class CudaFlattenSuite : public ::testing::TestWithParam<Suite> {};
 
-std::string suite_name(const ::testing::TestParamInfo<Suite>& info) { return info.param.name; }
+std::string suite_name(const ::testing::TestParamInfo<Suite>& info)
+{
+    return info.param.name;
+}
 
 } // namespace
 
@@ -386,7 +392,8 @@ TEST(CudaFlatten, ColourWithoutAlphaThrowsMissingChannel)
 {
     FPC_REQUIRE_CUDA();
     const Box2i window{0, 0, 1, 1};
-    DeepImage deep(window, window, make_channel_table({{"R", PixelType::Half}, {"Z", PixelType::Float}}));
+    DeepImage deep(window, window,
+                   make_channel_table({{"R", PixelType::Half}, {"Z", PixelType::Float}}));
     const uint32_t counts[4] = {1, 0, 2, 1};
     deep.set_sample_counts(counts);
     FlatImage flat = make_flat_image(deep);
@@ -433,14 +440,23 @@ void check_wide_depth_range(bool unsorted)
     counts[9] = 1024;
     counts[10] = 1025;
     counts[11] = 0;
-    const DeepImage deep = points_image(width, height, counts, unsorted ? 403 : 404, unsorted, 0.002f);
+    const DeepImage deep =
+        points_image(width, height, counts, unsorted ? 403 : 404, unsorted, 0.002f);
     const FlatImage ref = reference_of(deep);
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto})
         EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
 }
 
-TEST(CudaFlattenLarge, PixelsOf1To100000SamplesUnsorted) { FPC_REQUIRE_CUDA(); check_wide_depth_range(true); }
-TEST(CudaFlattenLarge, PixelsOf1To100000SamplesSorted) { FPC_REQUIRE_CUDA(); check_wide_depth_range(false); }
+TEST(CudaFlattenLarge, PixelsOf1To100000SamplesUnsorted)
+{
+    FPC_REQUIRE_CUDA();
+    check_wide_depth_range(true);
+}
+TEST(CudaFlattenLarge, PixelsOf1To100000SamplesSorted)
+{
+    FPC_REQUIRE_CUDA();
+    check_wide_depth_range(false);
+}
 
 /// A 100,000-sample pixel with volumes, coincident samples and stored order shuffled: the
 /// general path and CUB's segmented sort on one very deep pixel.

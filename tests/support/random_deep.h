@@ -21,17 +21,17 @@ struct RandomDeepOptions {
     int xmin = 0; ///< data window origin
     int ymin = 0;
     uint64_t seed = 1;
-    double mean_samples = 4.0;     ///< mean samples of a non-empty pixel
+    double mean_samples = 4.0; ///< mean samples of a non-empty pixel
     uint32_t max_samples = 64;
-    double empty_fraction = 0.1;   ///< pixels with no samples
-    double volume_fraction = 0.3;  ///< samples with ZBack > Z
-    double coincident_fraction = 0.1; ///< samples that repeat the previous one's Z and ZBack
-    double unsorted_fraction = 0.5;   ///< pixels whose samples are shuffled
-    double opaque_fraction = 0.05;    ///< alpha exactly 1
+    double empty_fraction = 0.1;       ///< pixels with no samples
+    double volume_fraction = 0.3;      ///< samples with ZBack > Z
+    double coincident_fraction = 0.1;  ///< samples that repeat the previous one's Z and ZBack
+    double unsorted_fraction = 0.5;    ///< pixels whose samples are shuffled
+    double opaque_fraction = 0.05;     ///< alpha exactly 1
     double zero_alpha_fraction = 0.05; ///< alpha exactly 0 (half of them with colour)
-    bool zback = true;             ///< write a ZBack channel
+    bool zback = true;                 ///< write a ZBack channel
     Alphas alphas = Alphas::Single;
-    bool ids = false;              ///< add a UINT "id" channel
+    bool ids = false;               ///< add a UINT "id" channel
     uint32_t big_pixel_samples = 0; ///< when > 0, the first pixel gets this many samples
 };
 

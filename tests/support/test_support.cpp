@@ -39,7 +39,8 @@ bool values_match(double got, double ref, Tolerance tol)
                                      Tolerance tol, const std::vector<std::string>& channels)
 {
     if (!got.data_window().contains(ref.data_window()))
-        return ::testing::AssertionFailure() << "data window of the result does not contain the reference's";
+        return ::testing::AssertionFailure()
+               << "data window of the result does not contain the reference's";
     std::ostringstream report;
     int64_t mismatches = 0;
     double worst = 0.0;
@@ -70,9 +71,9 @@ bool values_match(double got, double ref, Tolerance tol)
     }
     if (mismatches == 0)
         return ::testing::AssertionSuccess();
-    return ::testing::AssertionFailure() << mismatches << " values differ (tolerance abs "
-                                         << tol.abs << " rel " << tol.rel << ", worst "
-                                         << worst << "):" << report.str();
+    return ::testing::AssertionFailure()
+           << mismatches << " values differ (tolerance abs " << tol.abs << " rel " << tol.rel
+           << ", worst " << worst << "):" << report.str();
 }
 
 } // namespace fpc_test

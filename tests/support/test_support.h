@@ -24,7 +24,6 @@ struct Tolerance {
 /// Compares every channel that `ref` has (by name) over ref's data window; reports the first few
 /// mismatches with pixel, channel, ref and got. `channels` limits the comparison when non-empty.
 ::testing::AssertionResult flat_near(const fpc::FlatImage& got, const fpc::FlatImage& ref,
-                                     Tolerance tol,
-                                     const std::vector<std::string>& channels = {});
+                                     Tolerance tol, const std::vector<std::string>& channels = {});
 
 } // namespace fpc_test

@@ -24,8 +24,8 @@ enum class ChannelRole : uint8_t {
 
 /// One channel of an image.
 struct Channel {
-    std::string name;                   ///< full name, layers included ("diffuse.R")
-    PixelType type = PixelType::Float;  ///< stored type; in memory half and float are float
+    std::string name;                  ///< full name, layers included ("diffuse.R")
+    PixelType type = PixelType::Float; ///< stored type; in memory half and float are float
     ChannelRole role = ChannelRole::Color;
     int alpha = -1; ///< index of the associated alpha channel: itself for an Alpha channel; -1
                     ///< for Z, ZBack, Id, and for a Color channel when the image has no alpha

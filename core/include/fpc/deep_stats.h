@@ -16,14 +16,14 @@ struct DeepStats {
     int64_t empty_pixels = 0;
     uint64_t total_samples = 0;
     uint32_t max_samples = 0;
-    int max_x = 0, max_y = 0;           ///< a pixel holding max_samples (the first in row order)
+    int max_x = 0, max_y = 0; ///< a pixel holding max_samples (the first in row order)
     /// histogram[0] counts empty pixels; histogram[k] for k >= 1 counts pixels with
     /// [2^(k-1), 2^k) samples (1, 2-3, 4-7, ...).
     std::vector<int64_t> histogram;
-    int64_t unsorted_pixels = 0;        ///< pixels whose samples are not in (Z, ZBack) order
-    uint64_t volume_samples = 0;        ///< samples with ZBack > Z
-    int64_t overlapping_pixels = 0;     ///< pixels where a sample starts inside an earlier volume
-    int64_t coincident_pixels = 0;      ///< pixels holding two samples with equal Z and ZBack
+    int64_t unsorted_pixels = 0;    ///< pixels whose samples are not in (Z, ZBack) order
+    uint64_t volume_samples = 0;    ///< samples with ZBack > Z
+    int64_t overlapping_pixels = 0; ///< pixels where a sample starts inside an earlier volume
+    int64_t coincident_pixels = 0;  ///< pixels holding two samples with equal Z and ZBack
     bool has_z = false;
 
     void add(const DeepImage& band);

@@ -18,11 +18,11 @@ FPC_NAMESPACE_BEGIN
 /// What a part of an EXR file is, from its header alone.
 struct ExrPartInfo {
     int index = 0;
-    std::string name;        ///< the part's "name" attribute, empty for single-part files
-    std::string type;        ///< "deepscanline", "deeptile", "scanlineimage" or "tiledimage"
+    std::string name; ///< the part's "name" attribute, empty for single-part files
+    std::string type; ///< "deepscanline", "deeptile", "scanlineimage" or "tiledimage"
     bool deep = false;
     bool tiled = false;
-    int tile_width = 0;      ///< tiled parts only
+    int tile_width = 0; ///< tiled parts only
     int tile_height = 0;
     std::string compression; ///< "none", "rle", "zips", ...
     Box2i data_window;

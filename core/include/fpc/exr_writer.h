@@ -29,7 +29,7 @@ struct DeepWriteOptions {
 /// One part of a multipart deep file.
 struct DeepPart {
     const DeepImage* image = nullptr;
-    std::string name;             ///< part name (required for multipart files)
+    std::string name;                      ///< part name (required for multipart files)
     const ExrHeader* attributes = nullptr; ///< extra attributes to carry, or nullptr
 };
 

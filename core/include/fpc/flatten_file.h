@@ -14,8 +14,8 @@
 FPC_NAMESPACE_BEGIN
 
 struct FlattenFileOptions {
-    int part = 0;             ///< part index, used when part_name is empty
-    std::string part_name;    ///< part name attribute; wins over `part` when set
+    int part = 0;          ///< part index, used when part_name is empty
+    std::string part_name; ///< part name attribute; wins over `part` when set
     FlattenOptions flatten;
     /// Bands hold about this many samples (at least one chunk of rows), so memory stays bounded
     /// by the band size, not by the file size.

@@ -15,13 +15,13 @@ namespace cpu {
 
 struct BandAccess {
     const uint64_t* offsets = nullptr;
-    const float* z = nullptr;     ///< nullptr without Z: every sample sits at depth 0
-    const float* zback = nullptr; ///< nullptr without ZBack
-    std::vector<const float*> alpha;     ///< per alpha group
-    std::vector<const float*> colour;    ///< per FlattenLayout::colours entry
-    std::vector<int> colour_group;       ///< alpha group of each colour
+    const float* z = nullptr;         ///< nullptr without Z: every sample sits at depth 0
+    const float* zback = nullptr;     ///< nullptr without ZBack
+    std::vector<const float*> alpha;  ///< per alpha group
+    std::vector<const float*> colour; ///< per FlattenLayout::colours entry
+    std::vector<int> colour_group;    ///< alpha group of each colour
     std::vector<std::vector<int>> group_colours; ///< colours of each alpha group
-    std::vector<const uint32_t*> id;     ///< per FlattenLayout::ids entry
+    std::vector<const uint32_t*> id;             ///< per FlattenLayout::ids entry
 
     std::vector<float*> alpha_out;
     std::vector<float*> colour_out;
@@ -30,8 +30,8 @@ struct BandAccess {
 
     int64_t pixel_count = 0;
     int src_width = 0;
-    int64_t dst_first = 0;   ///< dst index of the band's first pixel
-    int64_t dst_stride = 0;  ///< dst row length
+    int64_t dst_first = 0;  ///< dst index of the band's first pixel
+    int64_t dst_stride = 0; ///< dst row length
     int groups() const { return int(alpha.size()); }
 
     uint32_t samples(int64_t p) const { return uint32_t(offsets[p + 1] - offsets[p]); }

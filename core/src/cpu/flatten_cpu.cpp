@@ -1,6 +1,5 @@
 // Pixel-parallel (PPC) and fragment-parallel (FPC) flatten on oneTBB.
 #include "cpu/flatten_cpu_pvt.h"
-
 #include "cpu/pixel_composite_pvt.h"
 
 #include <fpc/detail/sample_math.h>
@@ -55,7 +54,10 @@ struct FragmentState {
 };
 
 /// Transmittance factor of one sample: 1 - a, exactly 0 for an opaque sample.
-inline double transmit(float a) { return detail::is_opaque(a) ? 0.0 : 1.0 - double(a); }
+inline double transmit(float a)
+{
+    return detail::is_opaque(a) ? 0.0 : 1.0 - double(a);
+}
 
 /// Exclusive segmented product scan of (1 - a) over all samples, split by samples, not pixels:
 /// local scans per chunk, a serial pass over the chunk carries, then the carries applied.

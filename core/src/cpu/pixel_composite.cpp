@@ -111,8 +111,8 @@ void sweep_group(const BandAccess& band, int64_t p, int g, PixelScratch& s)
             ++s.opaque_delta[s.start[k]];
             --s.opaque_delta[s.end[k]];
         } else {
-            const double density = optical_depth(a) / (band.depth_back(first + k) -
-                                                       double(band.depth(first + k)));
+            const double density =
+                optical_depth(a) / (band.depth_back(first + k) - double(band.depth(first + k)));
             s.density_delta[s.start[k]] += density;
             s.density_delta[s.end[k]] -= density;
         }

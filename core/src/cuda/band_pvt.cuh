@@ -21,7 +21,10 @@ enum : uint32_t {
 };
 
 /// Pixels that need the general (volumetric, merging) path; all others are "simple".
-__host__ __device__ inline bool is_general(uint32_t flags) { return (flags & (kVolume | kTie)) != 0; }
+__host__ __device__ inline bool is_general(uint32_t flags)
+{
+    return (flags & (kVolume | kTie)) != 0;
+}
 
 /// Colour channels one pass over an alpha group composites.
 constexpr int kPassColours = 4;

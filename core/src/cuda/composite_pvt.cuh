@@ -6,8 +6,8 @@
 
 #include <cub/block/block_scan.cuh>
 
-#include <cmath>
 #include <climits>
+#include <cmath>
 
 FPC_NAMESPACE_BEGIN
 namespace cuda {
@@ -40,7 +40,10 @@ struct FrontView {
     float* z_out = nullptr;
 };
 
-__device__ __forceinline__ uint32_t global_thread() { return blockIdx.x * blockDim.x + threadIdx.x; }
+__device__ __forceinline__ uint32_t global_thread()
+{
+    return blockIdx.x * blockDim.x + threadIdx.x;
+}
 
 /// Pixels of the tile [s0, s1): the ones that hold s0 and s1 - 1.
 __device__ __forceinline__ void tile_pixels(const BandView& b, uint32_t s0, uint32_t s1, int* s_pf,
@@ -154,9 +157,11 @@ __device__ __forceinline__ unsigned long long warp_max(unsigned long long v)
 constexpr int kStatsThreads = 256;
 constexpr int kStatsFields = 7;
 
-__global__ void __launch_bounds__(kStatsThreads) stats_kernel(BandView b, DevStats* st, BinLists lists, int mode)
+__global__ void __launch_bounds__(kStatsThreads)
+    stats_kernel(BandView b, DevStats* st, BinLists lists, int mode)
 {
-    // nonempty, max depth, unsorted pixels, unsorted samples, small unsorted, general, general samples
+    // nonempty, max depth, unsorted pixels, unsorted samples, small unsorted, general, general
+    // samples
     unsigned long long v[kStatsFields] = {};
     for (uint32_t p = global_thread(); p < uint32_t(b.npix); p += gridDim.x * blockDim.x) {
         const uint32_t n = b.off[p + 1] - b.off[p];
@@ -202,9 +207,10 @@ __global__ void __launch_bounds__(kStatsThreads) stats_kernel(BandView b, DevSta
         for (int w = 0; w < kStatsThreads / 32; ++w)
             t = k == 1 ? (t > s_v[w][k] ? t : s_v[w][k]) : t + s_v[w][k];
         if (t) {
-            unsigned long long* field[kStatsFields] = {&st->nonempty, &st->max_depth, &st->unsorted_pixels,
-                                                       &st->unsorted_samples, &st->small_unsorted,
-                                                       &st->general_pixels, &st->general_samples};
+            unsigned long long* field[kStatsFields] = {&st->nonempty,        &st->max_depth,
+                                                       &st->unsorted_pixels, &st->unsorted_samples,
+                                                       &st->small_unsorted,  &st->general_pixels,
+                                                       &st->general_samples};
             if (k == 1)
                 atomicMax(field[k], t);
             else
@@ -216,8 +222,7 @@ __global__ void __launch_bounds__(kStatsThreads) stats_kernel(BandView b, DevSta
 // ---- pixel-parallel composite (PPC) --------------------------------------------------------
 
 /// One thread walks one simple pixel front to back: T *= (1 - a), C += T_before * c.
-template <int NC>
-__global__ void ppc_kernel(BandView b, PassView pass)
+template <int NC> __global__ void ppc_kernel(BandView b, PassView pass)
 {
     const uint32_t p = global_thread();
     if (p >= uint32_t(b.npix))
@@ -257,7 +262,8 @@ template <int NC> struct OverSeg {
 /// Segmented "over": a run followed by a run of the same pixel composites, else restarts.
 /// Associative, not commutative (BlockScan is fine with that; DeviceSegmentedReduce is not).
 template <int NC> struct OverOp {
-    __device__ __forceinline__ OverSeg<NC> operator()(const OverSeg<NC>& a, const OverSeg<NC>& b) const
+    __device__ __forceinline__ OverSeg<NC> operator()(const OverSeg<NC>& a,
+                                                      const OverSeg<NC>& b) const
     {
         if (a.p != b.p)
             return b;
@@ -272,7 +278,8 @@ template <int NC> struct OverOp {
 };
 
 __device__ __forceinline__ void load_items(const float* src, uint32_t i0, bool vector,
-                                           const uint32_t (&idx)[kTileItems], float (&out)[kTileItems])
+                                           const uint32_t (&idx)[kTileItems],
+                                           float (&out)[kTileItems])
 {
     if (vector) {
         const float4 u = *reinterpret_cast<const float4*>(src + i0);
@@ -289,7 +296,8 @@ __device__ __forceinline__ void load_items(const float* src, uint32_t i0, bool v
 /// A tile of kTile consecutive samples: one block scans them with OverOp keyed by pixel. Pixels
 /// wholly inside the tile are written; the parts of cut pixels go to FpcPartials for the fixup.
 template <int NC>
-__global__ void __launch_bounds__(kTileThreads, 2) fpc_kernel(BandView b, PassView pass, FpcPartials part)
+__global__ void __launch_bounds__(kTileThreads, 2)
+    fpc_kernel(BandView b, PassView pass, FpcPartials part)
 {
     using Seg = OverSeg<NC>;
     using Scan = cub::BlockScan<Seg, kTileThreads>;

@@ -47,7 +47,10 @@ int usable_device_count() noexcept
     }
 }
 
-std::string device_status() { return probe().status; }
+std::string device_status()
+{
+    return probe().status;
+}
 
 } // namespace cuda
 FPC_NAMESPACE_END

@@ -1,13 +1,12 @@
 // The CUDA flatten: host entry (cuda::flatten), dispatch (Flattener: channel plan, workspace,
 // schedule choice, launches). Kernels: composite_pvt.cuh (classify, PPC, FPC, front),
 // sort_cuda.cu (binned sorts), general_cuda.cu (volumes and coincident samples).
-#include "cuda/flatten_cuda.h"
-#include "cuda/flatten_cuda_pvt.h"
-
 #include "cuda/band_pvt.cuh"
 #include "cuda/composite_pvt.cuh"
 #include "cuda/cuda_check_pvt.cuh"
 #include "cuda/device.h"
+#include "cuda/flatten_cuda.h"
+#include "cuda/flatten_cuda_pvt.h"
 #include "cuda/general_pvt.cuh"
 #include "cuda/sort_pvt.cuh"
 #include "cuda/workspace_pvt.cuh"
@@ -45,7 +44,8 @@ void* device_alloc(size_t bytes, const char* what, const char* file, int line)
     void* ptr = nullptr;
     const cudaError_t err = cudaMalloc(&ptr, bytes);
     if (err != cudaSuccess) {
-        const std::string op = std::string("cudaMalloc(") + std::to_string(bytes) + " bytes, " + what + ")";
+        const std::string op =
+            std::string("cudaMalloc(") + std::to_string(bytes) + " bytes, " + what + ")";
         throw_cuda_error(err, op.c_str(), file, line);
     }
     return ptr;
@@ -70,7 +70,8 @@ void* DeviceBuffer::reserve(size_t bytes, cudaStream_t stream)
     // Grow by a quarter at least, in 2 MiB steps, so that a stream of slightly larger bands does
     // not reallocate every time.
     size_t want = std::max(bytes, m_size + m_size / 4);
-    want = (std::max<size_t>(want, 1) + (size_t(2) << 20) - 1) / (size_t(2) << 20) * (size_t(2) << 20);
+    want =
+        (std::max<size_t>(want, 1) + (size_t(2) << 20) - 1) / (size_t(2) << 20) * (size_t(2) << 20);
     m_ptr = device_alloc(want, "CUDA flatten workspace", __FILE__, __LINE__);
     m_size = want;
     return m_ptr;
@@ -197,7 +198,10 @@ InputBuffers input_layout(Layout& layout, const std::vector<Channel>& channels,
     return b;
 }
 
-unsigned grid(uint64_t n, unsigned threads = 256) { return unsigned((n + threads - 1) / threads); }
+unsigned grid(uint64_t n, unsigned threads = 256)
+{
+    return unsigned((n + threads - 1) / threads);
+}
 
 void launch_ppc(int ncol, unsigned blocks, cudaStream_t s, const BandView& b, const PassView& pv)
 {
@@ -279,8 +283,8 @@ struct Flattener::Impl {
     Impl()
     {
         if (usable_device_count() <= 0)
-            throw Error(ErrorCode::NoDevice, "CUDA flatten: no usable CUDA device (" +
-                                                 device_status() + ")");
+            throw Error(ErrorCode::NoDevice,
+                        "CUDA flatten: no usable CUDA device (" + device_status() + ")");
         FPC_CUDA_CHECK(cudaStreamCreateWithFlags(&stream, cudaStreamNonBlocking));
         FPC_CUDA_CHECK(cudaMallocHost(&h_stats, sizeof(DevStats)));
         int device = 0, sms = 0;
@@ -317,7 +321,8 @@ struct Flattener::Impl {
         for (const ChannelPlan::Pass& p : plan.passes) {
             PassView v;
             v.alpha = buf.floats[p.alpha];
-            v.alpha_out = p.first ? reinterpret_cast<float*>(buf.out[plan.flat_of_deep[p.alpha]]) : nullptr;
+            v.alpha_out =
+                p.first ? reinterpret_cast<float*>(buf.out[plan.flat_of_deep[p.alpha]]) : nullptr;
             v.ncol = p.ncol;
             for (int k = 0; k < p.ncol; ++k) {
                 v.col[k] = buf.floats[p.col[k]];
@@ -330,7 +335,8 @@ struct Flattener::Impl {
 
     void read_stats()
     {
-        FPC_CUDA_CHECK(cudaMemcpyAsync(h_stats, buf.stats, sizeof(DevStats), cudaMemcpyDeviceToHost, stream));
+        FPC_CUDA_CHECK(
+            cudaMemcpyAsync(h_stats, buf.stats, sizeof(DevStats), cudaMemcpyDeviceToHost, stream));
         FPC_CUDA_CHECK(cudaStreamSynchronize(stream));
     }
 };
@@ -338,9 +344,15 @@ struct Flattener::Impl {
 Flattener::Flattener() : m_impl(std::make_unique<Impl>()) {}
 Flattener::~Flattener() = default;
 
-const GpuRunStats& Flattener::stats() const { return m_impl->stats; }
+const GpuRunStats& Flattener::stats() const
+{
+    return m_impl->stats;
+}
 
-void Flattener::synchronize() { FPC_CUDA_CHECK(cudaStreamSynchronize(m_impl->stream)); }
+void Flattener::synchronize()
+{
+    FPC_CUDA_CHECK(cudaStreamSynchronize(m_impl->stream));
+}
 
 void Flattener::upload(const DeepImage& src, int y0, int y1)
 {
@@ -349,7 +361,8 @@ void Flattener::upload(const DeepImage& src, int y0, int y1)
     const Box2i& dw = src.data_window();
     if (y0 < dw.ymin || y1 > dw.ymax || y1 < y0 - 1)
         throw Error(ErrorCode::InvalidArgument, "CUDA flatten: rows " + std::to_string(y0) + ".." +
-                                                    std::to_string(y1) + " are outside the data window");
+                                                    std::to_string(y1) +
+                                                    " are outside the data window");
     const int width = dw.width();
     const int64_t p0 = int64_t(y0 - dw.ymin) * width;
     const int64_t p1 = int64_t(y1 - dw.ymin + 1) * width;
@@ -358,8 +371,8 @@ void Flattener::upload(const DeepImage& src, int y0, int y1)
     const uint64_t nsamp = npix > 0 ? src.offsets()[p1] - base : 0;
     if (npix > kMaxPixels || nsamp > kMaxSamples)
         throw Error(ErrorCode::OutOfMemory,
-                    "CUDA flatten: rows " + std::to_string(y0) + ".." + std::to_string(y1) + " hold " +
-                        std::to_string(nsamp) + " samples in " + std::to_string(npix) +
+                    "CUDA flatten: rows " + std::to_string(y0) + ".." + std::to_string(y1) +
+                        " hold " + std::to_string(nsamp) + " samples in " + std::to_string(npix) +
                         " pixels, more than one pass of the CUDA backend takes");
 
     m.channels = src.channels();
@@ -380,8 +393,8 @@ void Flattener::upload(const DeepImage& src, int y0, int y1)
     if (npix == 0)
         return;
     cudaStream_t s = m.stream;
-    FPC_CUDA_CHECK(cudaMemcpyAsync(m.buf.off64, src.offsets() + p0, size_t(npix + 1) * sizeof(uint64_t),
-                                   cudaMemcpyHostToDevice, s));
+    FPC_CUDA_CHECK(cudaMemcpyAsync(m.buf.off64, src.offsets() + p0,
+                                   size_t(npix + 1) * sizeof(uint64_t), cudaMemcpyHostToDevice, s));
     offsets_kernel<<<grid(uint64_t(npix) + 1), 256, 0, s>>>(m.buf.off64, m.buf.off, int(npix + 1));
     FPC_CUDA_CHECK_LAUNCH(offsets_kernel);
     if (nsamp > 0) {
@@ -391,7 +404,8 @@ void Flattener::upload(const DeepImage& src, int y0, int y1)
                                                nsamp * sizeof(float), cudaMemcpyHostToDevice, s));
             else
                 FPC_CUDA_CHECK(cudaMemcpyAsync(m.buf.uints[c], src.uints(int(c)) + base,
-                                               nsamp * sizeof(uint32_t), cudaMemcpyHostToDevice, s));
+                                               nsamp * sizeof(uint32_t), cudaMemcpyHostToDevice,
+                                               s));
         }
         if (m.buf.zero_z)
             FPC_CUDA_CHECK(cudaMemsetAsync(m.buf.zero_z, 0, nsamp * sizeof(float), s));
@@ -408,7 +422,8 @@ void Flattener::upload(const DeepImage& src, int y0, int y1)
     m.composited_count = int(composited.size());
     if (!composited.empty())
         FPC_CUDA_CHECK(cudaMemcpyAsync(m.buf.composited, composited.data(),
-                                       composited.size() * sizeof(void*), cudaMemcpyHostToDevice, s));
+                                       composited.size() * sizeof(void*), cudaMemcpyHostToDevice,
+                                       s));
     std::vector<const uint32_t*> ids_in;
     std::vector<uint32_t*> ids_out;
     for (int c : m.plan.ids) {
@@ -417,8 +432,8 @@ void Flattener::upload(const DeepImage& src, int y0, int y1)
     }
     // Pageable sources: cudaMemcpyAsync returns once it has staged them, so the vectors may go.
     if (!alphas.empty())
-        FPC_CUDA_CHECK(cudaMemcpyAsync(m.buf.alpha_ptrs, alphas.data(), alphas.size() * sizeof(void*),
-                                       cudaMemcpyHostToDevice, s));
+        FPC_CUDA_CHECK(cudaMemcpyAsync(m.buf.alpha_ptrs, alphas.data(),
+                                       alphas.size() * sizeof(void*), cudaMemcpyHostToDevice, s));
     if (!ids_in.empty()) {
         FPC_CUDA_CHECK(cudaMemcpyAsync(m.buf.id_in, ids_in.data(), ids_in.size() * sizeof(void*),
                                        cudaMemcpyHostToDevice, s));
@@ -470,7 +485,8 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             run_sort(b, sp, ws, s);
             classify_kernel<<<tiles, kTileThreads, 0, s>>>(b, 1);
             FPC_CUDA_CHECK_LAUNCH(classify_kernel);
-            FPC_CUDA_CHECK(cudaMemsetAsync(&m.buf.stats->general_pixels, 0, 2 * sizeof(unsigned long long), s));
+            FPC_CUDA_CHECK(cudaMemsetAsync(&m.buf.stats->general_pixels, 0,
+                                           2 * sizeof(unsigned long long), s));
             stats_kernel<<<stats_grid, kStatsThreads, 0, s>>>(b, m.buf.stats, m.buf.lists, 1);
             FPC_CUDA_CHECK_LAUNCH(stats_kernel);
             m.read_stats();
@@ -516,7 +532,8 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
     fv.ids_in = m.buf.id_in;
     fv.ids_out = m.buf.id_out;
     fv.id_count = int(m.plan.ids.size());
-    fv.z_out = m.plan.z >= 0 ? reinterpret_cast<float*>(m.buf.out[m.plan.flat_of_deep[m.plan.z]]) : nullptr;
+    fv.z_out = m.plan.z >= 0 ? reinterpret_cast<float*>(m.buf.out[m.plan.flat_of_deep[m.plan.z]])
+                             : nullptr;
     front_kernel<<<grid(uint64_t(m.npix)), 256, 0, s>>>(b, fv);
     FPC_CUDA_CHECK_LAUNCH(front_kernel);
 }
@@ -545,9 +562,9 @@ void Flattener::download(FlatImage& dst)
             // The chunk's first pixel sits at the source data window's xmin on row y0.
             const int64_t first = int64_t(m.y0 - dw.ymin) * dw.width() + (m.xmin - dw.xmin);
             char* to = static_cast<char*>(host) + first * int64_t(sizeof(uint32_t));
-            FPC_CUDA_CHECK(cudaMemcpy2DAsync(to, size_t(dw.width()) * sizeof(uint32_t), m.buf.out[fc],
-                                             row_bytes, row_bytes, size_t(rows), cudaMemcpyDeviceToHost,
-                                             m.stream));
+            FPC_CUDA_CHECK(cudaMemcpy2DAsync(to, size_t(dw.width()) * sizeof(uint32_t),
+                                             m.buf.out[fc], row_bytes, row_bytes, size_t(rows),
+                                             cudaMemcpyDeviceToHost, m.stream));
         }
     }
     FPC_CUDA_CHECK(cudaStreamSynchronize(m.stream));
@@ -569,7 +586,8 @@ void flatten(FlatImage& dst, const DeepImage& src, const FlattenOptions& options
     for (const Channel& ch : src.channels())
         if (ch.role != ChannelRole::ZBack && dst.find_channel(ch.name) < 0)
             throw Error(ErrorCode::InvalidArgument, "flatten: the flat image has no channel \"" +
-                                                        ch.name + "\" (make it with make_flat_image)");
+                                                        ch.name +
+                                                        "\" (make it with make_flat_image)");
     const Box2i& dw = src.data_window();
     if (dw.empty())
         return;

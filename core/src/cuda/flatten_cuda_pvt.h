@@ -27,7 +27,10 @@ struct GpuSchedulePolicy {
     {
         return a.pixel_max_mean == b.pixel_max_mean && a.pixel_max_depth == b.pixel_max_depth;
     }
-    friend bool operator!=(const GpuSchedulePolicy& a, const GpuSchedulePolicy& b) { return !(a == b); }
+    friend bool operator!=(const GpuSchedulePolicy& a, const GpuSchedulePolicy& b)
+    {
+        return !(a == b);
+    }
 };
 std::ostream& operator<<(std::ostream& os, const GpuSchedulePolicy& policy);
 

@@ -9,9 +9,8 @@
 // (sum of u/L of the non-opaque volumes) and the point sums of every group, the transmittance in
 // front of every event, and prefix sums of each interval's emission integral, from which every
 // sample's weight W_j follows in O(1). Colours are then sum_j W_j c_j per pixel.
-#include "cuda/general_pvt.cuh"
-
 #include "cuda/cuda_check_pvt.cuh"
+#include "cuda/general_pvt.cuh"
 #include "cuda/workspace_pvt.cuh"
 
 #include <fpc/detail/sample_math.h>
@@ -135,7 +134,10 @@ struct Buffers {
     int end_bit = 64;
 };
 
-size_t max_size(size_t a, size_t b) { return a > b ? a : b; }
+size_t max_size(size_t a, size_t b)
+{
+    return a > b ? a : b;
+}
 
 Buffers general_layout(const GeneralPlan& plan, void* base, size_t* total)
 {
@@ -181,7 +183,8 @@ Buffers general_layout(const GeneralPlan& plan, void* base, size_t* total)
 
     // CUB temporary storage: the largest of the calls below (same types and sizes).
     size_t bytes = 0, need = 0;
-    FPC_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(nullptr, bytes, b.selv, b.selx, int64_t(plan.npix)));
+    FPC_CUDA_CHECK(
+        cub::DeviceScan::ExclusiveSum(nullptr, bytes, b.selv, b.selx, int64_t(plan.npix)));
     need = max_size(need, bytes);
     FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, bytes, b.rkey_in, b.rkey, b.rval_in,
                                                    b.rval, int64_t(nr), 0, b.end_bit));
@@ -211,7 +214,10 @@ Buffers general_layout(const GeneralPlan& plan, void* base, size_t* total)
 
 // ---- kernels -------------------------------------------------------------------------------
 
-__device__ __forceinline__ uint32_t thread_index() { return blockIdx.x * blockDim.x + threadIdx.x; }
+__device__ __forceinline__ uint32_t thread_index()
+{
+    return blockIdx.x * blockDim.x + threadIdx.x;
+}
 
 __global__ void select_kernel(BandView band, uint64_t* selv)
 {
@@ -328,8 +334,8 @@ struct GroupEvent {
     bool interval = false; ///< an interval [p_g, p_{g+1}) follows
     double alpha_i = 0.0;
     double length = 0.0;
-    double x = 0.0;     ///< optical depth of a non-opaque interval
-    int opaque = 0;     ///< active opaque volumes
+    double x = 0.0; ///< optical depth of a non-opaque interval
+    int opaque = 0; ///< active opaque volumes
 };
 
 __device__ GroupEvent group_event(uint32_t r, uint32_t nr, const uint64_t* rkey,
@@ -477,7 +483,10 @@ __global__ void store_colours_kernel(PassView pass, uint32_t ng, const uint32_t*
             pass.col_out[c][p] = float(agg[k].c[c]);
 }
 
-unsigned blocks(uint64_t n, unsigned threads = 256) { return unsigned((n + threads - 1) / threads); }
+unsigned blocks(uint64_t n, unsigned threads = 256)
+{
+    return unsigned((n + threads - 1) / threads);
+}
 
 } // namespace
 
@@ -510,11 +519,14 @@ void run_general(const BandView& band, const GeneralPlan& plan, const PassView* 
     records_kernel<<<blocks(ns), 256, 0, stream>>>(band, b.gpix, b.goff, ng, ns, b.gidx, b.gseg,
                                                    b.rkey_in, b.rval_in);
     FPC_CUDA_CHECK_LAUNCH(records_kernel);
-    FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(b.temp, FPC_CUB_TEMP, b.rkey_in, b.rkey, b.rval_in,
-                                                   b.rval, int64_t(nr), 0, b.end_bit, stream));
-    post_sort_kernel<<<blocks(nr), 256, 0, stream>>>(nr, b.rkey, b.rval, b.rseg, b.rhead, b.rs, b.re);
+    FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(b.temp, FPC_CUB_TEMP, b.rkey_in, b.rkey,
+                                                   b.rval_in, b.rval, int64_t(nr), 0, b.end_bit,
+                                                   stream));
+    post_sort_kernel<<<blocks(nr), 256, 0, stream>>>(nr, b.rkey, b.rval, b.rseg, b.rhead, b.rs,
+                                                     b.re);
     FPC_CUDA_CHECK_LAUNCH(post_sort_kernel);
-    FPC_CUDA_CHECK(cub::DeviceScan::InclusiveSum(b.temp, FPC_CUB_TEMP, b.rhead, b.rgid, int64_t(nr), stream));
+    FPC_CUDA_CHECK(
+        cub::DeviceScan::InclusiveSum(b.temp, FPC_CUB_TEMP, b.rhead, b.rgid, int64_t(nr), stream));
 
     const float* weights_of = nullptr; // alpha whose weights b.w holds
     for (int i = 0; i < pass_count; ++i) {
@@ -523,28 +535,28 @@ void run_general(const BandView& band, const GeneralPlan& plan, const PassView* 
             deltas_kernel<<<blocks(nr), 256, 0, stream>>>(band, pass.alpha, nr, b.rval, b.gidx,
                                                           b.vd_in, b.pa_in);
             FPC_CUDA_CHECK_LAUNCH(deltas_kernel);
-            FPC_CUDA_CHECK(cub::DeviceScan::InclusiveScanByKey(b.temp, FPC_CUB_TEMP, b.rseg, b.vd_in,
-                                                               b.vd, VolSum(), int64_t(nr),
+            FPC_CUDA_CHECK(cub::DeviceScan::InclusiveScanByKey(b.temp, FPC_CUB_TEMP, b.rseg,
+                                                               b.vd_in, b.vd, VolSum(), int64_t(nr),
                                                                ::cuda::std::equal_to<>(), stream));
-            FPC_CUDA_CHECK(cub::DeviceScan::InclusiveScanByKey(b.temp, FPC_CUB_TEMP, b.rgid, b.pa_in,
-                                                               b.pa, PtSum(), int64_t(nr),
+            FPC_CUDA_CHECK(cub::DeviceScan::InclusiveScanByKey(b.temp, FPC_CUB_TEMP, b.rgid,
+                                                               b.pa_in, b.pa, PtSum(), int64_t(nr),
                                                                ::cuda::std::equal_to<>(), stream));
-            factor_kernel<<<blocks(nr), 256, 0, stream>>>(nr, b.rkey, b.rseg, b.rgid, b.vd, b.pa, b.f);
+            factor_kernel<<<blocks(nr), 256, 0, stream>>>(nr, b.rkey, b.rseg, b.rgid, b.vd, b.pa,
+                                                          b.f);
             FPC_CUDA_CHECK_LAUNCH(factor_kernel);
-            FPC_CUDA_CHECK(cub::DeviceScan::ExclusiveScanByKey(b.temp, FPC_CUB_TEMP, b.rseg, b.f, b.tp,
-                                                               Mul(), 1.0, int64_t(nr),
+            FPC_CUDA_CHECK(cub::DeviceScan::ExclusiveScanByKey(b.temp, FPC_CUB_TEMP, b.rseg, b.f,
+                                                               b.tp, Mul(), 1.0, int64_t(nr),
                                                                ::cuda::std::equal_to<>(), stream));
             event_weight_kernel<<<blocks(nr), 256, 0, stream>>>(
                 nr, b.rkey, b.rseg, b.rgid, b.vd, b.pa, b.tp, b.gh_in, b.grp_tp, b.grp_coef,
                 b.grp_mode, b.gpix, pass.alpha_out);
             FPC_CUDA_CHECK_LAUNCH(event_weight_kernel);
-            FPC_CUDA_CHECK(cub::DeviceScan::ExclusiveScanByKey(b.temp, FPC_CUB_TEMP, b.rseg, b.gh_in,
-                                                               b.gh, GHSum(), GH{0.0, 0.0},
-                                                               int64_t(nr),
-                                                               ::cuda::std::equal_to<>(), stream));
-            sample_weight_kernel<<<blocks(ns), 256, 0, stream>>>(
-                band, pass.alpha, ns, b.gidx, b.rs, b.re, b.rgid, b.gh, b.grp_tp, b.grp_coef,
-                b.grp_mode, b.w);
+            FPC_CUDA_CHECK(cub::DeviceScan::ExclusiveScanByKey(
+                b.temp, FPC_CUB_TEMP, b.rseg, b.gh_in, b.gh, GHSum(), GH{0.0, 0.0}, int64_t(nr),
+                ::cuda::std::equal_to<>(), stream));
+            sample_weight_kernel<<<blocks(ns), 256, 0, stream>>>(band, pass.alpha, ns, b.gidx, b.rs,
+                                                                 b.re, b.rgid, b.gh, b.grp_tp,
+                                                                 b.grp_coef, b.grp_mode, b.w);
             FPC_CUDA_CHECK_LAUNCH(sample_weight_kernel);
             weights_of = pass.alpha;
         }

@@ -13,9 +13,9 @@ namespace cuda {
 namespace detail {
 
 struct GeneralPlan {
-    int npix = 0;              ///< pixels of the band
-    uint32_t pixels = 0;       ///< general pixels (is_general, non-empty)
-    uint32_t samples = 0;      ///< their samples
+    int npix = 0;         ///< pixels of the band
+    uint32_t pixels = 0;  ///< general pixels (is_general, non-empty)
+    uint32_t samples = 0; ///< their samples
 };
 
 /// Device workspace run_general needs for `plan`.

@@ -1,8 +1,7 @@
 // Sorting unsorted pixels: binned by sample count (measured against CUB's segmented sort and a
 // global radix sort: see docs/PERFORMANCE.md, "GPU").
-#include "cuda/sort_pvt.cuh"
-
 #include "cuda/cuda_check_pvt.cuh"
+#include "cuda/sort_pvt.cuh"
 #include "cuda/workspace_pvt.cuh"
 
 #include <cub/block/block_merge_sort.cuh>
@@ -78,13 +77,19 @@ __global__ void __launch_bounds__(kTileThreads) tile_sort_kernel(BandView b)
         int lo = 0, hi = b.npix;
         while (lo < hi) {
             const int mid = (lo + hi) / 2;
-            if (b.off[mid] >= t0) hi = mid; else lo = mid + 1;
+            if (b.off[mid] >= t0)
+                hi = mid;
+            else
+                lo = mid + 1;
         }
         s_pa = lo;
         lo = s_pa, hi = b.npix;
         while (lo < hi) {
             const int mid = (lo + hi) / 2;
-            if (b.off[mid] >= t1) hi = mid; else lo = mid + 1;
+            if (b.off[mid] >= t1)
+                hi = mid;
+            else
+                lo = mid + 1;
         }
         s_pb = lo - 1;
         s_r0 = UINT_MAX;
@@ -164,7 +169,8 @@ void launch_pixel_sort(const BandView& b, const uint32_t* list, uint64_t count, 
     // Once per process (the attribute belongs to the function); thread-safe static init.
     static const bool configured = [smem] {
         FPC_CUDA_CHECK(cudaFuncSetAttribute(pixel_sort_kernel<THREADS, ITEMS>,
-                                            cudaFuncAttributeMaxDynamicSharedMemorySize, int(smem)));
+                                            cudaFuncAttributeMaxDynamicSharedMemorySize,
+                                            int(smem)));
         return true;
     }();
     (void)configured;
@@ -269,12 +275,13 @@ void run_sort(const BandView& b, const SortPlan& plan, void* workspace, cudaStre
     BigSortBuffers buf = sort_layout(plan, workspace, &total);
     const uint32_t* list = plan.bin_list[kSortBins - 1];
     big_count_kernel<<<unsigned((nbig + 1 + 255) / 256), 256, 0, stream>>>(b, list, uint32_t(nbig),
-                                                                         buf.sizes);
+                                                                           buf.sizes);
     FPC_CUDA_CHECK_LAUNCH(big_count_kernel);
     size_t bytes = buf.temp_bytes;
     FPC_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(buf.temp, bytes, buf.sizes, buf.boff,
                                                  int64_t(nbig + 1), stream));
-    big_fill_kernel<<<unsigned(nbig), 256, 0, stream>>>(b, list, buf.boff, buf.keys_in, buf.vals_in);
+    big_fill_kernel<<<unsigned(nbig), 256, 0, stream>>>(b, list, buf.boff, buf.keys_in,
+                                                        buf.vals_in);
     FPC_CUDA_CHECK_LAUNCH(big_fill_kernel);
     bytes = buf.temp_bytes;
     FPC_CUDA_CHECK(cub::DeviceSegmentedSort::StableSortPairs(

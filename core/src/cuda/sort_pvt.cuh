@@ -14,9 +14,9 @@ namespace detail {
 /// What the stats kernel found: how many unsorted pixels of each size class, and the device
 /// lists of the larger ones (one list per bin, any order).
 struct SortPlan {
-    uint64_t small_pixels = 0;             ///< unsorted pixels of 2..kSmallSort samples
-    uint64_t bin_count[kSortBins] = {};    ///< larger unsorted pixels per bin
-    uint64_t big_samples = 0;              ///< samples of the last bin's pixels
+    uint64_t small_pixels = 0;          ///< unsorted pixels of 2..kSmallSort samples
+    uint64_t bin_count[kSortBins] = {}; ///< larger unsorted pixels per bin
+    uint64_t big_samples = 0;           ///< samples of the last bin's pixels
     const uint32_t* bin_list[kSortBins] = {};
 };
 

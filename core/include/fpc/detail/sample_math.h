@@ -11,9 +11,15 @@ FPC_NAMESPACE_BEGIN
 namespace detail {
 
 /// Alpha at or below FLT_MIN splits linearly, as in OpenEXR's splitVolumeSample.
-template <class T> FPC_HD inline bool is_transparent(T alpha) { return alpha <= T(FLT_MIN); }
+template <class T> FPC_HD inline bool is_transparent(T alpha)
+{
+    return alpha <= T(FLT_MIN);
+}
 /// Exactly opaque (alpha >= 1). Opacity must survive merging exactly (SPEC.md section 3).
-template <class T> FPC_HD inline bool is_opaque(T alpha) { return alpha >= T(1); }
+template <class T> FPC_HD inline bool is_opaque(T alpha)
+{
+    return alpha >= T(1);
+}
 
 /// Alpha of the fraction x in (0, 1) of a volume sample of alpha a:
 /// -expm1(x * log1p(-a)); 0 when transparent; 1 when opaque.
@@ -57,7 +63,10 @@ template <class T> FPC_HD inline T emission_weight(T alpha)
 }
 
 /// Alpha of an optical depth: -expm1(-u).
-template <class T> FPC_HD inline T alpha_of_depth(T depth) { return -expm1(-depth); }
+template <class T> FPC_HD inline T alpha_of_depth(T depth)
+{
+    return -expm1(-depth);
+}
 
 /// (1 - exp(-x)) / x, and 1 at x = 0: how much of the light emitted uniformly through a slab of
 /// optical depth x leaves it.
