@@ -1,5 +1,6 @@
 // Every CPU schedule equals the reference flatten (SPEC.md) on random deep images.
 #include "random_deep.h"
+#include "random_suites.h"
 #include "test_support.h"
 
 #include <fpc/error.h>
@@ -16,114 +17,12 @@
 using namespace fpc;
 using fpc_test::Alphas;
 using fpc_test::RandomDeepOptions;
+using fpc_test::RandomSuite;
 
 namespace {
 
 /// Schedules agree with the double-precision reference to float rounding of the output.
 constexpr fpc_test::Tolerance k_tolerance{1e-5, 1e-5};
-
-struct Suite {
-    const char* name;
-    RandomDeepOptions options;
-};
-
-void PrintTo(const Suite& suite, std::ostream* os)
-{
-    *os << suite.name;
-}
-
-RandomDeepOptions base(uint64_t seed)
-{
-    RandomDeepOptions o;
-    o.seed = seed;
-    return o;
-}
-
-std::vector<Suite> suites()
-{
-    std::vector<Suite> s;
-    {
-        RandomDeepOptions o = base(11);
-        o.volume_fraction = 0;
-        o.coincident_fraction = 0;
-        o.unsorted_fraction = 0;
-        o.zback = false;
-        s.push_back({"SortedPoints", o});
-    }
-    {
-        RandomDeepOptions o = base(12);
-        o.volume_fraction = 0;
-        o.coincident_fraction = 0;
-        o.unsorted_fraction = 1;
-        s.push_back({"UnsortedPoints", o});
-    }
-    {
-        RandomDeepOptions o = base(13);
-        o.volume_fraction = 0.6;
-        o.coincident_fraction = 0.2;
-        o.mean_samples = 8;
-        s.push_back({"OverlappingAndCoincidentVolumes", o});
-    }
-    {
-        RandomDeepOptions o = base(14);
-        o.volume_fraction = 0.5;
-        o.opaque_fraction = 0.3;
-        s.push_back({"OpaqueVolumes", o});
-    }
-    {
-        RandomDeepOptions o = base(15);
-        o.opaque_fraction = 0.25;
-        o.zero_alpha_fraction = 0.25;
-        s.push_back({"AlphaExactlyZeroAndOne", o});
-    }
-    {
-        RandomDeepOptions o = base(16);
-        o.alphas = Alphas::PerChannel;
-        s.push_back({"PerChannelAlpha", o});
-    }
-    {
-        RandomDeepOptions o = base(17);
-        o.alphas = Alphas::RenderMan;
-        s.push_back({"RenderManAlpha", o});
-    }
-    {
-        RandomDeepOptions o = base(18);
-        o.alphas = Alphas::Layered;
-        s.push_back({"LayeredChannels", o});
-    }
-    {
-        RandomDeepOptions o = base(19);
-        o.ids = true;
-        s.push_back({"UintIds", o});
-    }
-    {
-        RandomDeepOptions o = base(20);
-        o.empty_fraction = 0.7;
-        o.xmin = -17;
-        o.ymin = 5;
-        s.push_back({"EmptyPixelsAndOffsetWindow", o});
-    }
-    {
-        RandomDeepOptions o = base(21);
-        o.width = 32;
-        o.height = 16;
-        o.big_pixel_samples = 10000;
-        o.volume_fraction = 0.2;
-        s.push_back({"PixelWith10000Samples", o});
-    }
-    {
-        RandomDeepOptions o = base(22);
-        o.width = 96;
-        o.height = 64;
-        o.mean_samples = 30;
-        o.max_samples = 300;
-        o.volume_fraction = 0.0;
-        o.coincident_fraction = 0.0;
-        o.unsorted_fraction = 0.0;
-        s.push_back({"DeepSortedPointsLongTail", o});
-    }
-    return s;
-}
 
 FlatImage flatten_with(const DeepImage& deep, Schedule schedule, int threads)
 {
@@ -165,7 +64,7 @@ DeepImage band_of(const DeepImage& image, int y0, int y1)
     return band;
 }
 
-class FlattenSuite : public ::testing::TestWithParam<Suite> {};
+class FlattenSuite : public ::testing::TestWithParam<RandomSuite> {};
 
 } // namespace
 
@@ -213,8 +112,8 @@ TEST_P(FlattenSuite, ResultDoesNotDependOnThreadsOrBands)
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(Random, FlattenSuite, ::testing::ValuesIn(suites()),
-                         [](const ::testing::TestParamInfo<Suite>& suite) {
+INSTANTIATE_TEST_SUITE_P(Random, FlattenSuite, ::testing::ValuesIn(fpc_test::random_suites()),
+                         [](const ::testing::TestParamInfo<RandomSuite>& suite) {
                              return std::string(suite.param.name);
                          });
 

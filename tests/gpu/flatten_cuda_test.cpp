@@ -5,6 +5,7 @@
 #include "cuda/flatten_cuda.h"
 #include "cuda/flatten_cuda_pvt.h"
 #include "random_deep.h"
+#include "random_suites.h"
 #include "test_support.h"
 
 #include <fpc/error.h>
@@ -25,6 +26,7 @@
 using namespace fpc;
 using fpc_test::Alphas;
 using fpc_test::RandomDeepOptions;
+using fpc_test::RandomSuite;
 
 #define FPC_REQUIRE_CUDA()                                                                         \
     do {                                                                                           \
@@ -184,134 +186,9 @@ DeepImage points_image(int width, int height, const std::vector<uint32_t>& count
     return image;
 }
 
-struct Suite {
-    const char* name;
-    RandomDeepOptions options;
-    float alpha_scale = 1.0f;
-};
+class CudaFlattenSuite : public ::testing::TestWithParam<RandomSuite> {};
 
-RandomDeepOptions base(uint64_t seed)
-{
-    RandomDeepOptions o;
-    o.seed = seed;
-    return o;
-}
-
-std::vector<Suite> suites()
-{
-    std::vector<Suite> s;
-    {
-        RandomDeepOptions o = base(101);
-        o.volume_fraction = 0;
-        o.coincident_fraction = 0;
-        o.unsorted_fraction = 0;
-        o.zback = false;
-        s.push_back({"SortedPoints", o});
-    }
-    {
-        RandomDeepOptions o = base(102);
-        o.volume_fraction = 0;
-        o.coincident_fraction = 0;
-        o.unsorted_fraction = 1;
-        s.push_back({"UnsortedPoints", o});
-    }
-    {
-        RandomDeepOptions o = base(103);
-        o.volume_fraction = 0.6;
-        o.coincident_fraction = 0.2;
-        o.mean_samples = 8;
-        s.push_back({"OverlappingAndCoincidentVolumes", o});
-    }
-    {
-        RandomDeepOptions o = base(104);
-        o.volume_fraction = 0.3;
-        o.coincident_fraction = 0.0;
-        o.mean_samples = 12;
-        o.max_samples = 128;
-        s.push_back({"PointsInsideVolumes", o});
-    }
-    {
-        RandomDeepOptions o = base(105);
-        o.volume_fraction = 0.5;
-        o.opaque_fraction = 0.3;
-        s.push_back({"OpaqueVolumes", o});
-    }
-    {
-        RandomDeepOptions o = base(106);
-        o.opaque_fraction = 0.25;
-        o.zero_alpha_fraction = 0.25;
-        s.push_back({"AlphaExactlyZeroAndOne", o});
-    }
-    {
-        RandomDeepOptions o = base(107);
-        o.alphas = Alphas::PerChannel;
-        s.push_back({"PerChannelAlpha", o});
-    }
-    {
-        RandomDeepOptions o = base(108);
-        o.alphas = Alphas::RenderMan;
-        s.push_back({"RenderManAlpha", o});
-    }
-    {
-        RandomDeepOptions o = base(109);
-        o.alphas = Alphas::Layered;
-        s.push_back({"LayeredChannels", o});
-    }
-    {
-        RandomDeepOptions o = base(110);
-        o.ids = true;
-        s.push_back({"UintIds", o});
-    }
-    {
-        RandomDeepOptions o = base(111);
-        o.empty_fraction = 0.7;
-        o.xmin = -17;
-        o.ymin = 5;
-        s.push_back({"EmptyPixelsAndOffsetWindow", o});
-    }
-    {
-        RandomDeepOptions o = base(112);
-        o.width = 32;
-        o.height = 16;
-        o.big_pixel_samples = 10000;
-        o.volume_fraction = 0.2;
-        s.push_back({"PixelWith10000Samples", o});
-    }
-    {
-        RandomDeepOptions o = base(113);
-        o.width = 96;
-        o.height = 64;
-        o.mean_samples = 30;
-        o.max_samples = 3000;
-        o.volume_fraction = 0.0;
-        o.coincident_fraction = 0.0;
-        o.unsorted_fraction = 0.3;
-        o.zback = false;
-        s.push_back({"DeepPointsLongTail", o});
-    }
-    {
-        RandomDeepOptions o = base(114);
-        o.mean_samples = 40;
-        o.max_samples = 400;
-        o.opaque_fraction = 0.0;
-        o.zero_alpha_fraction = 0.1;
-        o.ids = true;
-        s.push_back({"TinyAlphas", o, 1e-4f});
-    }
-    return s;
-}
-
-DeepImage make_suite_image(const Suite& suite)
-{
-    DeepImage image = fpc_test::random_deep(suite.options);
-    if (suite.alpha_scale != 1.0f)
-        scale_alphas(image, suite.alpha_scale);
-    return image;
-}
-
-class CudaFlattenSuite : public ::testing::TestWithParam<Suite> {};
-
-std::string suite_name(const ::testing::TestParamInfo<Suite>& info)
+std::string suite_name(const ::testing::TestParamInfo<RandomSuite>& info)
 {
     return info.param.name;
 }
@@ -321,7 +198,7 @@ std::string suite_name(const ::testing::TestParamInfo<Suite>& info)
 TEST_P(CudaFlattenSuite, EverySchedulesEqualsReference)
 {
     FPC_REQUIRE_CUDA();
-    const DeepImage deep = make_suite_image(GetParam());
+    const DeepImage deep = fpc_test::random_deep(GetParam().options);
     const FlatImage ref = reference_of(deep);
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto})
         EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
@@ -330,7 +207,7 @@ TEST_P(CudaFlattenSuite, EverySchedulesEqualsReference)
 TEST_P(CudaFlattenSuite, BandsOfOneThreeAndSevenRowsEqualReference)
 {
     FPC_REQUIRE_CUDA();
-    const DeepImage deep = make_suite_image(GetParam());
+    const DeepImage deep = fpc_test::random_deep(GetParam().options);
     const FlatImage ref = reference_of(deep);
     const Box2i& w = deep.data_window();
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment}) {
@@ -348,12 +225,14 @@ TEST_P(CudaFlattenSuite, BandsOfOneThreeAndSevenRowsEqualReference)
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(Random, CudaFlattenSuite, ::testing::ValuesIn(suites()), suite_name);
+INSTANTIATE_TEST_SUITE_P(Random, CudaFlattenSuite, ::testing::ValuesIn(fpc_test::random_suites()),
+                         suite_name);
 
 TEST(CudaFlatten, DeviceResidentRunsAgreeAndReportWhatTheyFound)
 {
     FPC_REQUIRE_CUDA();
-    RandomDeepOptions o = base(201);
+    RandomDeepOptions o;
+    o.seed = 201;
     o.unsorted_fraction = 1.0;
     const DeepImage deep = fpc_test::random_deep(o);
     const FlatImage ref = reference_of(deep);
@@ -379,7 +258,8 @@ TEST(CudaFlatten, DeviceResidentRunsAgreeAndReportWhatTheyFound)
 TEST(CudaFlatten, EmptyImageAndImageWithoutSamples)
 {
     FPC_REQUIRE_CUDA();
-    RandomDeepOptions o = base(202);
+    RandomDeepOptions o;
+    o.seed = 202;
     o.empty_fraction = 1.0;
     const DeepImage deep = fpc_test::random_deep(o);
     ASSERT_EQ(deep.sample_count(), 0u);
@@ -409,7 +289,8 @@ TEST(CudaFlatten, ColourWithoutAlphaThrowsMissingChannel)
 TEST(CudaFlattenLarge, MillionsOfSamples)
 {
     FPC_REQUIRE_CUDA();
-    RandomDeepOptions o = base(301);
+    RandomDeepOptions o;
+    o.seed = 301;
     o.width = 1024;
     o.height = 512;
     o.mean_samples = 6;
@@ -463,7 +344,8 @@ TEST(CudaFlattenLarge, PixelsOf1To100000SamplesSorted)
 TEST(CudaFlattenLarge, GeneralPixelWith100000Samples)
 {
     FPC_REQUIRE_CUDA();
-    RandomDeepOptions o = base(501);
+    RandomDeepOptions o;
+    o.seed = 501;
     o.width = 16;
     o.height = 8;
     o.big_pixel_samples = 100000;

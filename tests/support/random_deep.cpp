@@ -132,8 +132,11 @@ fpc::DeepImage random_deep(const RandomDeepOptions& o)
                 // Premultiplied; a transparent sample sometimes still emits (additive light).
                 const float colour = a > 0.0f ? a * float(unit(rng))
                                               : (unit(rng) < 0.5 ? float(0.2 * unit(rng)) : 0.0f);
-                image.floats(int(c))[i] = colour;
+                image.floats(int(c))[i] = colour * o.alpha_scale;
             }
+            for (size_t c = 0; c < channels.size(); ++c)
+                if (channels[c].role == fpc::ChannelRole::Alpha)
+                    image.floats(int(c))[i] *= o.alpha_scale;
         }
     }
     return image;

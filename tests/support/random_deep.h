@@ -33,6 +33,7 @@ struct RandomDeepOptions {
     Alphas alphas = Alphas::Single;
     bool ids = false;               ///< add a UINT "id" channel
     uint32_t big_pixel_samples = 0; ///< when > 0, the first pixel gets this many samples
+    float alpha_scale = 1.0f;       ///< scales every alpha and colour: tiny alphas probe precision
 };
 
 /// A deterministic random deep image: colours premultiplied, alpha in [0, 1], depth >= 0.
