@@ -1,6 +1,7 @@
 # fpc::core: data model, deep EXR I/O, reference and CPU/CUDA flatten.
 
 set(FPC_CORE_PUBLIC_HEADERS
+  include/fpc/band_plan.h
   include/fpc/box.h
   include/fpc/channel.h
   include/fpc/config.h
@@ -21,6 +22,7 @@ set(FPC_CORE_PUBLIC_HEADERS
 
 set(FPC_CORE_SOURCES
   src/atomic_file.cpp
+  src/band_plan.cpp
   src/channel.cpp
   src/deep_chunk_decoder.cpp
   src/deep_image.cpp

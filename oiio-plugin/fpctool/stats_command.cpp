@@ -1,5 +1,6 @@
 #include "commands_pvt.h"
 
+#include <fpc/band_plan.h>
 #include <fpc/deep_stats.h>
 #include <fpc/error.h>
 #include <fpc/exr_reader.h>
@@ -14,30 +15,14 @@ namespace oiio {
 
 namespace {
 
-/// Samples per band: bounds memory like flatten_exr_file's default band.
-constexpr uint64_t k_band_samples = uint64_t(1) << 21;
-
-/// Accumulates the statistics of a part band by band: whole chunks, about k_band_samples each.
+/// Accumulates the statistics of a part band by band, through one reused band image.
 DeepStats part_stats(DeepExrReader& reader)
 {
-    const ExrPartInfo& info = reader.info();
-    const Box2i& w = info.data_window;
-    const int step = std::max(1, info.rows_per_chunk);
     DeepStats stats;
-    std::vector<uint32_t> counts;
-    int band_start = w.ymin;
-    uint64_t in_band = 0;
-    for (int y = w.ymin; y <= w.ymax; y += step) {
-        const int y1 = std::min(w.ymax, y + step - 1);
-        counts.resize(size_t(w.width()) * size_t(y1 - y + 1));
-        reader.read_sample_counts(y, y1, counts.data());
-        for (uint32_t c : counts)
-            in_band += c;
-        if (in_band >= k_band_samples || y1 == w.ymax) {
-            stats.add(reader.read_rows(band_start, y1));
-            band_start = y1 + 1;
-            in_band = 0;
-        }
+    DeepImage band;
+    for (const RowBand& rows : plan_bands(reader)) {
+        reader.read_rows(rows.y0, rows.y1, band);
+        stats.add(band);
     }
     return stats;
 }

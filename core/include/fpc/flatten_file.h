@@ -1,6 +1,7 @@
 // Flattening a deep EXR file, streamed band by band with bounded memory.
 #pragma once
 
+#include <fpc/band_plan.h>
 #include <fpc/config.h>
 #include <fpc/exec.h>
 #include <fpc/exr_header.h>
@@ -19,7 +20,7 @@ struct FlattenFileOptions {
     FlattenOptions flatten;
     /// Bands hold about this many samples (at least one chunk of rows), so memory stays bounded
     /// by the band size, not by the file size.
-    uint64_t band_samples = uint64_t(1) << 21;
+    uint64_t band_samples = k_default_band_samples;
     /// Check every sample (validate.h) and reject invalid input.
     bool validate = true;
     /// Called after each band with (rows done, rows in all); may be empty.

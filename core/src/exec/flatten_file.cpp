@@ -2,6 +2,7 @@
 // and the next band decodes while the current one is flattened.
 #include "flatten_layout_pvt.h"
 
+#include <fpc/band_plan.h>
 #include <fpc/error.h>
 #include <fpc/exr_reader.h>
 #include <fpc/flatten_file.h>
@@ -13,38 +14,6 @@
 
 FPC_NAMESPACE_BEGIN
 namespace {
-
-/// Inclusive rows of one band.
-struct Band {
-    int y0;
-    int y1;
-};
-
-/// Cuts the part into bands of whole chunks holding about `budget` samples each.
-std::vector<Band> plan_bands(DeepExrReader& reader, uint64_t budget)
-{
-    const ExrPartInfo& info = reader.info();
-    const Box2i& w = info.data_window;
-    const int step = std::max(1, info.rows_per_chunk);
-    std::vector<uint32_t> counts;
-    std::vector<Band> bands;
-    uint64_t in_band = 0;
-    for (int y = w.ymin; y <= w.ymax; y += step) {
-        const int y1 = std::min(w.ymax, y + step - 1);
-        counts.resize(size_t(w.width()) * size_t(y1 - y + 1));
-        reader.read_sample_counts(y, y1, counts.data());
-        uint64_t chunk = 0;
-        for (uint32_t c : counts)
-            chunk += c;
-        if (bands.empty() || (in_band > 0 && in_band + chunk > budget)) {
-            bands.push_back({y, y1});
-            in_band = 0;
-        }
-        bands.back().y1 = y1;
-        in_band += chunk;
-    }
-    return bands;
-}
 
 std::string part_label(const std::string& path, const ExrPartInfo& info)
 {
@@ -80,7 +49,7 @@ FlattenFileResult flatten_exr_file(const std::string& path, const FlattenFileOpt
     try {
         // Reject a file without alpha before decoding any pixel.
         detail::make_flatten_layout(DeepImage(Box2i{}, Box2i{}, info.channels), result.image);
-        const std::vector<Band> bands = plan_bands(reader, options.band_samples);
+        const std::vector<RowBand> bands = plan_bands(reader, options.band_samples);
         result.bands = int(bands.size());
         // Two band images, alternating: band b + 1 decodes into one while band b, in the other,
         // is validated and flattened. Both keep their memory from band to band.
