@@ -6,7 +6,6 @@
 #include <fpc/exr_writer.h>
 #include <fpc/flatten.h>
 #include <fpc/flatten_file.h>
-#include <fpc/flatten_reference.h>
 
 #include <gtest/gtest.h>
 
@@ -78,13 +77,6 @@ std::vector<uint8_t> pixels_oiiotool_gets_wrong(const DeepImage& deep)
     return wrong;
 }
 
-FlatImage reference_flatten(const DeepImage& deep)
-{
-    FlatImage flat = make_flat_image(deep);
-    flatten_reference(flat, deep);
-    return flat;
-}
-
 class RealFiles : public ::testing::TestWithParam<RealFile> {};
 
 } // namespace
@@ -98,7 +90,7 @@ TEST_P(RealFiles, FlattenEqualsReference)
     options.band_samples = 4096; // many bands, to exercise streaming
     const FlattenFileResult result = flatten_exr_file(path, options, Exec{Backend::Cpu, 2});
     const DeepImage deep = DeepExrReader(path, f.part).read_all();
-    EXPECT_TRUE(fpc_test::flat_near(result.image, reference_flatten(deep), {1e-5, 1e-5}))
+    EXPECT_TRUE(fpc_test::flat_near(result.image, fpc_test::reference_of(deep), {1e-5, 1e-5}))
         << label(f);
 }
 

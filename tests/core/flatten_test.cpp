@@ -5,7 +5,6 @@
 
 #include <fpc/error.h>
 #include <fpc/flatten.h>
-#include <fpc/flatten_reference.h>
 
 #include <gtest/gtest.h>
 
@@ -36,34 +35,6 @@ FlatImage flatten_with(const DeepImage& deep, Schedule schedule, int threads)
     return flat;
 }
 
-FlatImage reference_of(const DeepImage& deep)
-{
-    FlatImage flat = make_flat_image(deep);
-    flatten_reference(flat, deep);
-    return flat;
-}
-
-/// Rows [y0, y1] of an image as a band of its own.
-DeepImage band_of(const DeepImage& image, int y0, int y1)
-{
-    const Box2i& w = image.data_window();
-    const Box2i rows{w.xmin, y0, w.xmax, y1};
-    DeepImage band(rows, image.display_window(), image.channels());
-    const int64_t first_pixel = image.pixel_index(w.xmin, y0);
-    std::vector<uint32_t> counts(size_t(rows.area()));
-    for (size_t p = 0; p < counts.size(); ++p)
-        counts[p] = image.samples_in_pixel(first_pixel + int64_t(p));
-    band.set_sample_counts(counts.data());
-    const uint64_t first = image.offsets()[first_pixel];
-    for (int c = 0; c < image.channel_count(); ++c) {
-        if (image.channels()[c].type == PixelType::Uint)
-            std::copy_n(image.uints(c) + first, band.sample_count(), band.uints(c));
-        else
-            std::copy_n(image.floats(c) + first, band.sample_count(), band.floats(c));
-    }
-    return band;
-}
-
 class FlattenSuite : public ::testing::TestWithParam<RandomSuite> {};
 
 } // namespace
@@ -71,22 +42,22 @@ class FlattenSuite : public ::testing::TestWithParam<RandomSuite> {};
 TEST_P(FlattenSuite, PixelScheduleEqualsReference)
 {
     const DeepImage deep = fpc_test::random_deep(GetParam().options);
-    EXPECT_TRUE(fpc_test::flat_near(flatten_with(deep, Schedule::Pixel, 0), reference_of(deep),
-                                    k_tolerance));
+    EXPECT_TRUE(fpc_test::flat_near(flatten_with(deep, Schedule::Pixel, 0),
+                                    fpc_test::reference_of(deep), k_tolerance));
 }
 
 TEST_P(FlattenSuite, FragmentScheduleEqualsReference)
 {
     const DeepImage deep = fpc_test::random_deep(GetParam().options);
-    EXPECT_TRUE(fpc_test::flat_near(flatten_with(deep, Schedule::Fragment, 0), reference_of(deep),
-                                    k_tolerance));
+    EXPECT_TRUE(fpc_test::flat_near(flatten_with(deep, Schedule::Fragment, 0),
+                                    fpc_test::reference_of(deep), k_tolerance));
 }
 
 TEST_P(FlattenSuite, AutoScheduleEqualsReference)
 {
     const DeepImage deep = fpc_test::random_deep(GetParam().options);
-    EXPECT_TRUE(fpc_test::flat_near(flatten_with(deep, Schedule::Auto, 0), reference_of(deep),
-                                    k_tolerance));
+    EXPECT_TRUE(fpc_test::flat_near(flatten_with(deep, Schedule::Auto, 0),
+                                    fpc_test::reference_of(deep), k_tolerance));
 }
 
 TEST_P(FlattenSuite, ResultDoesNotDependOnThreadsOrBands)
@@ -103,7 +74,7 @@ TEST_P(FlattenSuite, ResultDoesNotDependOnThreadsOrBands)
             for (int y = w.ymin; y <= w.ymax; y += rows) {
                 FlattenOptions options;
                 options.schedule = schedule;
-                flatten(banded, band_of(deep, y, std::min(w.ymax, y + rows - 1)), options,
+                flatten(banded, fpc_test::band_of(deep, y, std::min(w.ymax, y + rows - 1)), options,
                         Exec{Backend::Cpu, 2});
             }
             EXPECT_TRUE(fpc_test::flat_near(banded, one_thread, k_tolerance))

@@ -11,7 +11,6 @@
 #include <fpc/error.h>
 #include <fpc/exec.h>
 #include <fpc/flatten.h>
-#include <fpc/flatten_reference.h>
 
 #include <gtest/gtest.h>
 
@@ -109,34 +108,6 @@ FlatImage cuda_flatten(const DeepImage& src, Schedule schedule)
     return flat;
 }
 
-FlatImage reference_of(const DeepImage& src)
-{
-    FlatImage flat = make_flat_image(src);
-    flatten_reference(flat, src);
-    return flat;
-}
-
-/// Rows [y0, y1] of an image as a band of its own.
-DeepImage band_of(const DeepImage& image, int y0, int y1)
-{
-    const Box2i& w = image.data_window();
-    const Box2i rows{w.xmin, y0, w.xmax, y1};
-    DeepImage band(rows, image.display_window(), image.channels());
-    const int64_t first_pixel = image.pixel_index(w.xmin, y0);
-    std::vector<uint32_t> counts(size_t(rows.area()));
-    for (size_t p = 0; p < counts.size(); ++p)
-        counts[p] = image.samples_in_pixel(first_pixel + int64_t(p));
-    band.set_sample_counts(counts.data());
-    const uint64_t first = image.offsets()[first_pixel];
-    for (int c = 0; c < image.channel_count(); ++c) {
-        if (image.channels()[c].type == PixelType::Uint)
-            std::copy_n(image.uints(c) + first, band.sample_count(), band.uints(c));
-        else
-            std::copy_n(image.floats(c) + first, band.sample_count(), band.floats(c));
-    }
-    return band;
-}
-
 /// Scales every alpha and colour by `factor` (premultiplication is kept): tiny alphas test the
 /// precision of the accumulated transmittance.
 void scale_alphas(DeepImage& image, float factor)
@@ -199,7 +170,7 @@ TEST_P(CudaFlattenSuite, EverySchedulesEqualsReference)
 {
     FPC_REQUIRE_CUDA();
     const DeepImage deep = fpc_test::random_deep(GetParam().options);
-    const FlatImage ref = reference_of(deep);
+    const FlatImage ref = fpc_test::reference_of(deep);
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto})
         EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
 }
@@ -208,7 +179,7 @@ TEST_P(CudaFlattenSuite, BandsOfOneThreeAndSevenRowsEqualReference)
 {
     FPC_REQUIRE_CUDA();
     const DeepImage deep = fpc_test::random_deep(GetParam().options);
-    const FlatImage ref = reference_of(deep);
+    const FlatImage ref = fpc_test::reference_of(deep);
     const Box2i& w = deep.data_window();
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment}) {
         for (int rows : {1, 3, 7}) {
@@ -216,7 +187,7 @@ TEST_P(CudaFlattenSuite, BandsOfOneThreeAndSevenRowsEqualReference)
             FlattenOptions options;
             options.schedule = schedule;
             for (int y = w.ymin; y <= w.ymax; y += rows) {
-                const DeepImage band = band_of(deep, y, std::min(w.ymax, y + rows - 1));
+                const DeepImage band = fpc_test::band_of(deep, y, std::min(w.ymax, y + rows - 1));
                 cuda::flatten(banded, band, options);
             }
             EXPECT_TRUE(near_reference(banded, ref, deep))
@@ -235,7 +206,7 @@ TEST(CudaFlatten, DeviceResidentRunsAgreeAndReportWhatTheyFound)
     o.seed = 201;
     o.unsorted_fraction = 1.0;
     const DeepImage deep = fpc_test::random_deep(o);
-    const FlatImage ref = reference_of(deep);
+    const FlatImage ref = fpc_test::reference_of(deep);
     cuda::Flattener& f = cuda::thread_flattener();
     const Box2i& w = deep.data_window();
     f.upload(deep, w.ymin, w.ymax);
@@ -263,7 +234,7 @@ TEST(CudaFlatten, EmptyImageAndImageWithoutSamples)
     o.empty_fraction = 1.0;
     const DeepImage deep = fpc_test::random_deep(o);
     ASSERT_EQ(deep.sample_count(), 0u);
-    const FlatImage ref = reference_of(deep);
+    const FlatImage ref = fpc_test::reference_of(deep);
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto})
         EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep));
 }
@@ -299,7 +270,7 @@ TEST(CudaFlattenLarge, MillionsOfSamples)
     o.ids = true;
     const DeepImage deep = fpc_test::random_deep(o);
     ASSERT_GT(deep.sample_count(), 2000000u);
-    const FlatImage ref = reference_of(deep);
+    const FlatImage ref = fpc_test::reference_of(deep);
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto})
         EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
 }
@@ -323,7 +294,7 @@ void check_wide_depth_range(bool unsorted)
     counts[11] = 0;
     const DeepImage deep =
         points_image(width, height, counts, unsorted ? 403 : 404, unsorted, 0.002f);
-    const FlatImage ref = reference_of(deep);
+    const FlatImage ref = fpc_test::reference_of(deep);
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto})
         EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
 }
@@ -356,7 +327,7 @@ TEST(CudaFlattenLarge, GeneralPixelWith100000Samples)
     o.opaque_fraction = 0.0;
     DeepImage deep = fpc_test::random_deep(o);
     scale_alphas(deep, 0.01f);
-    const FlatImage ref = reference_of(deep);
+    const FlatImage ref = fpc_test::reference_of(deep);
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto})
         EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
 }

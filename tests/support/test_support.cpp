@@ -1,5 +1,9 @@
 #include "test_support.h"
 
+#include <fpc/flatten.h>
+#include <fpc/flatten_reference.h>
+
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -74,6 +78,34 @@ bool values_match(double got, double ref, Tolerance tol)
     return ::testing::AssertionFailure()
            << mismatches << " values differ (tolerance abs " << tol.abs << " rel " << tol.rel
            << ", worst " << worst << "):" << report.str();
+}
+
+fpc::FlatImage reference_of(const fpc::DeepImage& deep)
+{
+    fpc::FlatImage flat = fpc::make_flat_image(deep);
+    fpc::flatten_reference(flat, deep);
+    return flat;
+}
+
+/// Rows [y0, y1] of an image as a band of its own.
+fpc::DeepImage band_of(const fpc::DeepImage& image, int y0, int y1)
+{
+    const fpc::Box2i& w = image.data_window();
+    const fpc::Box2i rows{w.xmin, y0, w.xmax, y1};
+    fpc::DeepImage band(rows, image.display_window(), image.channels());
+    const int64_t first_pixel = image.pixel_index(w.xmin, y0);
+    std::vector<uint32_t> counts(size_t(rows.area()));
+    for (size_t p = 0; p < counts.size(); ++p)
+        counts[p] = image.samples_in_pixel(first_pixel + int64_t(p));
+    band.set_sample_counts(counts.data());
+    const uint64_t first = image.offsets()[first_pixel];
+    for (int c = 0; c < image.channel_count(); ++c) {
+        if (image.channels()[c].type == fpc::PixelType::Uint)
+            std::copy_n(image.uints(c) + first, band.sample_count(), band.uints(c));
+        else
+            std::copy_n(image.floats(c) + first, band.sample_count(), band.floats(c));
+    }
+    return band;
 }
 
 } // namespace fpc_test

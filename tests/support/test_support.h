@@ -1,6 +1,7 @@
 // Helpers shared by the test programs.
 #pragma once
 
+#include <fpc/deep_image.h>
 #include <fpc/flat_image.h>
 
 #include <gtest/gtest.h>
@@ -25,5 +26,11 @@ struct Tolerance {
 /// mismatches with pixel, channel, ref and got. `channels` limits the comparison when non-empty.
 ::testing::AssertionResult flat_near(const fpc::FlatImage& got, const fpc::FlatImage& ref,
                                      Tolerance tol, const std::vector<std::string>& channels = {});
+
+/// The reference flatten (flatten_reference.h) of `deep`, into a new flat image.
+fpc::FlatImage reference_of(const fpc::DeepImage& deep);
+
+/// Rows [y0, y1] of an image as a band of its own, as a file reader would deliver it.
+fpc::DeepImage band_of(const fpc::DeepImage& image, int y0, int y1);
 
 } // namespace fpc_test
