@@ -146,12 +146,10 @@ void flatten_general_pixels(const BandAccess& band, const FragmentState& st)
                       [&](const tbb::blocked_range<int64_t>& r) {
                           PixelScratch& s = scratch.local();
                           for (int64_t p = r.begin(); p < r.end(); ++p) {
-                              if (band.samples(p) == 0 || front_sample(band, p, false) < 0)
+                              if (band.samples(p) == 0)
                                   write_empty_pixel(band, p);
-                              else if (!st.simple[size_t(p)]) {
-                                  general_weights(band, p, s);
-                                  write_general_pixel(band, p, s);
-                              }
+                              else if (!st.simple[size_t(p)])
+                                  flatten_general_pixel(band, p, s);
                           }
                       });
 }

@@ -237,7 +237,10 @@ void write_empty_pixel(const BandAccess& band, int64_t p)
         out[d] = 0u;
 }
 
-void write_general_pixel(const BandAccess& band, int64_t p, const PixelScratch& s)
+namespace {
+
+/// Writes the outputs of a pixel whose weights general_weights computed.
+void write_general_pixel(const BandAccess& band, int64_t p, const PixelScratch& s, int64_t front)
 {
     const uint64_t first = band.offsets[p];
     const uint32_t n = band.samples(p);
@@ -253,7 +256,20 @@ void write_general_pixel(const BandAccess& band, int64_t p, const PixelScratch& 
                 sum += w[k] * colour[k];
         band.colour_out[c][d] = float(sum);
     }
-    write_front(band, p, front_sample(band, p, false));
+    write_front(band, p, front);
+}
+
+} // namespace
+
+void flatten_general_pixel(const BandAccess& band, int64_t p, PixelScratch& s)
+{
+    const int64_t front = front_sample(band, p, false);
+    if (front < 0) {
+        write_empty_pixel(band, p); // all alphas 0: an empty pixel (SPEC.md section 4)
+        return;
+    }
+    general_weights(band, p, s);
+    write_general_pixel(band, p, s, front);
 }
 
 void flatten_pixel(const BandAccess& band, int64_t p, PixelScratch& s)
@@ -262,16 +278,10 @@ void flatten_pixel(const BandAccess& band, int64_t p, PixelScratch& s)
         write_empty_pixel(band, p);
         return;
     }
-    if (is_simple_pixel(band, p)) {
+    if (is_simple_pixel(band, p))
         flatten_simple_pixel(band, p, s);
-        return;
-    }
-    if (front_sample(band, p, false) < 0) {
-        write_empty_pixel(band, p);
-        return;
-    }
-    general_weights(band, p, s);
-    write_general_pixel(band, p, s);
+    else
+        flatten_general_pixel(band, p, s);
 }
 
 } // namespace cpu

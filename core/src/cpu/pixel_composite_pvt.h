@@ -36,8 +36,9 @@ void general_weights(const BandAccess& band, int64_t p, PixelScratch& scratch);
 /// any group, or -1. `sorted` says the samples are known to be in order.
 int64_t front_sample(const BandAccess& band, int64_t p, bool sorted);
 
-/// Writes the outputs of a pixel flattened by general_weights (scratch.weights, group_alpha).
-void write_general_pixel(const BandAccess& band, int64_t p, const PixelScratch& scratch);
+/// Flattens any non-empty pixel by the continuous formulation (general_weights), writing every
+/// output of the pixel.
+void flatten_general_pixel(const BandAccess& band, int64_t p, PixelScratch& scratch);
 
 /// Writes Z and ids of pixel p from its front sample (stored index, -1 for none).
 void write_front(const BandAccess& band, int64_t p, int64_t front);
