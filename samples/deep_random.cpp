@@ -27,6 +27,8 @@
 /// the seed and the row, so the file does not depend on the thread count. The program prints the
 /// sample count and the time spent generating and writing.
 
+#include "rng.h"
+
 #include <fpc/channel.h>
 #include <fpc/deep_image.h>
 #include <fpc/error.h>
@@ -82,36 +84,7 @@ struct Options {
     std::string output;
 };
 
-/// splitmix64 (Steele, Lea, Flood 2014): a small, fast generator whose output is the same on every
-/// platform, unlike the std distributions.
-class Rng {
-public:
-    explicit Rng(uint64_t seed) : m_state(seed) {}
-
-    uint64_t next()
-    {
-        uint64_t z = (m_state += 0x9E3779B97F4A7C15ull);
-        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-        z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-        return z ^ (z >> 31);
-    }
-    /// Uniform in [0, 1).
-    double uniform() { return double(next() >> 11) * 0x1.0p-53; }
-    /// Uniform in [0, 1), single precision.
-    float uniform_float() { return float(next() >> 40) * 0x1.0p-24f; }
-    /// Uniform integer in [0, n).
-    uint32_t below(uint32_t n) { return uint32_t((next() >> 32) * n >> 32); }
-    /// Standard normal (Box-Muller).
-    double normal()
-    {
-        const double u1 = 1.0 - uniform(); // (0, 1]
-        const double u2 = uniform();
-        return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
-    }
-
-private:
-    uint64_t m_state;
-};
+using fpc_samples::Rng;
 
 /// Independent streams per (seed, row, purpose): counts and samples are drawn in separate passes.
 enum class Stream : uint64_t { Counts = 1, Samples = 2 };

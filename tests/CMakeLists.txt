@@ -44,6 +44,11 @@ endif()
 fpc_add_test(deep_chunk_decoder_test SOURCES core/deep_chunk_decoder_test.cpp LIBS OpenEXR::OpenEXR)
 target_include_directories(deep_chunk_decoder_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 
+# The sample generators (tests/samples), when they are built.
+if(TARGET fpc-sweep)
+  add_subdirectory(samples)
+endif()
+
 # The installed package: cmake --install, then a consumer built with find_package(fpc).
 add_test(NAME InstallPackage.ConsumerBuildsAgainstInstalledTree
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${PROJECT_BINARY_DIR}

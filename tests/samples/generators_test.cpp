@@ -1,0 +1,270 @@
+// The sample programs (samples/), run as a user runs them: each writes a deep EXR and a beauty it
+// composited itself in painter's order; fpc's flatten of the deep file must give the beauty.
+// Stock tools (exrheader, oiiotool) must read the files.
+#include "test_support.h"
+
+#include <fpc/exec.h>
+#include <fpc/exr_reader.h>
+#include <fpc/exr_writer.h>
+#include <fpc/flatten.h>
+
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct RunResult {
+    int status = -1;
+    std::string output; ///< stdout and stderr together
+};
+
+RunResult run(const std::string& command)
+{
+    RunResult result;
+    FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+    if (!pipe)
+        return result;
+    std::array<char, 4096> chunk;
+    size_t n;
+    while ((n = fread(chunk.data(), 1, chunk.size(), pipe)) > 0)
+        result.output.append(chunk.data(), n);
+    const int status = pclose(pipe);
+    result.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return result;
+}
+
+std::string program(const std::string& name)
+{
+    return std::string(FPC_SAMPLES_DIR) + "/" + name;
+}
+
+std::string file_bytes(const std::string& path)
+{
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+/// One generator at a small size; `args` are its options besides -o and --beauty.
+struct Case {
+    const char* label;
+    const char* program;
+    const char* args;
+    bool volumes; ///< whether the deep file has ZBack
+};
+
+const Case kCases[] = {
+    {"sweep", "fpc-sweep", "--width 64 --height 48 --fragments 20000 --depth 12", false},
+    {"sweep_deep", "fpc-sweep", "--width 64 --height 48 --fragments 20000 --depth 2000", false},
+    {"particles_front", "fpc-particles", "--width 96 --height 80 --count 300", false},
+    {"particles_side", "fpc-particles", "--width 96 --height 80 --count 300 --view side", false},
+    {"particles_unsorted", "fpc-particles", "--width 64 --height 64 --count 200 --as-rendered",
+     false},
+};
+
+void PrintTo(const Case& c, std::ostream* os)
+{
+    *os << c.label;
+}
+
+std::string case_name(const ::testing::TestParamInfo<Case>& info)
+{
+    return info.param.label;
+}
+
+class Generator : public ::testing::TestWithParam<Case> {
+protected:
+    /// Runs the generator with `seed` into the test's scratch folder; returns the deep file.
+    std::string generate(uint64_t seed, const std::string& tag = "a")
+    {
+        const Case& c = GetParam();
+        m_dir = m_dir.empty() ? fpc_test::scratch_dir(std::string("samples_") + c.label) : m_dir;
+        const std::string deep = m_dir + "/" + tag + "_deep.exr";
+        const RunResult r = run(program(c.program) + " " + c.args + " --seed " +
+                                std::to_string(seed) + " -o " + deep + " --beauty " + beauty(tag));
+        EXPECT_EQ(r.status, 0) << r.output;
+        return deep;
+    }
+    std::string beauty(const std::string& tag = "a") const
+    {
+        return m_dir + "/" + tag + "_beauty.exr";
+    }
+
+    std::string m_dir;
+};
+
+TEST_P(Generator, FlattenEqualsItsPaintersBeauty)
+{
+    const std::string deep_path = generate(7);
+    const fpc::DeepImage deep = fpc::DeepExrReader(deep_path).read_all();
+    ASSERT_GT(deep.sample_count(), 0u);
+    const fpc::FlatImage painted = fpc::read_flat_exr(beauty());
+    for (fpc::Schedule schedule : {fpc::Schedule::Pixel, fpc::Schedule::Fragment}) {
+        SCOPED_TRACE(fpc::to_string(schedule));
+        fpc::FlatImage flat = fpc::make_flat_image(deep);
+        fpc::FlattenOptions options;
+        options.schedule = schedule;
+        fpc::flatten(flat, deep, options, fpc::Exec{fpc::Backend::Cpu, 0});
+        EXPECT_TRUE(fpc_test::flat_near(flat, painted, {1e-5, 0.0}, {"R", "G", "B", "A", "Z"}));
+    }
+}
+
+TEST_P(Generator, SamplesAreFrontToBackUnlessAsRendered)
+{
+    const std::string deep_path = generate(7);
+    const bool as_rendered =
+        std::string(GetParam().args).find("--as-rendered") != std::string::npos;
+    fpc::DeepExrReader reader(deep_path);
+    // The writer leaves deepImageState out for MESSY, which is what an absent one means.
+    const fpc::DeepState state =
+        reader.info().has_state ? reader.info().state : fpc::DeepState::Messy;
+    EXPECT_EQ(state, as_rendered ? fpc::DeepState::Messy : fpc::DeepState::Tidy);
+    const fpc::DeepImage deep = reader.read_all();
+    const float* z = deep.floats(deep.find_channel("Z"));
+    int64_t unsorted = 0;
+    for (int64_t p = 0; p < deep.pixel_count(); ++p)
+        for (uint64_t s = deep.offsets()[p] + 1; s < deep.offsets()[p + 1]; ++s)
+            unsorted += z[s] <= z[s - 1];
+    if (as_rendered)
+        EXPECT_GT(unsorted, 0);
+    else
+        EXPECT_EQ(unsorted, 0);
+}
+
+TEST_P(Generator, StockToolsReadTheDeepFile)
+{
+    const std::string deep = generate(7);
+    const Case& c = GetParam();
+
+    const RunResult header = run("exrheader " + deep);
+    ASSERT_EQ(header.status, 0) << header.output;
+    EXPECT_NE(header.output.find("type (type string): \"deepscanline\""), std::string::npos)
+        << header.output;
+    EXPECT_NE(header.output.find("compression (type compression): zip, individual scanlines"),
+              std::string::npos)
+        << header.output;
+    for (const char* name : {"R", "G", "B", "A", "Z"})
+        EXPECT_NE(header.output.find(std::string("    ") + name + ", 32-bit floating-point"),
+                  std::string::npos)
+            << name << "\n"
+            << header.output;
+    EXPECT_EQ(header.output.find("ZBack, 32-bit") != std::string::npos, c.volumes) << header.output;
+
+    const RunResult info = run("oiiotool --info -v " + deep);
+    ASSERT_EQ(info.status, 0) << info.output;
+    EXPECT_NE(info.output.find("deep float openexr"), std::string::npos) << info.output;
+    EXPECT_NE(info.output.find(c.volumes ? "channel list: R, G, B, A, Z, ZBack"
+                                         : "channel list: R, G, B, A, Z\n"),
+              std::string::npos)
+        << info.output;
+    EXPECT_NE(info.output.find("compression: \"zips\""), std::string::npos) << info.output;
+}
+
+TEST_P(Generator, StockToolsReadTheBeauty)
+{
+    generate(7);
+    const RunResult info = run("oiiotool --info -v " + beauty());
+    ASSERT_EQ(info.status, 0) << info.output;
+    EXPECT_NE(info.output.find("channel list: R, G, B, A, Z"), std::string::npos) << info.output;
+    EXPECT_NE(info.output.find(", float openexr"), std::string::npos) << info.output;
+}
+
+TEST_P(Generator, SameSeedSameFilesOtherSeedOtherFiles)
+{
+    const std::string a = generate(11, "a");
+    const std::string b = generate(11, "b");
+    const std::string c = generate(12, "c");
+    EXPECT_EQ(file_bytes(a), file_bytes(b));
+    EXPECT_EQ(file_bytes(beauty("a")), file_bytes(beauty("b")));
+    EXPECT_NE(file_bytes(a), file_bytes(c));
+    EXPECT_NE(file_bytes(beauty("a")), file_bytes(beauty("c")));
+}
+
+INSTANTIATE_TEST_SUITE_P(Samples, Generator, ::testing::ValuesIn(kCases), case_name);
+
+/// Bad command lines: one line on stderr, exit status 1, no output file. "OUT" stands for a
+/// path in the test's scratch folder.
+class BadOptions : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(BadOptions, OneLineErrorAndNoFile)
+{
+    const std::string dir = fpc_test::scratch_dir("samples_bad_options");
+    const std::string out = dir + "/out.exr";
+    std::string args = GetParam();
+    if (const size_t at = args.find("OUT"); at != std::string::npos)
+        args.replace(at, 3, out);
+    for (const char* name : {"fpc-sweep", "fpc-particles"}) {
+        SCOPED_TRACE(name);
+        const RunResult r = run(program(name) + " " + args);
+        EXPECT_EQ(r.status, 1) << r.output;
+        ASSERT_FALSE(r.output.empty());
+        EXPECT_EQ(r.output.find('\n'), r.output.size() - 1) << r.output;
+        EXPECT_EQ(r.output.rfind(std::string(name) + ": ", 0), 0u) << r.output;
+        EXPECT_FALSE(fs::exists(out));
+    }
+}
+
+INSTANTIATE_TEST_SUITE_P(Samples, BadOptions,
+                         ::testing::Values("--width 0 -o OUT", "--width 12x -o OUT",
+                                           "--seed -1 -o OUT", "--frobnicate -o OUT", "--width",
+                                           "--width 16", "--beauty -o OUT",
+                                           "-o /nonexistent-folder/out.exr"));
+
+TEST(Samples, HelpPrintsUsageAndSucceeds)
+{
+    for (const char* name : {"fpc-sweep", "fpc-particles"}) {
+        const RunResult r = run(program(name) + " --help");
+        EXPECT_EQ(r.status, 0) << r.output;
+        EXPECT_EQ(r.output.rfind(std::string("usage: ") + name, 0), 0u) << r.output;
+        EXPECT_NE(r.output.find("--seed"), std::string::npos) << r.output;
+    }
+}
+
+TEST(Samples, SweepScattersExactlyItsFragmentsOverTheRegion)
+{
+    // 6000 fragments at depth 15 cover a centred region of 6000 / 15 = 400 pixels: 20 x 20 in
+    // a 64 x 48 frame, columns 22..41 and rows 14..33.
+    const std::string dir = fpc_test::scratch_dir("samples_sweep_region");
+    const std::string deep_path = dir + "/sweep.exr";
+    const RunResult r = run(program("fpc-sweep") +
+                            " --width 64 --height 48 --fragments 6000 --depth 15 -o " + deep_path);
+    ASSERT_EQ(r.status, 0) << r.output;
+    const fpc::DeepImage deep = fpc::DeepExrReader(deep_path).read_all();
+    EXPECT_EQ(deep.sample_count(), 6000u);
+    for (int y = 0; y < 48; ++y)
+        for (int x = 0; x < 64; ++x) {
+            const bool inside = x >= 22 && x <= 41 && y >= 14 && y <= 33;
+            if (!inside) {
+                ASSERT_EQ(deep.samples_in_pixel(deep.pixel_index(x, y)), 0u) << x << ", " << y;
+            }
+        }
+}
+
+TEST(Samples, ParticlesHeadOnAreDeeperThanFromTheSide)
+{
+    // The paper's Figure 2: the same particles, deeper pixels when the jet is seen head-on.
+    const std::string dir = fpc_test::scratch_dir("samples_particle_views");
+    uint32_t deepest[2] = {0, 0};
+    const char* views[2] = {"front", "side"};
+    for (int v = 0; v < 2; ++v) {
+        const std::string path = dir + "/" + views[v] + ".exr";
+        const RunResult r = run(program("fpc-particles") + " --width 128 --height 128 --view " +
+                                views[v] + " -o " + path);
+        ASSERT_EQ(r.status, 0) << r.output;
+        const fpc::DeepImage deep = fpc::DeepExrReader(path).read_all();
+        for (int64_t p = 0; p < deep.pixel_count(); ++p)
+            deepest[v] = std::max(deepest[v], deep.samples_in_pixel(p));
+    }
+    EXPECT_GT(deepest[0], 3 * deepest[1]) << "front " << deepest[0] << ", side " << deepest[1];
+}
+
+} // namespace
