@@ -12,6 +12,7 @@ set(FPC_CORE_PUBLIC_HEADERS
   include/fpc/exr_header.h
   include/fpc/exr_reader.h
   include/fpc/exr_writer.h
+  include/fpc/filter.h
   include/fpc/flat_image.h
   include/fpc/flatten.h
   include/fpc/flatten_file.h
@@ -32,6 +33,7 @@ set(FPC_CORE_SOURCES
   src/exr_header.cpp
   src/exr_reader.cpp
   src/exr_writer.cpp
+  src/filter.cpp
   src/flat_image.cpp
   src/flatten.cpp
   src/flatten_reference.cpp
