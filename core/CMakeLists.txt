@@ -17,6 +17,7 @@ set(FPC_CORE_PUBLIC_HEADERS
   include/fpc/flatten.h
   include/fpc/flatten_file.h
   include/fpc/flatten_reference.h
+  include/fpc/resample.h
   include/fpc/validate.h
   include/fpc/detail/sample_math.h
 )
@@ -37,11 +38,14 @@ set(FPC_CORE_SOURCES
   src/flat_image.cpp
   src/flatten.cpp
   src/flatten_reference.cpp
+  src/resample_plan.cpp
   src/validate.cpp
   src/flatten_layout.cpp
   src/cpu/band_access.cpp
   src/cpu/flatten_cpu.cpp
   src/cpu/pixel_composite.cpp
+  src/cpu/flatten_filtered.cpp
+  src/cpu/resample_cpu.cpp
   src/exec/flatten_file.cpp
 )
 

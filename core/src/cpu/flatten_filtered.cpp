@@ -1,0 +1,165 @@
+// fpc::flatten_filtered: the paper's merged composite-and-filter where the kernel's footprints
+// do not overlap, composite-then-resample otherwise (resample.h).
+//
+// Merged form: every fragment f of input pixel s gets the weight kappa_s * W_f, where W_f is its
+// composite weight (the paper's T_f, generalised to volumes: cpu::general_weights) and kappa_s
+// the filter weight of s in its one output pixel; each output pixel is then one sum over all the
+// fragments of all its input pixels. No full-resolution flat image is made.
+#include "cpu/band_access_pvt.h"
+#include "cpu/pixel_composite_pvt.h"
+#include "flatten_layout_pvt.h"
+#include "resample_plan_pvt.h"
+
+#include <fpc/flatten.h>
+#include <fpc/resample.h>
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <cmath>
+#include <limits>
+
+FPC_NAMESPACE_BEGIN
+namespace {
+
+bool plan_merges(const detail::ResamplePlan& plan, const Box2i& input_data,
+                 const ResampleOptions& options, const Exec& exec)
+{
+    return resolve_backend(exec.backend) == Backend::Cpu && !options.clamp &&
+           plan.filter.separable() && detail::footprints_are_disjoint(plan.x, input_data.width()) &&
+           detail::footprints_are_disjoint(plan.y, input_data.height());
+}
+
+/// One output pixel's sums over the fragments of its input pixels.
+struct MergedPixel {
+    std::vector<double> alpha;  ///< per alpha group
+    std::vector<double> colour; ///< per FlattenLayout::colours entry
+    float z = std::numeric_limits<float>::infinity();
+    int64_t id_sample = -1; ///< the sample that gives the ids (resample.h's rule)
+    float heaviest = 0.0f;  ///< without Z: the largest filter weight seen
+
+    void reset()
+    {
+        std::fill(alpha.begin(), alpha.end(), 0.0);
+        std::fill(colour.begin(), colour.end(), 0.0);
+        z = std::numeric_limits<float>::infinity();
+        id_sample = -1;
+        heaviest = 0.0f;
+    }
+};
+
+/// Adds input pixel p with filter weight kappa to the output pixel's sums.
+void add_input_pixel(const cpu::BandAccess& band, int64_t p, float kappa, MergedPixel& out,
+                     cpu::PixelScratch& scratch)
+{
+    // Without Z the ids come from the heaviest input pixel, empty or not, as resample takes
+    // them from the heaviest tap of the flat image.
+    const bool heaviest = !band.z && std::fabs(kappa) > out.heaviest;
+    if (heaviest) {
+        out.heaviest = std::fabs(kappa);
+        out.id_sample = -1;
+    }
+    const uint32_t n = band.samples(p);
+    const int64_t front = n > 0 ? cpu::front_sample(band, p, false) : -1;
+    if (front < 0)
+        return; // an empty pixel (or all alphas 0) composites to nothing (SPEC.md section 4)
+    const uint64_t first = band.offsets[p];
+    if (band.z && band.depth(first + uint64_t(front)) < out.z) {
+        out.z = band.depth(first + uint64_t(front));
+        out.id_sample = int64_t(first) + front;
+    } else if (heaviest) {
+        out.id_sample = int64_t(first) + front;
+    }
+    cpu::general_weights(band, p, scratch);
+    for (int g = 0; g < band.groups(); ++g)
+        out.alpha[size_t(g)] += double(kappa) * scratch.group_alpha[size_t(g)];
+    for (size_t c = 0; c < band.colour.size(); ++c) {
+        const double* w = scratch.weights.data() + size_t(band.colour_group[c]) * n;
+        const float* colour = band.colour[c] + first;
+        double sum = 0.0;
+        for (uint32_t k = 0; k < n; ++k)
+            if (w[k] != 0.0)
+                sum += (double(kappa) * w[k]) * double(colour[k]);
+        out.colour[c] += sum;
+    }
+}
+
+FlatImage flatten_merged(const DeepImage& src, const detail::ResamplePlan& plan)
+{
+    FlatImage dst(plan.data_window, plan.display_window, flatten_channels(src.channels()));
+    // The layout depends on the channels only; the band's own outputs are not used.
+    FlatImage no_output(Box2i{}, Box2i{}, dst.channels());
+    const detail::FlattenLayout layout =
+        detail::make_flatten_layout(DeepImage(Box2i{}, Box2i{}, src.channels()), no_output);
+    const cpu::BandAccess band = cpu::make_band_access(src, no_output, layout);
+    const int src_width = src.data_window().width();
+    const int out_width = plan.data_window.width();
+    const int taps_x = plan.x.taps(), taps_y = plan.y.taps();
+    tbb::parallel_for(0, plan.data_window.height(), [&](int oy) {
+        cpu::PixelScratch scratch;
+        MergedPixel pixel;
+        pixel.alpha.resize(layout.groups.size());
+        pixel.colour.resize(layout.colours.size());
+        for (int ox = 0; ox < out_width; ++ox) {
+            pixel.reset();
+            for (int j = 0; j < taps_y; ++j) {
+                const size_t ky = size_t(oy) * size_t(taps_y) + size_t(j);
+                const int sy = plan.y.source[ky];
+                const float wy = plan.y.weight[ky];
+                for (int i = 0; sy >= 0 && wy != 0.0f && i < taps_x; ++i) {
+                    const size_t kx = size_t(ox) * size_t(taps_x) + size_t(i);
+                    const int sx = plan.x.source[kx];
+                    if (sx >= 0 && plan.x.weight[kx] != 0.0f)
+                        add_input_pixel(band, int64_t(sy) * src_width + sx, wy * plan.x.weight[kx],
+                                        pixel, scratch);
+                }
+            }
+            const int64_t d = int64_t(oy) * out_width + ox;
+            for (size_t g = 0; g < layout.groups.size(); ++g)
+                dst.floats(layout.groups[g].alpha_out)[d] = float(pixel.alpha[g]);
+            for (size_t c = 0; c < layout.colours.size(); ++c)
+                dst.floats(layout.colours[c].out)[d] = float(pixel.colour[c]);
+            if (layout.z_out >= 0)
+                dst.floats(layout.z_out)[d] = pixel.z;
+            for (size_t k = 0; k < layout.ids.size(); ++k)
+                dst.uints(layout.ids[k].out)[d] =
+                    pixel.id_sample >= 0 ? band.id[k][pixel.id_sample] : 0u;
+        }
+    });
+    return dst;
+}
+
+} // namespace
+
+bool flatten_filtered_is_merged(const Box2i& input_data, const Box2i& input_display,
+                                const ResampleOptions& options, const Exec& exec)
+{
+    return plan_merges(detail::make_resample_plan(input_data, input_display, options), input_data,
+                       options, exec);
+}
+
+FlatImage flatten_filtered(const DeepImage& src, const ResampleOptions& options,
+                           const FlattenOptions& flatten_options, const Exec& exec)
+{
+    const detail::ResamplePlan plan =
+        detail::make_resample_plan(src.data_window(), src.display_window(), options);
+    if (plan.filter.separable() && plan.data_window == src.data_window() &&
+        plan.display_window == src.display_window() && detail::is_identity(plan.x) &&
+        detail::is_identity(plan.y)) {
+        // A box at the input resolution: the plain flatten, bit for bit (SPEC.md section 4).
+        FlatImage flat = make_flat_image(src);
+        flatten(flat, src, flatten_options, exec);
+        return flat;
+    }
+    if (!plan_merges(plan, src.data_window(), options, exec)) {
+        FlatImage flat = make_flat_image(src);
+        flatten(flat, src, flatten_options, exec);
+        return resample(flat, options, exec);
+    }
+    tbb::task_arena arena(exec.threads > 0 ? exec.threads : tbb::task_arena::automatic);
+    FlatImage dst;
+    arena.execute([&] { dst = flatten_merged(src, plan); });
+    return dst;
+}
+
+FPC_NAMESPACE_END

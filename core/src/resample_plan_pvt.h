@@ -1,0 +1,61 @@
+// The prepare step of resample and flatten_filtered: output windows, the kernel, and per axis
+// where every output pixel samples the input and which input pixels its taps read. All
+// positions and weights are computed in float with OpenImageIO 2.4's operations so that taps on
+// the edge of a kernel's support fall the same way as in `oiiotool --resize`.
+#pragma once
+
+#include <fpc/box.h>
+#include <fpc/filter.h>
+#include <fpc/resample.h>
+
+#include <vector>
+
+FPC_NAMESPACE_BEGIN
+namespace detail {
+
+/// One axis of a resample.
+struct AxisPlan {
+    float ratio = 1.0f; ///< output size / input size of the display windows
+    int radius = 0;     ///< taps reach `radius` input pixels either side of the sample position
+    int outputs = 0;    ///< output pixels along the axis (the output data window)
+    /// Per output pixel: the input pixel under the sample position (display coordinates), and
+    /// the position's fraction within it.
+    std::vector<int> base;
+    std::vector<float> frac;
+    /// Per output pixel and tap (taps() per output): the input pixel the tap reads, as an index
+    /// into the input data window, or -1 for an empty pixel (clamp wrap, resample.h).
+    std::vector<int> source;
+    /// Separable kernels: per output pixel and tap, the normalised weight (all 0 when the taps
+    /// sum to 0). Empty for non-separable kernels.
+    std::vector<float> weight;
+
+    int taps() const { return 2 * radius + 1; }
+    /// The kernel's argument for tap t of output o (output pixels from the sample position).
+    float offset(int o, int t) const
+    {
+        return ratio * (float(t - radius) - (frac[size_t(o)] - 0.5f));
+    }
+};
+
+struct ResamplePlan {
+    Box2i data_window;    ///< output
+    Box2i display_window; ///< output
+    Filter filter;        ///< widened when enlarging (resample_filter)
+    AxisPlan x, y;
+};
+
+/// Resolves options against an input's windows. Throws Error(InvalidArgument) for an empty
+/// output display window.
+ResamplePlan make_resample_plan(const Box2i& input_data, const Box2i& input_display,
+                                const ResampleOptions& options);
+
+/// Whether no input pixel is read by two output pixels along this axis, counting only taps
+/// with a non-zero weight (separable plans only).
+bool footprints_are_disjoint(const AxisPlan& axis, int input_count);
+
+/// Whether output pixel o of this axis is input pixel o with weight 1 and nothing else, for
+/// every o (separable plans only): a box at the input resolution.
+bool is_identity(const AxisPlan& axis);
+
+} // namespace detail
+FPC_NAMESPACE_END
