@@ -69,7 +69,17 @@ const Case kCases[] = {
     {"particles_side", "fpc-particles", "--width 96 --height 80 --count 300 --view side", false},
     {"particles_unsorted", "fpc-particles", "--width 64 --height 64 --count 200 --as-rendered",
      false},
+    {"volume_points", "fpc-volume", "--width 48 --height 40 --voxels 32", false},
+    {"volume_slabs", "fpc-volume", "--width 48 --height 40 --voxels 32 --samples slabs", true},
+    {"volume_slabs_unsorted", "fpc-volume",
+     "--width 40 --height 40 --voxels 24 --samples slabs --yaw 70 --pitch -30 --as-rendered", true},
+    {"polygon", "fpc-polygon", "--width 96 --height 72 --greebles 40 --segments 8", false},
+    {"polygon_unsorted", "fpc-polygon",
+     "--width 80 --height 60 --greebles 20 --segments 6 --yaw 200 --as-rendered", false},
 };
+
+/// Every program, for the tests of the shared command line.
+const char* const kPrograms[] = {"fpc-sweep", "fpc-particles", "fpc-volume", "fpc-polygon"};
 
 void PrintTo(const Case& c, std::ostream* os)
 {
@@ -202,7 +212,7 @@ TEST_P(BadOptions, OneLineErrorAndNoFile)
     std::string args = GetParam();
     if (const size_t at = args.find("OUT"); at != std::string::npos)
         args.replace(at, 3, out);
-    for (const char* name : {"fpc-sweep", "fpc-particles"}) {
+    for (const char* name : kPrograms) {
         SCOPED_TRACE(name);
         const RunResult r = run(program(name) + " " + args);
         EXPECT_EQ(r.status, 1) << r.output;
@@ -221,7 +231,7 @@ INSTANTIATE_TEST_SUITE_P(Samples, BadOptions,
 
 TEST(Samples, HelpPrintsUsageAndSucceeds)
 {
-    for (const char* name : {"fpc-sweep", "fpc-particles"}) {
+    for (const char* name : kPrograms) {
         const RunResult r = run(program(name) + " --help");
         EXPECT_EQ(r.status, 0) << r.output;
         EXPECT_EQ(r.output.rfind(std::string("usage: ") + name, 0), 0u) << r.output;
