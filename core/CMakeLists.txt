@@ -4,6 +4,7 @@ set(FPC_CORE_PUBLIC_HEADERS
   include/fpc/band_plan.h
   include/fpc/box.h
   include/fpc/channel.h
+  include/fpc/channel_policy.h
   include/fpc/config.h
   include/fpc/deep_image.h
   include/fpc/deep_stats.h
@@ -47,6 +48,7 @@ set(FPC_CORE_SOURCES
   src/cpu/flatten_filtered.cpp
   src/cpu/resample_cpu.cpp
   src/exec/flatten_file.cpp
+  src/channel_policy.cpp
 )
 
 add_library(fpc_core SHARED ${FPC_CORE_SOURCES} ${FPC_CORE_PUBLIC_HEADERS})

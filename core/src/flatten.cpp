@@ -44,15 +44,46 @@ std::ostream& operator<<(std::ostream& os, const SchedulePolicy& policy)
               << ", fragment_min_depth=" << policy.fragment_min_depth << "}";
 }
 
-std::vector<Channel> flatten_channels(const std::vector<Channel>& channels)
+namespace {
+
+/// Whether a deep channel has an output under `options` (flatten_channels' rule).
+bool is_written(const Channel& channel, const FlattenOptions& options)
+{
+    const ChannelPolicy policy = channel_policy(channel, options.channel_rules);
+    if (channel.role != ChannelRole::ZBack)
+        return true;
+    return policy != ChannelPolicy::Depth || options.z_mode == ZMode::Range;
+}
+
+/// The first option the CUDA backend cannot honour yet, or nullptr.
+const char* cuda_unsupported_option(const FlattenOptions& options)
+{
+    if (!options.channel_rules.empty())
+        return "channel policy rules";
+    if (options.z_mode != ZMode::Front)
+        return "z mode other than front";
+    if (options.inverse_depth)
+        return "inverse depth (1/Z)";
+    if (options.has_semantic_options())
+        return "empty-pixel depth fill";
+    return nullptr;
+}
+
+} // namespace
+
+std::vector<Channel> flatten_channels(const std::vector<Channel>& channels,
+                                      const FlattenOptions& options)
 {
     std::vector<Channel> out;
     std::vector<int> new_index(channels.size(), -1);
+    const bool add_zback = options.z_mode == ZMode::Range && find_channel(channels, "ZBack") < 0;
     for (size_t c = 0; c < channels.size(); ++c) {
-        if (channels[c].role == ChannelRole::ZBack)
+        if (!is_written(channels[c], options))
             continue;
         new_index[c] = int(out.size());
         out.push_back(channels[c]);
+        if (add_zback && channels[c].role == ChannelRole::Z)
+            out.push_back({"ZBack", PixelType::Float, ChannelRole::ZBack, -1});
     }
     for (Channel& c : out)
         if (c.alpha >= 0)
@@ -61,14 +92,14 @@ std::vector<Channel> flatten_channels(const std::vector<Channel>& channels)
 }
 
 FlatImage make_flat_image(const Box2i& data_window, const Box2i& display_window,
-                          const std::vector<Channel>& deep_channels)
+                          const std::vector<Channel>& deep_channels, const FlattenOptions& options)
 {
-    return FlatImage(data_window, display_window, flatten_channels(deep_channels));
+    return FlatImage(data_window, display_window, flatten_channels(deep_channels, options));
 }
 
-FlatImage make_flat_image(const DeepImage& src)
+FlatImage make_flat_image(const DeepImage& src, const FlattenOptions& options)
 {
-    return make_flat_image(src.data_window(), src.display_window(), src.channels());
+    return make_flat_image(src.data_window(), src.display_window(), src.channels(), options);
 }
 
 Schedule choose_schedule(const DeepImage& src, const SchedulePolicy& policy)
@@ -88,10 +119,22 @@ Schedule choose_schedule(const DeepImage& src, const SchedulePolicy& policy)
     return long_tail ? Schedule::Fragment : Schedule::Pixel;
 }
 
+Backend flatten_backend(const FlattenOptions& options, Backend requested)
+{
+    const char* unsupported = cuda_unsupported_option(options);
+    if (!unsupported)
+        return resolve_backend(requested);
+    if (requested == Backend::Cuda)
+        throw Error(ErrorCode::InvalidArgument,
+                    std::string("flatten: the CUDA backend does not support the ") + unsupported +
+                        " yet (use backend cpu or auto)");
+    return Backend::Cpu;
+}
+
 void flatten(FlatImage& dst, const DeepImage& src, const FlattenOptions& options, const Exec& exec)
 {
-    const detail::FlattenLayout layout = detail::make_flatten_layout(src, dst);
-    [[maybe_unused]] const Backend backend = resolve_backend(exec.backend);
+    const detail::FlattenLayout layout = detail::make_flatten_layout(src, dst, options);
+    [[maybe_unused]] const Backend backend = flatten_backend(options, exec.backend);
 #if FPC_HAVE_CUDA
     if (backend == Backend::Cuda) {
         cuda::flatten(dst, src, options);

@@ -8,40 +8,69 @@ FPC_NAMESPACE_BEGIN
 namespace detail {
 namespace {
 
-int output_channel(const FlatImage& dst, const Channel& in)
+int output_channel(const FlatImage& dst, const std::string& name)
 {
-    const int out = dst.find_channel(in.name);
+    const int out = dst.find_channel(name);
     if (out < 0)
         throw Error(ErrorCode::InvalidArgument,
-                    "flatten: the flat image has no channel \"" + in.name + "\"");
+                    "flatten: the flat image has no channel \"" + name + "\"");
     return out;
 }
 
 } // namespace
 
-FlattenLayout make_flatten_layout(const DeepImage& src, const FlatImage& dst)
+int coverage_alpha_channel(const std::vector<Channel>& channels)
+{
+    const int a = find_channel(channels, "A");
+    if (a >= 0 && channels[a].role == ChannelRole::Alpha)
+        return a;
+    for (size_t c = 0; c < channels.size(); ++c)
+        if (channels[c].role == ChannelRole::Alpha)
+            return int(c);
+    return -1;
+}
+
+FlattenLayout make_flatten_layout(const DeepImage& src, const FlatImage& dst,
+                                  const FlattenOptions& options)
 {
     if (!dst.data_window().contains(src.data_window()))
         throw Error(ErrorCode::InvalidArgument,
                     "flatten: the flat image's data window does not contain the deep image's");
     FlattenLayout layout;
+    layout.z_mode = options.z_mode;
+    layout.inverse_depth = options.inverse_depth;
+    layout.empty_depth = options.empty_depth;
     const std::vector<Channel>& channels = src.channels();
+    const int coverage = coverage_alpha_channel(channels);
     std::vector<int> group_of_alpha(channels.size(), -1);
     for (size_t c = 0; c < channels.size(); ++c) {
         const Channel& ch = channels[c];
-        switch (ch.role) {
-        case ChannelRole::Z:
+        const ChannelPolicy policy = channel_policy(ch, options.channel_rules);
+        if (ch.role == ChannelRole::Z)
             layout.z = int(c);
-            layout.z_out = output_channel(dst, ch);
-            break;
-        case ChannelRole::ZBack: layout.zback = int(c); break;
-        case ChannelRole::Id: layout.ids.push_back({int(c), output_channel(dst, ch)}); break;
-        case ChannelRole::Alpha:
+        if (ch.role == ChannelRole::ZBack)
+            layout.zback = int(c);
+        if (ch.role == ChannelRole::Alpha) {
+            if (int(c) == coverage)
+                layout.coverage_group = int(layout.groups.size());
             group_of_alpha[c] = int(layout.groups.size());
-            layout.groups.push_back({int(c), output_channel(dst, ch)});
-            break;
-        case ChannelRole::Color: break;
+            const int out = policy == ChannelPolicy::Composite ? output_channel(dst, ch.name) : -1;
+            layout.groups.push_back({int(c), out});
         }
+        const bool written = ch.role != ChannelRole::ZBack || policy != ChannelPolicy::Depth;
+        if (policy != ChannelPolicy::Composite && policy != ChannelPolicy::Depth && written)
+            layout.selected.push_back({int(c), output_channel(dst, ch.name), policy, ch.role});
+        if (policy == ChannelPolicy::Depth && ch.role == ChannelRole::Z)
+            layout.z_out = output_channel(dst, ch.name);
+    }
+    if (options.z_mode == ZMode::Range) {
+        // flatten_channels adds ZBack after Z when the input has none.
+        const bool zback_depth = layout.zback >= 0
+                                     ? channel_policy(channels[size_t(layout.zback)],
+                                                      options.channel_rules) == ChannelPolicy::Depth
+                                     : layout.z >= 0;
+        if (zback_depth)
+            layout.zback_out = output_channel(dst, "ZBack");
     }
     for (size_t c = 0; c < channels.size(); ++c) {
         const Channel& ch = channels[c];
@@ -52,7 +81,9 @@ FlattenLayout make_flatten_layout(const DeepImage& src, const FlatImage& dst)
                         "channel \"" + ch.name +
                             "\" has no associated alpha channel (no A, and no AR/AG/AB or "
                             "RA/GA/BA for R/G/B, in its layer or any enclosing layer)");
-        layout.colours.push_back({int(c), output_channel(dst, ch), group_of_alpha[ch.alpha]});
+        if (channel_policy(ch, options.channel_rules) == ChannelPolicy::Composite)
+            layout.colours.push_back(
+                {int(c), output_channel(dst, ch.name), group_of_alpha[ch.alpha]});
     }
     if (layout.groups.empty())
         throw Error(ErrorCode::MissingChannel, "the deep image has no alpha channel");

@@ -41,20 +41,37 @@ bool same_depth(const Sample& a, const Sample& b)
     return a.z == b.z && a.zback == b.zback;
 }
 
-/// A source channel and where its result goes in dst.
+/// A source channel (a value index of Sample) and where its composite goes in dst (-1: its
+/// output has another policy, or it has none).
 struct Slot {
     int src = -1;
     int dst = -1;
+    int alpha = -1; ///< the value index of its alpha group (colours)
+};
+
+/// A front, min or max output.
+struct Selected {
+    int src = -1;
+    int dst = -1;
+    ChannelPolicy policy = ChannelPolicy::Front;
+    ChannelRole role = ChannelRole::Color;
 };
 
 /// What the flatten needs to know about the channels, worked out once per call.
 struct Layout {
-    int z = -1;                ///< source Z channel, -1 when absent (every sample is then at 0)
-    int zback = -1;            ///< source ZBack channel, -1 when absent
-    int dst_z = -1;            ///< Z in dst
+    int z = -1;         ///< source Z channel, -1 when absent (every sample is then at 0)
+    int zback = -1;     ///< source ZBack channel, -1 when absent
+    int dst_z = -1;     ///< Z in dst under the depth policy
+    int dst_zback = -1; ///< ZBack in dst under the depth policy (range mode)
+    ZMode z_mode = ZMode::Front;
+    int coverage = -1; ///< the coverage alpha's channel
+    int filtered = -1; ///< value index of the filtered mode's premultiplied midpoint, or -1
+    float empty_depth = 0.0f;
+    bool inverse_depth = false;
     std::vector<Slot> alphas;  ///< alpha channels (each is its own alpha group)
-    std::vector<Slot> colours; ///< colour channels; src.channels()[colour.src].alpha is its group
-    std::vector<Slot> ids;     ///< UINT identifiers
+    std::vector<Slot> colours; ///< colour channels (then the filtered midpoint)
+    std::vector<Selected> selected;
+    int values = 0; ///< size of Sample::value
 };
 
 double read_value(const DeepImage& src, int channel, uint64_t sample)
@@ -79,14 +96,31 @@ int dst_channel(const FlatImage& dst, const Channel& channel)
     return index;
 }
 
-Layout make_layout(const FlatImage& dst, const DeepImage& src)
+/// The coverage alpha (ZMode in channel_policy.h): base-layer "A", else the first alpha.
+int coverage_channel(const std::vector<Channel>& channels)
+{
+    for (int c = 0; c < int(channels.size()); ++c)
+        if (channels[c].name == "A" && channels[c].role == ChannelRole::Alpha)
+            return c;
+    for (int c = 0; c < int(channels.size()); ++c)
+        if (channels[c].role == ChannelRole::Alpha)
+            return c;
+    return -1;
+}
+
+Layout make_layout(const FlatImage& dst, const DeepImage& src, const FlattenOptions& options)
 {
     if (!dst.data_window().contains(src.data_window()))
         throw Error(ErrorCode::InvalidArgument,
                     "flatten_reference: the flat image's data window does not contain the deep "
                     "image's");
     Layout layout;
+    layout.z_mode = options.z_mode;
+    layout.empty_depth = options.empty_depth;
+    layout.inverse_depth = options.inverse_depth;
     const std::vector<Channel>& channels = src.channels();
+    layout.coverage = coverage_channel(channels);
+    layout.values = int(channels.size());
     for (int c = 0; c < int(channels.size()); ++c) {
         const Channel& channel = channels[c];
         const bool depth = channel.role == ChannelRole::Z || channel.role == ChannelRole::ZBack;
@@ -94,23 +128,44 @@ Layout make_layout(const FlatImage& dst, const DeepImage& src)
             throw Error(ErrorCode::InvalidArgument, "flatten_reference: depth channel \"" +
                                                         channel.name +
                                                         "\" is UINT (expected half or float)");
+        const ChannelPolicy policy = channel_policy(channel, options.channel_rules);
+        const bool composite = policy == ChannelPolicy::Composite;
+        if (policy == ChannelPolicy::Front || policy == ChannelPolicy::Min ||
+            policy == ChannelPolicy::Max)
+            layout.selected.push_back({c, dst_channel(dst, channel), policy, channel.role});
         switch (channel.role) {
         case ChannelRole::ZBack: layout.zback = c; break;
         case ChannelRole::Z:
             layout.z = c;
-            layout.dst_z = dst_channel(dst, channel);
+            if (policy == ChannelPolicy::Depth)
+                layout.dst_z = dst_channel(dst, channel);
             break;
-        case ChannelRole::Alpha: layout.alphas.push_back({c, dst_channel(dst, channel)}); break;
-        case ChannelRole::Id: layout.ids.push_back({c, dst_channel(dst, channel)}); break;
+        case ChannelRole::Alpha:
+            layout.alphas.push_back({c, composite ? dst_channel(dst, channel) : -1, c});
+            break;
+        case ChannelRole::Id: break;
         case ChannelRole::Color:
             if (channel.alpha < 0)
                 throw Error(ErrorCode::MissingChannel,
                             "channel \"" + channel.name +
                                 "\" has no alpha channel to composite it with (it looks for "
                                 "AR/RA, AG/GA, AB/BA or A in its layer and the layers around it)");
-            layout.colours.push_back({c, dst_channel(dst, channel)});
+            layout.colours.push_back(
+                {c, composite ? dst_channel(dst, channel) : -1, channel.alpha});
             break;
         }
+    }
+    if (options.z_mode == ZMode::Range) {
+        const bool zback_depth = layout.zback >= 0
+                                     ? channel_policy(channels[size_t(layout.zback)],
+                                                      options.channel_rules) == ChannelPolicy::Depth
+                                     : layout.z >= 0;
+        if (zback_depth)
+            layout.dst_zback = dst_channel(dst, Channel{"ZBack", PixelType::Float});
+    }
+    if (options.z_mode == ZMode::Filtered && layout.dst_z >= 0 && layout.coverage >= 0) {
+        layout.filtered = layout.values++;
+        layout.colours.push_back({layout.filtered, -1, layout.coverage});
     }
     return layout;
 }
@@ -126,11 +181,14 @@ std::vector<Sample> gather(const DeepImage& src, const Layout& layout, int64_t p
         s.zback = layout.zback >= 0 ? read_value(src, layout.zback, i) : s.z;
         if (s.zback < s.z)
             s.zback = s.z;
-        s.value.assign(src.channels().size(), 0.0);
+        s.value.assign(size_t(layout.values), 0.0);
         for (const Slot& a : layout.alphas)
             s.value[a.src] = read_value(src, a.src, i);
         for (const Slot& c : layout.colours)
-            s.value[c.src] = read_value(src, c.src, i);
+            if (c.src != layout.filtered)
+                s.value[c.src] = read_value(src, c.src, i);
+        if (layout.filtered >= 0) // Gaffer's premultiplied average Z, from the whole sample
+            s.value[layout.filtered] = 0.5 * (s.z + s.zback) * s.value[layout.coverage];
         samples.push_back(std::move(s));
     }
     return samples;
@@ -141,8 +199,7 @@ std::vector<Sample> gather(const DeepImage& src, const Layout& layout, int64_t p
 /// fraction x of its sample gets alpha split_alpha(a, x) and colour c * split_colour_scale(a, x),
 /// a being the colour's own associated alpha. Computing each piece from the whole sample equals
 /// splitting the back part again and again (1-(1-a)^x composes: (1-a)^(x*y) = ((1-a)^x)^y).
-std::vector<Sample> split_volumes(const std::vector<Sample>& samples, const DeepImage& src,
-                                  const Layout& layout)
+std::vector<Sample> split_volumes(const std::vector<Sample>& samples, const Layout& layout)
 {
     std::vector<double> boundaries;
     for (const Sample& s : samples) {
@@ -172,7 +229,7 @@ std::vector<Sample> split_volumes(const std::vector<Sample>& samples, const Deep
             for (const Slot& a : layout.alphas)
                 piece.value[a.src] = detail::split_alpha(s.value[a.src], x);
             for (const Slot& c : layout.colours) {
-                const double alpha = s.value[src.channels()[c.src].alpha];
+                const double alpha = s.value[c.alpha];
                 piece.value[c.src] = s.value[c.src] * detail::split_colour_scale(alpha, x);
             }
             pieces.push_back(std::move(piece));
@@ -213,8 +270,7 @@ MergeState merge_pair(const MergeState& m, double alpha, double colour)
 /// If any of them is opaque in a group, that group's merged alpha is exactly 1 and its colours
 /// are the mean over the opaque samples; otherwise the pairwise fold above.
 Sample merge_coincident(std::vector<Sample>::const_iterator first,
-                        std::vector<Sample>::const_iterator last, const DeepImage& src,
-                        const Layout& layout)
+                        std::vector<Sample>::const_iterator last, const Layout& layout)
 {
     Sample merged = *first;
     if (last - first == 1)
@@ -227,7 +283,7 @@ Sample merge_coincident(std::vector<Sample>::const_iterator first,
         // The alpha channel itself: a colour of its own group whose colour is its alpha.
         std::vector<int> channels = {a.src};
         for (const Slot& c : layout.colours)
-            if (src.channels()[c.src].alpha == a.src)
+            if (c.alpha == a.src)
                 channels.push_back(c.src);
 
         for (int ch : channels) {
@@ -249,17 +305,16 @@ Sample merge_coincident(std::vector<Sample>::const_iterator first,
 }
 
 /// Step 3: the tidy form of sorted samples: split, sort the pieces, merge coincident pieces.
-std::vector<Sample> tidy(const std::vector<Sample>& sorted, const DeepImage& src,
-                         const Layout& layout)
+std::vector<Sample> tidy(const std::vector<Sample>& sorted, const Layout& layout)
 {
-    std::vector<Sample> pieces = split_volumes(sorted, src, layout);
+    std::vector<Sample> pieces = split_volumes(sorted, layout);
     std::stable_sort(pieces.begin(), pieces.end(), depth_less);
     std::vector<Sample> result;
     for (auto first = pieces.cbegin(); first != pieces.cend();) {
         auto last = first + 1;
         while (last != pieces.cend() && same_depth(*first, *last))
             ++last;
-        result.push_back(merge_coincident(first, last, src, layout));
+        result.push_back(merge_coincident(first, last, layout));
         first = last;
     }
     return result; // sorted: the pieces were, and merging keeps each run's (Z, ZBack)
@@ -275,6 +330,109 @@ const Sample* front_sample(const std::vector<Sample>& sorted, const Layout& layo
     return nullptr;
 }
 
+/// Composites value `channel` of the tidy samples with alpha group `alpha` (SPEC.md section 4);
+/// over() adds nothing once alpha reaches 1.
+double composite(const std::vector<Sample>& samples, int alpha, int channel)
+{
+    double acc_alpha = 0.0;
+    double acc_colour = 0.0;
+    for (const Sample& s : samples)
+        detail::over(acc_alpha, acc_colour, s.value[alpha], s.value[channel]);
+    return acc_colour;
+}
+
+bool is_visible(const Sample& s, const Layout& layout)
+{
+    for (const Slot& a : layout.alphas)
+        if (s.value[a.src] != 0.0)
+            return true;
+    return false;
+}
+
+/// The value a front, min or max output reads from an original sample.
+double selected_value(const DeepImage& src, const Selected& sel, const Sample& s)
+{
+    if (sel.role == ChannelRole::Z)
+        return s.z;
+    if (sel.role == ChannelRole::ZBack)
+        return s.zback;
+    return read_value(src, sel.src, s.index);
+}
+
+/// Front: the front sample's value; min and max: over the visible original samples.
+double select(const DeepImage& src, const Selected& sel, const std::vector<Sample>& sorted,
+              const Sample& front, const Layout& layout)
+{
+    double best = selected_value(src, sel, front);
+    if (sel.policy == ChannelPolicy::Front)
+        return best;
+    for (const Sample& s : sorted) {
+        if (!is_visible(s, layout))
+            continue;
+        const double v = selected_value(src, sel, s);
+        best = sel.policy == ChannelPolicy::Max ? std::max(best, v) : std::min(best, v);
+    }
+    return best;
+}
+
+/// Z under the depth policy (ZMode), or the fill value where it is undefined.
+double flat_depth(const std::vector<Sample>& sorted, const std::vector<Sample>& tidy_samples,
+                  const Sample& front, const Layout& layout)
+{
+    switch (layout.z_mode) {
+    case ZMode::Front: return front.z;
+    case ZMode::Opaque:
+        // Walk the tidy samples: accumulated alpha first reaches 1 at an opaque one.
+        for (const Sample& s : tidy_samples)
+            if (detail::is_opaque(s.value[layout.coverage]))
+                return s.z;
+        return layout.empty_depth;
+    case ZMode::Filtered: {
+        double acc_alpha = 0.0;
+        double unused = 0.0;
+        for (const Sample& s : tidy_samples)
+            detail::over(acc_alpha, unused, s.value[layout.coverage], s.value[layout.coverage]);
+        if (!(float(acc_alpha) > 0.0f))
+            return layout.empty_depth;
+        return composite(tidy_samples, layout.coverage, layout.filtered) / acc_alpha;
+    }
+    case ZMode::Range: break;
+    }
+    double z = front.z;
+    for (const Sample& s : sorted)
+        if (is_visible(s, layout))
+            z = std::min(z, s.z);
+    return z;
+}
+
+float depth_out(double z, const Layout& layout)
+{
+    const float value = float(z);
+    return layout.inverse_depth ? float(1.0 / double(value)) : value;
+}
+
+void write_empty(FlatImage& dst, int64_t dst_pixel, const Layout& layout)
+{
+    for (const Slot& a : layout.alphas)
+        if (a.dst >= 0)
+            dst.floats(a.dst)[dst_pixel] = 0.0f;
+    for (const Slot& c : layout.colours)
+        if (c.dst >= 0)
+            dst.floats(c.dst)[dst_pixel] = 0.0f;
+    const float fill = depth_out(layout.empty_depth, layout);
+    if (layout.dst_z >= 0)
+        dst.floats(layout.dst_z)[dst_pixel] = fill;
+    if (layout.dst_zback >= 0)
+        dst.floats(layout.dst_zback)[dst_pixel] = fill;
+    for (const Selected& sel : layout.selected) {
+        if (dst.channels()[sel.dst].type == PixelType::Uint)
+            dst.uints(sel.dst)[dst_pixel] = 0u;
+        else
+            dst.floats(sel.dst)[dst_pixel] =
+                sel.role == ChannelRole::Z || sel.role == ChannelRole::ZBack ? fill : 0.0f;
+    }
+}
+
 void flatten_pixel(FlatImage& dst, int64_t dst_pixel, const DeepImage& src, int64_t src_pixel,
                    const Layout& layout)
 {
@@ -283,42 +441,50 @@ void flatten_pixel(FlatImage& dst, int64_t dst_pixel, const DeepImage& src, int6
     std::stable_sort(sorted.begin(), sorted.end(), depth_less);
 
     // SPEC.md section 4: a pixel whose samples all have zero alpha flattens like an empty one
-    // (colour and alpha 0, Z = +inf), however much colour its samples carry.
+    // (colour and alpha 0, depth the fill), however much colour its samples carry.
     const Sample* front = front_sample(sorted, layout);
-    const std::vector<Sample> samples = front ? tidy(sorted, src, layout) : std::vector<Sample>();
+    if (!front) {
+        write_empty(dst, dst_pixel, layout);
+        return;
+    }
+    const std::vector<Sample> samples = tidy(sorted, layout);
 
-    // Step 4: front to back, per alpha group; over() adds nothing once alpha reaches 1.
-    // Each colour channel carries its own copy of its group's accumulated alpha.
-    for (const Slot& a : layout.alphas) {
-        double acc_alpha = 0.0;
-        double unused = 0.0;
-        for (const Sample& s : samples)
-            detail::over(acc_alpha, unused, s.value[a.src], s.value[a.src]);
-        dst.floats(a.dst)[dst_pixel] = float(acc_alpha);
-    }
-    for (const Slot& c : layout.colours) {
-        const int alpha = src.channels()[c.src].alpha;
-        double acc_alpha = 0.0;
-        double acc_colour = 0.0;
-        for (const Sample& s : samples)
-            detail::over(acc_alpha, acc_colour, s.value[alpha], s.value[c.src]);
-        dst.floats(c.dst)[dst_pixel] = float(acc_colour);
-    }
+    // Step 4: front to back, per alpha group. Each colour channel carries its own copy of its
+    // group's accumulated alpha; an alpha channel is its own group's colour.
+    for (const Slot& a : layout.alphas)
+        if (a.dst >= 0)
+            dst.floats(a.dst)[dst_pixel] = float(composite(samples, a.src, a.src));
+    for (const Slot& c : layout.colours)
+        if (c.dst >= 0)
+            dst.floats(c.dst)[dst_pixel] = float(composite(samples, c.alpha, c.src));
 
-    // Step 5: Z and ids from the first original sample with non-zero alpha.
-    if (layout.dst_z >= 0) {
-        const double z = front ? front->z : std::numeric_limits<double>::infinity();
-        dst.floats(layout.dst_z)[dst_pixel] = float(z);
+    // Step 5: depths and the front, min and max outputs, from the original samples.
+    if (layout.dst_z >= 0)
+        dst.floats(layout.dst_z)[dst_pixel] =
+            depth_out(flat_depth(sorted, samples, *front, layout), layout);
+    if (layout.dst_zback >= 0) {
+        double back = front->zback;
+        for (const Sample& s : sorted)
+            if (is_visible(s, layout))
+                back = std::max(back, s.zback);
+        dst.floats(layout.dst_zback)[dst_pixel] = depth_out(back, layout);
     }
-    for (const Slot& id : layout.ids)
-        dst.uints(id.dst)[dst_pixel] = front ? src.uints(id.src)[front->index] : 0u;
+    for (const Selected& sel : layout.selected) {
+        const double v = select(src, sel, sorted, *front, layout);
+        if (dst.channels()[sel.dst].type == PixelType::Uint)
+            dst.uints(sel.dst)[dst_pixel] = uint32_t(v);
+        else if (sel.role == ChannelRole::Z || sel.role == ChannelRole::ZBack)
+            dst.floats(sel.dst)[dst_pixel] = depth_out(v, layout);
+        else
+            dst.floats(sel.dst)[dst_pixel] = float(v);
+    }
 }
 
 } // namespace
 
-void flatten_reference(FlatImage& dst, const DeepImage& src)
+void flatten_reference(FlatImage& dst, const DeepImage& src, const FlattenOptions& options)
 {
-    const Layout layout = make_layout(dst, src);
+    const Layout layout = make_layout(dst, src, options);
     const Box2i& window = src.data_window();
     for (int y = window.ymin; y <= window.ymax; ++y)
         for (int x = window.xmin; x <= window.xmax; ++x)

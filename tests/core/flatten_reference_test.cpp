@@ -2,6 +2,8 @@
 // Expected values are written as arithmetic in the test, never taken from fpc code; <cmath>
 // only evaluates formulas written out here. Results are float, inputs are stored as float, so
 // comparisons allow an absolute 1e-6.
+#include "test_support.h"
+
 #include <fpc/channel.h>
 #include <fpc/deep_image.h>
 #include <fpc/error.h>
@@ -28,36 +30,9 @@ constexpr double k_tol = 1e-6;
 const double k_inf = std::numeric_limits<double>::infinity();
 const double k_ln2 = std::log(2.0);
 
-/// One sample: a value per channel, in the image's channel order (UINT values as integers).
-using SampleValues = std::vector<double>;
-/// One pixel: its samples in stored order.
-using PixelSamples = std::vector<SampleValues>;
-
-/// A deep image one row high, one pixel per entry of `pixels`.
-DeepImage make_deep(const std::vector<ChannelSpec>& specs, const std::vector<PixelSamples>& pixels,
-                    int xmin = 0)
-{
-    const Box2i window{xmin, 0, xmin + int(pixels.size()) - 1, 0};
-    DeepImage image(window, window, make_channel_table(specs));
-    std::vector<uint32_t> counts;
-    for (const PixelSamples& p : pixels)
-        counts.push_back(uint32_t(p.size()));
-    image.set_sample_counts(counts.data());
-    for (size_t p = 0; p < pixels.size(); ++p) {
-        for (size_t s = 0; s < pixels[p].size(); ++s) {
-            const SampleValues& values = pixels[p][s];
-            EXPECT_EQ(values.size(), specs.size()) << "pixel " << p << " sample " << s;
-            const uint64_t i = image.offsets()[p] + s;
-            for (size_t c = 0; c < specs.size(); ++c) {
-                if (specs[c].type == PixelType::Uint)
-                    image.uints(int(c))[i] = uint32_t(values[c]);
-                else
-                    image.floats(int(c))[i] = float(values[c]);
-            }
-        }
-    }
-    return image;
-}
+using fpc_test::make_deep;
+using fpc_test::PixelSamples;
+using fpc_test::SampleValues;
 
 FlatImage flatten_ref(const DeepImage& src)
 {

@@ -87,6 +87,31 @@ fpc::FlatImage reference_of(const fpc::DeepImage& deep)
     return flat;
 }
 
+fpc::DeepImage make_deep(const std::vector<fpc::ChannelSpec>& specs,
+                         const std::vector<PixelSamples>& pixels, int xmin)
+{
+    const fpc::Box2i window{xmin, 0, xmin + int(pixels.size()) - 1, 0};
+    fpc::DeepImage image(window, window, fpc::make_channel_table(specs));
+    std::vector<uint32_t> counts;
+    for (const PixelSamples& p : pixels)
+        counts.push_back(uint32_t(p.size()));
+    image.set_sample_counts(counts.data());
+    for (size_t p = 0; p < pixels.size(); ++p) {
+        for (size_t s = 0; s < pixels[p].size(); ++s) {
+            const SampleValues& values = pixels[p][s];
+            EXPECT_EQ(values.size(), specs.size()) << "pixel " << p << " sample " << s;
+            const uint64_t i = image.offsets()[p] + s;
+            for (size_t c = 0; c < specs.size(); ++c) {
+                if (specs[c].type == fpc::PixelType::Uint)
+                    image.uints(int(c))[i] = uint32_t(values[c]);
+                else
+                    image.floats(int(c))[i] = float(values[c]);
+            }
+        }
+    }
+    return image;
+}
+
 /// Rows [y0, y1] of an image as a band of its own.
 fpc::DeepImage band_of(const fpc::DeepImage& image, int y0, int y1)
 {

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <vector>
 
 namespace fpc_test {
 
@@ -29,6 +30,15 @@ struct Tolerance {
 
 /// The reference flatten (flatten_reference.h) of `deep`, into a new flat image.
 fpc::FlatImage reference_of(const fpc::DeepImage& deep);
+
+/// One sample: a value per channel, in the image's channel order (UINT values as integers).
+using SampleValues = std::vector<double>;
+/// One pixel: its samples in stored order.
+using PixelSamples = std::vector<SampleValues>;
+
+/// A deep image one row high at (xmin, 0), one pixel per entry of `pixels`.
+fpc::DeepImage make_deep(const std::vector<fpc::ChannelSpec>& specs,
+                         const std::vector<PixelSamples>& pixels, int xmin = 0);
 
 /// Rows [y0, y1] of an image as a band of its own, as a file reader would deliver it.
 fpc::DeepImage band_of(const fpc::DeepImage& image, int y0, int y1);

@@ -9,22 +9,31 @@
 // - Each alpha channel (A, AR, ...) forms an alpha group that composites the colour channels
 //   associated with it. Output alpha = accumulated alpha; output colour = sum over the tidy
 //   samples of (transmittance in front) * colour. Accumulation stops once alpha reaches 1.
-// - Z takes the front depth: the Z of the first sample in sorted order with non-zero alpha
-//   (any alpha group); +inf for a pixel with none. ZBack is not written.
-// - UINT identifiers take the value of the first sample in sorted order with non-zero alpha
-//   (in any alpha group), 0 when there is none. They are never blended.
+// - Every output channel has a policy (channel_policy.h: composite, front, min, max, depth),
+//   from its role unless FlattenOptions::channel_rules say otherwise. With the defaults:
+//   colours and alphas composite; Z takes the front depth (the Z of the first sample in sorted
+//   order with non-zero alpha in any alpha group); ZBack is not written; UINT identifiers take
+//   the value of that same front sample. Ids are never blended (no rule can make them).
+// - FlattenOptions::z_mode picks how Z is flattened (ZMode in channel_policy.h); range mode also
+//   writes ZBack (added as a float channel after Z when the input has none).
 // - Empty pixels, and pixels whose samples all have zero alpha (in every group), get colour 0,
-//   alpha 0, Z = +inf, id 0, whatever colour their samples carry (SPEC.md section 4).
-// - Throws Error(MissingChannel) when a colour channel has no associated alpha.
+//   alpha 0, ids 0 and depths FlattenOptions::empty_depth (+inf unless asked), whatever colour
+//   their samples carry (SPEC.md section 4).
+// - FlattenOptions::inverse_depth writes 1/z in every Z and ZBack output (Nuke's convention),
+//   after the mode and the fill: +inf becomes 0, 0 becomes +inf.
+// - Throws Error(MissingChannel) when a colour channel has no associated alpha, and
+//   Error(InvalidArgument) for a rule that cannot apply to its channel (channel_policy()).
 // - Input values are not checked here; see validate.h.
 #pragma once
 
+#include <fpc/channel_policy.h>
 #include <fpc/config.h>
 #include <fpc/deep_image.h>
 #include <fpc/exec.h>
 #include <fpc/flat_image.h>
 
 #include <iosfwd>
+#include <limits>
 #include <string_view>
 #include <vector>
 
@@ -61,21 +70,49 @@ std::ostream& operator<<(std::ostream& os, const SchedulePolicy& policy);
 struct FlattenOptions {
     Schedule schedule = Schedule::Auto;
     SchedulePolicy policy = {};
+    /// Per-channel policy overrides, applied in order, the last match winning
+    /// (parse_policy_rules in channel_policy.h reads "P.*=front,N.*=front").
+    std::vector<PolicyRule> channel_rules;
+    ZMode z_mode = ZMode::Front;
+    /// Write 1/z in Z and ZBack outputs (Nuke stores flat depth this way).
+    bool inverse_depth = false;
+    /// Depth written for pixels without a defined depth: empty pixels, all-zero alpha pixels,
+    /// opaque mode without an opaque sample, filtered mode with zero coverage alpha.
+    float empty_depth = std::numeric_limits<float>::infinity();
+
+    /// Whether any option beyond the schedule differs from its default.
+    bool has_semantic_options() const
+    {
+        return !channel_rules.empty() || z_mode != ZMode::Front || inverse_depth ||
+               !(empty_depth == std::numeric_limits<float>::infinity());
+    }
 };
 
-/// The channels a flatten of an image with `channels` writes: every channel except ZBack, in
-/// order, with the same names, types and roles.
-std::vector<Channel> flatten_channels(const std::vector<Channel>& channels);
+/// The channels a flatten of an image with `channels` writes under `options`, in input order,
+/// with the same names, types and roles: every channel except ZBack; ZBack too when the z mode
+/// is range or a rule gives it front, min or max (a float "ZBack" is added after Z in range mode
+/// when the input has Z and no ZBack). Throws Error(InvalidArgument) for a rule that cannot
+/// apply to its channel.
+std::vector<Channel> flatten_channels(const std::vector<Channel>& channels,
+                                      const FlattenOptions& options = {});
 
 /// A flat image ready to receive the flatten of `src` (windows of src, flatten_channels).
-FlatImage make_flat_image(const DeepImage& src);
+FlatImage make_flat_image(const DeepImage& src, const FlattenOptions& options = {});
 FlatImage make_flat_image(const Box2i& data_window, const Box2i& display_window,
-                          const std::vector<Channel>& deep_channels);
+                          const std::vector<Channel>& deep_channels,
+                          const FlattenOptions& options = {});
 
 /// Flattens src into dst (rules at the top of this header). Deterministic for a given input,
-/// schedule and thread count; schedules agree to float rounding.
+/// schedule and thread count; schedules agree to float rounding. Backend::Auto runs on the CPU
+/// when has_semantic_options() (the CUDA backend has only the defaults so far); Backend::Cuda
+/// then throws Error(InvalidArgument) naming the option.
 void flatten(FlatImage& dst, const DeepImage& src, const FlattenOptions& options = {},
              const Exec& exec = {});
+
+/// The backend flatten() runs on for these options: resolve_backend(requested), except that
+/// options the CUDA backend lacks (has_semantic_options()) give Cpu under Auto and throw
+/// Error(InvalidArgument) naming the option under Cuda.
+Backend flatten_backend(const FlattenOptions& options, Backend requested);
 
 /// Which schedule `Schedule::Auto` picks for this image.
 Schedule choose_schedule(const DeepImage& src, const SchedulePolicy& policy);

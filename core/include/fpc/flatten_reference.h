@@ -4,13 +4,17 @@
 #include <fpc/config.h>
 #include <fpc/deep_image.h>
 #include <fpc/flat_image.h>
+#include <fpc/flatten.h>
 
 FPC_NAMESPACE_BEGIN
 
 /// Flattens src into dst by SPEC.md's formulas, literally: per pixel, serially, in double
 /// precision, stable sort by (Z, ZBack), split every volume sample at every other sample's Z and
 /// ZBack, merge coincident samples (opaque-exact), then composite front to back per alpha group.
-/// Same contract as flatten() in flatten.h. Slow by design: no cleverness, no threads.
-void flatten_reference(FlatImage& dst, const DeepImage& src);
+/// Same contract as flatten() in flatten.h, options included (the schedule is ignored). Depths
+/// under the depth policy are computed independently of the fast path: opaque mode walks the
+/// tidy samples, filtered mode composites the midpoints as one more colour, range and min/max
+/// scan the original samples. Slow by design: no cleverness, no threads.
+void flatten_reference(FlatImage& dst, const DeepImage& src, const FlattenOptions& options = {});
 
 FPC_NAMESPACE_END

@@ -13,20 +13,39 @@
 FPC_NAMESPACE_BEGIN
 namespace cpu {
 
+/// A front, min or max output (FlattenLayout::Selected) as raw arrays: exactly one of the
+/// float and uint pairs is set.
+struct SelectedAccess {
+    const float* in_f = nullptr;
+    const uint32_t* in_u = nullptr;
+    float* out_f = nullptr;
+    uint32_t* out_u = nullptr;
+    ChannelPolicy policy = ChannelPolicy::Front;
+    bool depth = false; ///< Z or ZBack: fill and 1/z apply
+    bool back = false;  ///< ZBack: read as the back depth (at least Z)
+};
+
 struct BandAccess {
     const uint64_t* offsets = nullptr;
     const float* z = nullptr;         ///< nullptr without Z: every sample sits at depth 0
     const float* zback = nullptr;     ///< nullptr without ZBack
     std::vector<const float*> alpha;  ///< per alpha group
-    std::vector<const float*> colour; ///< per FlattenLayout::colours entry
+    std::vector<const float*> colour; ///< per FlattenLayout::colours entry, then the filtered
+                                      ///< mode's premultiplied midpoints when z_mode is Filtered
     std::vector<int> colour_group;    ///< alpha group of each colour
     std::vector<std::vector<int>> group_colours; ///< colours of each alpha group
-    std::vector<const uint32_t*> id;             ///< per FlattenLayout::ids entry
+    std::vector<SelectedAccess> selected;
 
-    std::vector<float*> alpha_out;
+    std::vector<float*> alpha_out; ///< per group; nullptr when the alpha is not composited
     std::vector<float*> colour_out;
-    float* z_out = nullptr;
-    std::vector<uint32_t*> id_out;
+    float* z_out = nullptr;     ///< Z under the depth policy
+    float* zback_out = nullptr; ///< ZBack under the depth policy (range mode)
+    ZMode z_mode = ZMode::Front;
+    int coverage_group = -1;
+    /// Filtered mode: the coverage group's flattened alpha, per band pixel p.
+    float* coverage_alpha = nullptr;
+    bool inverse_depth = false;
+    float empty_depth = 0.0f;
 
     int64_t pixel_count = 0;
     int src_width = 0;
@@ -42,14 +61,21 @@ struct BandAccess {
         const float front = depth(i);
         return zback && zback[i] > front ? zback[i] : front;
     }
+    /// A depth as written: 1/z when inverse_depth.
+    float depth_out(float value) const { return inverse_depth ? 1.0f / value : value; }
     int64_t dst_index(int64_t p) const
     {
         return dst_first + (p / src_width) * dst_stride + (p % src_width);
     }
 };
 
+/// Resolves the band's arrays. `premultiplied_midpoints` (one per sample of src) is read in
+/// filtered mode and `coverage_alpha` (one per pixel of src) written there; both may be empty
+/// otherwise.
 BandAccess make_band_access(const DeepImage& src, FlatImage& dst,
-                            const detail::FlattenLayout& layout);
+                            const detail::FlattenLayout& layout,
+                            const std::vector<float>& premultiplied_midpoints,
+                            std::vector<float>& coverage_alpha);
 
 } // namespace cpu
 FPC_NAMESPACE_END

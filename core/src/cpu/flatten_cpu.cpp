@@ -189,7 +189,7 @@ void flatten_fragment_parallel(const BandAccess& band)
                 return;
             const int64_t d = band.dst_index(p);
             const uint64_t last = band.offsets[p + 1] - 1;
-            band.alpha_out[g][d] = float(1.0 - st.t[last] * transmit(band.alpha[g][last]));
+            write_group_alpha(band, g, p, 1.0 - st.t[last] * transmit(band.alpha[g][last]));
             for (size_t k = 0; k < colours.size(); ++k)
                 band.colour_out[size_t(colours[k])][d] = float(sums[k][size_t(p)]);
         });
@@ -201,7 +201,7 @@ void flatten_fragment_parallel(const BandAccess& band)
         if (front < 0)
             write_empty_pixel(band, p); // all alphas 0: an empty pixel (SPEC.md section 4)
         else
-            write_front(band, p, front);
+            write_front_values(band, p, front);
     });
 }
 
@@ -210,11 +210,27 @@ void flatten_fragment_parallel(const BandAccess& band)
 void flatten(FlatImage& dst, const DeepImage& src, const detail::FlattenLayout& layout,
              Schedule schedule)
 {
-    const BandAccess band = make_band_access(src, dst, layout);
+    std::vector<float> midpoints;
+    std::vector<float> coverage_alpha;
+    if (layout.z_mode == ZMode::Filtered && layout.z_out >= 0) {
+        const float* z = layout.z >= 0 ? src.floats(layout.z) : nullptr;
+        const float* zback = layout.zback >= 0 ? src.floats(layout.zback) : nullptr;
+        const float* alpha = src.floats(layout.groups[size_t(layout.coverage_group)].alpha_in);
+        midpoints.resize(src.sample_count());
+        tbb::parallel_for(uint64_t(0), src.sample_count(), [&](uint64_t i) {
+            const float front = z ? z[i] : 0.0f;
+            const float back = zback && zback[i] > front ? zback[i] : front;
+            midpoints[i] = float(0.5 * (double(front) + double(back)) * double(alpha[i]));
+        });
+    }
+    const BandAccess band = make_band_access(src, dst, layout, midpoints, coverage_alpha);
     if (schedule == Schedule::Fragment)
         flatten_fragment_parallel(band);
     else
         flatten_pixel_parallel(band);
+    if (band.coverage_alpha)
+        tbb::parallel_for(int64_t(0), band.pixel_count,
+                          [&](int64_t p) { finish_filtered_depth(band, p); });
 }
 
 } // namespace cpu

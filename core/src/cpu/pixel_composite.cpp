@@ -49,11 +49,11 @@ void flatten_simple_pixel(const BandAccess& band, int64_t p, PixelScratch& s)
             const double a = alpha[i];
             t = is_opaque(a) ? 0.0 : t * (1.0 - a);
         }
-        band.alpha_out[g][d] = float(1.0 - t);
+        write_group_alpha(band, g, p, 1.0 - t);
     }
     for (size_t c = 0; c < band.colour.size(); ++c)
         band.colour_out[c][d] = float(s.sums[c]);
-    write_front(band, p, front);
+    write_front_values(band, p, front);
 }
 
 namespace {
@@ -187,20 +187,30 @@ void general_weights(const BandAccess& band, int64_t p, PixelScratch& s)
         sweep_group(band, p, g, s);
 }
 
+bool is_visible(const BandAccess& band, uint64_t i)
+{
+    for (const float* alpha : band.alpha)
+        if (alpha[i] > 0.0f)
+            return true;
+    return false;
+}
+
+void write_group_alpha(const BandAccess& band, int g, int64_t p, double alpha)
+{
+    if (band.alpha_out[size_t(g)])
+        band.alpha_out[size_t(g)][band.dst_index(p)] = float(alpha);
+    if (band.coverage_alpha && g == band.coverage_group)
+        band.coverage_alpha[p] = float(alpha);
+}
+
 int64_t front_sample(const BandAccess& band, int64_t p, bool sorted)
 {
     const uint64_t first = band.offsets[p];
     const uint32_t n = band.samples(p);
-    const auto visible = [&](uint64_t i) {
-        for (const float* alpha : band.alpha)
-            if (alpha[i] > 0.0f)
-                return true;
-        return false;
-    };
     int64_t best = -1;
     for (uint32_t k = 0; k < n; ++k) {
         const uint64_t i = first + k;
-        if (!visible(i))
+        if (!is_visible(band, i))
             continue;
         if (sorted)
             return k;
@@ -214,27 +224,109 @@ int64_t front_sample(const BandAccess& band, int64_t p, bool sorted)
     return best;
 }
 
-void write_front(const BandAccess& band, int64_t p, int64_t front)
+namespace {
+
+/// Visible sample values of one selected output, folded by its policy (front excluded).
+template <class T, class Read>
+T fold_visible(const BandAccess& band, int64_t p, bool max, Read read)
+{
+    const uint64_t first = band.offsets[p];
+    const uint64_t last = band.offsets[p + 1];
+    bool seen = false;
+    T best = T(0);
+    for (uint64_t i = first; i < last; ++i) {
+        if (!is_visible(band, i))
+            continue;
+        const T v = read(i);
+        if (!seen || (max ? v > best : v < best))
+            best = v;
+        seen = true;
+    }
+    return best;
+}
+
+/// The depth where the coverage alpha first reaches 1: the least Z of the samples whose
+/// coverage alpha is exactly opaque (an opaque volume is opaque from its front).
+float opaque_depth(const BandAccess& band, int64_t p)
+{
+    const float* alpha = band.alpha[size_t(band.coverage_group)];
+    float best = band.empty_depth;
+    bool seen = false;
+    for (uint64_t i = band.offsets[p]; i < band.offsets[p + 1]; ++i) {
+        if (!is_opaque(alpha[i]))
+            continue;
+        if (!seen || band.depth(i) < best)
+            best = band.depth(i);
+        seen = true;
+    }
+    return best;
+}
+
+void write_selected(const BandAccess& band, int64_t p, uint64_t front)
+{
+    const int64_t d = band.dst_index(p);
+    for (const SelectedAccess& s : band.selected) {
+        const bool max = s.policy == ChannelPolicy::Max;
+        const bool front_only = s.policy == ChannelPolicy::Front;
+        if (s.out_u) {
+            const auto read = [&](uint64_t i) { return s.in_u[i]; };
+            s.out_u[d] = front_only ? read(front) : fold_visible<uint32_t>(band, p, max, read);
+            continue;
+        }
+        const auto read = [&](uint64_t i) { return s.back ? band.depth_back(i) : s.in_f[i]; };
+        const float v = front_only ? read(front) : fold_visible<float>(band, p, max, read);
+        s.out_f[d] = s.depth ? band.depth_out(v) : v;
+    }
+}
+
+} // namespace
+
+void write_front_values(const BandAccess& band, int64_t p, int64_t front)
 {
     const int64_t d = band.dst_index(p);
     const uint64_t i = band.offsets[p] + uint64_t(front);
-    if (band.z_out)
-        band.z_out[d] = front >= 0 ? band.depth(i) : std::numeric_limits<float>::infinity();
-    for (size_t k = 0; k < band.id.size(); ++k)
-        band.id_out[k][d] = front >= 0 ? band.id[k][i] : 0u;
+    if (band.z_out && band.z_mode != ZMode::Filtered) {
+        float z = band.depth(i);
+        if (band.z_mode == ZMode::Opaque)
+            z = opaque_depth(band, p);
+        else if (band.z_mode == ZMode::Range)
+            z = fold_visible<float>(band, p, false, [&](uint64_t k) { return band.depth(k); });
+        band.z_out[d] = band.depth_out(z);
+    }
+    if (band.zback_out)
+        band.zback_out[d] = band.depth_out(
+            fold_visible<float>(band, p, true, [&](uint64_t k) { return band.depth_back(k); }));
+    write_selected(band, p, i);
 }
 
 void write_empty_pixel(const BandAccess& band, int64_t p)
 {
     const int64_t d = band.dst_index(p);
     for (float* out : band.alpha_out)
-        out[d] = 0.0f;
+        if (out)
+            out[d] = 0.0f;
     for (float* out : band.colour_out)
         out[d] = 0.0f;
+    if (band.coverage_alpha)
+        band.coverage_alpha[p] = 0.0f;
+    const float fill = band.depth_out(band.empty_depth);
     if (band.z_out)
-        band.z_out[d] = std::numeric_limits<float>::infinity();
-    for (uint32_t* out : band.id_out)
-        out[d] = 0u;
+        band.z_out[d] = fill;
+    if (band.zback_out)
+        band.zback_out[d] = fill;
+    for (const SelectedAccess& s : band.selected) {
+        if (s.out_u)
+            s.out_u[d] = 0u;
+        else
+            s.out_f[d] = s.depth ? fill : 0.0f;
+    }
+}
+
+void finish_filtered_depth(const BandAccess& band, int64_t p)
+{
+    const int64_t d = band.dst_index(p);
+    const float alpha = band.coverage_alpha[p];
+    band.z_out[d] = band.depth_out(alpha > 0.0f ? band.z_out[d] / alpha : band.empty_depth);
 }
 
 namespace {
@@ -246,7 +338,7 @@ void write_general_pixel(const BandAccess& band, int64_t p, const PixelScratch& 
     const uint32_t n = band.samples(p);
     const int64_t d = band.dst_index(p);
     for (int g = 0; g < band.groups(); ++g)
-        band.alpha_out[g][d] = float(s.group_alpha[g]);
+        write_group_alpha(band, g, p, s.group_alpha[size_t(g)]);
     for (size_t c = 0; c < band.colour.size(); ++c) {
         const double* w = s.weights.data() + size_t(band.colour_group[c]) * n;
         const float* colour = band.colour[c] + first;
@@ -256,7 +348,7 @@ void write_general_pixel(const BandAccess& band, int64_t p, const PixelScratch& 
                 sum += w[k] * colour[k];
         band.colour_out[c][d] = float(sum);
     }
-    write_front(band, p, front);
+    write_front_values(band, p, front);
 }
 
 } // namespace

@@ -40,11 +40,23 @@ int64_t front_sample(const BandAccess& band, int64_t p, bool sorted);
 /// output of the pixel.
 void flatten_general_pixel(const BandAccess& band, int64_t p, PixelScratch& scratch);
 
-/// Writes Z and ids of pixel p from its front sample (stored index, -1 for none).
-void write_front(const BandAccess& band, int64_t p, int64_t front);
+/// Whether sample i has non-zero alpha in any group.
+bool is_visible(const BandAccess& band, uint64_t i);
 
-/// Writes an empty pixel: colour and alpha 0, Z = +inf, ids 0.
+/// Writes group g's flattened alpha of pixel p (to dst when composited; to the coverage alpha
+/// in filtered mode).
+void write_group_alpha(const BandAccess& band, int g, int64_t p, double alpha);
+
+/// Writes the outputs of a non-empty pixel p that come from its samples rather than from the
+/// composite: Z by mode (all but filtered), ZBack in range mode, and the front/min/max outputs
+/// (ids included). `front` is the stored index of its front sample (>= 0).
+void write_front_values(const BandAccess& band, int64_t p, int64_t front);
+
+/// Writes an empty pixel: colour, alpha and ids 0, depths the fill value.
 void write_empty_pixel(const BandAccess& band, int64_t p);
+
+/// Filtered mode, after the composite: Z = composited midpoints / coverage alpha, or the fill.
+void finish_filtered_depth(const BandAccess& band, int64_t p);
 
 /// The whole flatten of one pixel (the pixel-parallel schedule's body).
 void flatten_pixel(const BandAccess& band, int64_t p, PixelScratch& scratch);

@@ -41,14 +41,16 @@ FlattenFileResult flatten_exr_file(const std::string& path, const FlattenFileOpt
     const std::string label = part_label(path, info);
 
     FlattenFileResult result;
-    result.image = make_flat_image(info.data_window, info.display_window, info.channels);
+    result.image =
+        make_flat_image(info.data_window, info.display_window, info.channels, options.flatten);
     result.header = info.header;
-    result.backend = resolve_backend(exec.backend);
+    result.backend = flatten_backend(options.flatten, exec.backend);
     const Exec band_exec{result.backend, exec.threads};
 
     try {
         // Reject a file without alpha before decoding any pixel.
-        detail::make_flatten_layout(DeepImage(Box2i{}, Box2i{}, info.channels), result.image);
+        detail::make_flatten_layout(DeepImage(Box2i{}, Box2i{}, info.channels), result.image,
+                                    options.flatten);
         const std::vector<RowBand> bands = plan_bands(reader, options.band_samples);
         result.bands = int(bands.size());
         // Two band images, alternating: band b + 1 decodes into one while band b, in the other,
