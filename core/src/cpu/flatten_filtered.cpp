@@ -91,7 +91,9 @@ FlatImage flatten_merged(const DeepImage& src, const detail::ResamplePlan& plan)
     FlatImage no_output(Box2i{}, Box2i{}, dst.channels());
     const detail::FlattenLayout layout =
         detail::make_flatten_layout(DeepImage(Box2i{}, Box2i{}, src.channels()), no_output);
-    const cpu::BandAccess band = cpu::make_band_access(src, no_output, layout);
+    std::vector<float> unused_midpoints, unused_coverage; // filtered z mode only
+    const cpu::BandAccess band =
+        cpu::make_band_access(src, no_output, layout, unused_midpoints, unused_coverage);
     const int src_width = src.data_window().width();
     const int out_width = plan.data_window.width();
     const int taps_x = plan.x.taps(), taps_y = plan.y.taps();
@@ -121,9 +123,10 @@ FlatImage flatten_merged(const DeepImage& src, const detail::ResamplePlan& plan)
                 dst.floats(layout.colours[c].out)[d] = float(pixel.colour[c]);
             if (layout.z_out >= 0)
                 dst.floats(layout.z_out)[d] = pixel.z;
-            for (size_t k = 0; k < layout.ids.size(); ++k)
-                dst.uints(layout.ids[k].out)[d] =
-                    pixel.id_sample >= 0 ? band.id[k][pixel.id_sample] : 0u;
+            // Default options: the selected outputs are the ids, under the front policy.
+            for (size_t k = 0; k < layout.selected.size(); ++k)
+                dst.uints(layout.selected[k].out)[d] =
+                    pixel.id_sample >= 0 ? band.selected[k].in_u[pixel.id_sample] : 0u;
         }
     });
     return dst;
@@ -147,12 +150,14 @@ FlatImage flatten_filtered(const DeepImage& src, const ResampleOptions& options,
         plan.display_window == src.display_window() && detail::is_identity(plan.x) &&
         detail::is_identity(plan.y)) {
         // A box at the input resolution: the plain flatten, bit for bit (SPEC.md section 4).
-        FlatImage flat = make_flat_image(src);
+        FlatImage flat = make_flat_image(src, flatten_options);
         flatten(flat, src, flatten_options, exec);
         return flat;
     }
-    if (!plan_merges(plan, src.data_window(), options, exec)) {
-        FlatImage flat = make_flat_image(src);
+    // The merged form has the default channel policies and z mode only.
+    if (flatten_options.has_semantic_options() ||
+        !plan_merges(plan, src.data_window(), options, exec)) {
+        FlatImage flat = make_flat_image(src, flatten_options);
         flatten(flat, src, flatten_options, exec);
         return resample(flat, options, exec);
     }
