@@ -10,12 +10,12 @@ install(TARGETS fpc-deep-random RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # the fragment grouping, the painter's-order beauty and the writing (fpc_samples). The Table 1
 # benchmark links the same library to render the scenes in memory.
 add_library(fpc_samples STATIC options.cpp noise.cpp fragments.cpp painter.cpp scene.cpp
-  raster.cpp sweep.cpp particles.cpp volume.cpp polygon.cpp)
+  raster.cpp sweep.cpp particles.cpp volume.cpp polygon.cpp reyes.cpp)
 target_include_directories(fpc_samples PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(fpc_samples PUBLIC fpc::core)
 fpc_set_warnings(fpc_samples)
 
-foreach(scene sweep particles volume polygon)
+foreach(scene sweep particles volume polygon reyes)
   add_executable(fpc-${scene} ${scene}_main.cpp)
   target_link_libraries(fpc-${scene} PRIVATE fpc_samples)
   fpc_set_warnings(fpc-${scene})

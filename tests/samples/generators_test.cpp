@@ -6,7 +6,9 @@
 #include <fpc/exec.h>
 #include <fpc/exr_reader.h>
 #include <fpc/exr_writer.h>
+#include <fpc/filter.h>
 #include <fpc/flatten.h>
+#include <fpc/resample.h>
 
 #include <gtest/gtest.h>
 
@@ -76,10 +78,14 @@ const Case kCases[] = {
     {"polygon", "fpc-polygon", "--width 96 --height 72 --greebles 40 --segments 8", false},
     {"polygon_unsorted", "fpc-polygon",
      "--width 80 --height 60 --greebles 20 --segments 6 --yaw 200 --as-rendered", false},
+    {"reyes", "fpc-reyes", "--width 48 --height 32 --blades 400", false},
+    {"reyes_unsorted", "fpc-reyes",
+     "--width 40 --height 30 --blades 300 --supersample 3 --shading-rate 0.5 --as-rendered", false},
 };
 
 /// Every program, for the tests of the shared command line.
-const char* const kPrograms[] = {"fpc-sweep", "fpc-particles", "fpc-volume", "fpc-polygon"};
+const char* const kPrograms[] = {"fpc-sweep", "fpc-particles", "fpc-volume", "fpc-polygon",
+                                 "fpc-reyes"};
 
 void PrintTo(const Case& c, std::ostream* os)
 {
@@ -236,6 +242,35 @@ TEST(Samples, HelpPrintsUsageAndSucceeds)
         EXPECT_EQ(r.status, 0) << r.output;
         EXPECT_EQ(r.output.rfind(std::string("usage: ") + name, 0), 0u) << r.output;
         EXPECT_NE(r.output.find("--seed"), std::string::npos) << r.output;
+    }
+}
+
+TEST(Samples, ReyesFilteredBeautyEqualsFpcsFilteredFlatten)
+{
+    // A 48 x 32 frame at 4 x 4 subpixels: the deep image is 192 x 128, and a box of one output
+    // pixel at a quarter of the resolution takes the mean of each 4 x 4 block (the paper's
+    // filter step), which is what the generator's --filtered-beauty holds.
+    const std::string dir = fpc_test::scratch_dir("samples_reyes_filtered");
+    const std::string deep_path = dir + "/reyes.exr";
+    const std::string filtered_path = dir + "/filtered.exr";
+    const RunResult r =
+        run(program("fpc-reyes") + " --width 48 --height 32 --blades 400 --supersample 4 -o " +
+            deep_path + " --filtered-beauty " + filtered_path);
+    ASSERT_EQ(r.status, 0) << r.output;
+    const fpc::DeepImage deep = fpc::DeepExrReader(deep_path).read_all();
+    ASSERT_EQ(deep.data_window(), (fpc::Box2i{0, 0, 191, 127}));
+    const fpc::FlatImage painted = fpc::read_flat_exr(filtered_path);
+    ASSERT_EQ(painted.data_window(), (fpc::Box2i{0, 0, 47, 31}));
+    for (fpc::Schedule schedule : {fpc::Schedule::Pixel, fpc::Schedule::Fragment}) {
+        SCOPED_TRACE(fpc::to_string(schedule));
+        fpc::ResampleOptions options;
+        options.filter = fpc::make_filter("box", 1.0f);
+        options.display_window = painted.display_window();
+        fpc::FlattenOptions flatten_options;
+        flatten_options.schedule = schedule;
+        const fpc::FlatImage flat =
+            fpc::flatten_filtered(deep, options, flatten_options, fpc::Exec{fpc::Backend::Cpu, 0});
+        EXPECT_TRUE(fpc_test::flat_near(flat, painted, {1e-5, 0.0}, {"R", "G", "B", "A"}));
     }
 }
 
