@@ -274,6 +274,48 @@ TEST(Samples, ReyesFilteredBeautyEqualsFpcsFilteredFlatten)
     }
 }
 
+#ifdef FPC_TABLE1_PATH
+TEST(Table1, SmallRunPrintsEveryRowAndTheCommandsThatRebuildItsInputs)
+{
+    const RunResult r = run(std::string(FPC_TABLE1_PATH) + " --size small --reps 1");
+    ASSERT_EQ(r.status, 0) << r.output;
+    for (const char* application : {"Particles ", "Volume ", "Reyes (grass) ", "Polygon "})
+        EXPECT_NE(r.output.find(std::string("\n") + application), std::string::npos)
+            << application << "\n"
+            << r.output;
+    if (!fpc::cuda_available()) {
+        EXPECT_NE(r.output.find("GPU columns skipped"), std::string::npos) << r.output;
+    }
+    // The polygon row's fragment count is that of the file its printed command writes.
+    const std::string row = r.output.substr(r.output.find("\nPolygon ") + 1);
+    std::istringstream fields(row.substr(row.find(' ')));
+    std::string fragments;
+    fields >> fragments;
+    const std::string dir = fpc_test::scratch_dir("samples_table1");
+    const size_t at = r.output.find("  fpc-polygon ");
+    ASSERT_NE(at, std::string::npos) << r.output;
+    const std::string command = r.output.substr(at + 2, r.output.find('\n', at) - at - 2);
+    const std::string args =
+        command.substr(std::string("fpc-polygon").size(),
+                       command.find(" -o ") - std::string("fpc-polygon").size());
+    const RunResult polygon = run(program("fpc-polygon") + args + " -o " + dir + "/polygon.exr");
+    ASSERT_EQ(polygon.status, 0) << polygon.output;
+    const fpc::DeepImage deep = fpc::DeepExrReader(dir + "/polygon.exr").read_all();
+    char expected[32];
+    std::snprintf(expected, sizeof expected, "%.3fM", double(deep.sample_count()) / 1e6);
+    EXPECT_EQ(fragments, expected) << r.output;
+}
+
+TEST(Table1, BadOptionIsOneLineAndExitOne)
+{
+    for (const char* args : {"--reps 0", "--rows particles,comets", "--size huge", "--frob"}) {
+        const RunResult r = run(std::string(FPC_TABLE1_PATH) + " " + args);
+        EXPECT_EQ(r.status, 1) << args << ": " << r.output;
+        EXPECT_EQ(r.output.find('\n'), r.output.size() - 1) << args << ": " << r.output;
+    }
+}
+#endif
+
 TEST(Samples, SweepScattersExactlyItsFragmentsOverTheRegion)
 {
     // 6000 fragments at depth 15 cover a centred region of 6000 / 15 = 400 pixels: 20 x 20 in
