@@ -39,6 +39,16 @@ if(FPC_BUILD_OIIO)
       set_target_properties(OpenImageIO::OpenImageIO PROPERTIES ${_prop} "${_dirs}")
     endif()
   endforeach()
+  # OpenColorIO 2.1 (fpctool's colour management). Debian installs its CMake config in
+  # /usr/share/cmake, which CMake does not search, and that config's prefix logic is wrong
+  # (include dir /include): use it only where a sane one is found, else pkg-config's
+  # OpenColorIO.pc, which is right.
+  find_package(OpenColorIO 2.1 CONFIG QUIET)
+  if(NOT TARGET OpenColorIO::OpenColorIO)
+    find_package(PkgConfig REQUIRED)
+    pkg_check_modules(FPC_OCIO REQUIRED IMPORTED_TARGET OpenColorIO>=2.1)
+    add_library(OpenColorIO::OpenColorIO ALIAS PkgConfig::FPC_OCIO)
+  endif()
 endif()
 
 # CUDA: AUTO builds the backend whenever nvcc is found, even without a GPU, so it cannot rot.

@@ -42,9 +42,17 @@ if(TARGET OpenImageIO::OpenImageIO)
   target_compile_definitions(flatten_filtered_test PRIVATE OIIOTOOL_PATH="${FPC_OIIOTOOL}")
 endif()
 if(TARGET fpctool)
-  fpc_add_test(fpctool_test SOURCES cli/fpctool_test.cpp LIBS OpenImageIO::OpenImageIO)
-  target_compile_definitions(fpctool_test PRIVATE FPCTOOL_PATH="$<TARGET_FILE:fpctool>")
-  add_dependencies(fpctool_test fpctool)
+  # The CLI tests drive the built fpctool and compare with stock tools (oiiotool, ocioconvert).
+  add_library(fpc_cli_test_support STATIC cli/cli_test_support.cpp)
+  target_link_libraries(fpc_cli_test_support PUBLIC fpc_test_support)
+  target_compile_definitions(fpc_cli_test_support PUBLIC FPCTOOL_PATH="$<TARGET_FILE:fpctool>"
+    OIIOTOOL_PATH="$<TARGET_FILE:OpenImageIO::oiiotool>")
+  fpc_set_warnings(fpc_cli_test_support)
+  foreach(_cli_test fpctool_test fpctool_commands_test)
+    fpc_add_test(${_cli_test} SOURCES cli/${_cli_test}.cpp
+      LIBS fpc_cli_test_support OpenImageIO::OpenImageIO)
+    add_dependencies(${_cli_test} fpctool)
+  endforeach()
 endif()
 
 # GPU tests (tests/gpu): the CUDA flatten against the reference; they skip without a device.

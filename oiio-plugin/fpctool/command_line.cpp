@@ -1,84 +1,90 @@
 #include "command_line_pvt.h"
+#include "frame_sequence_pvt.h"
+#include "output_types_pvt.h"
+#include "stack_checks_pvt.h"
 
 #include <fpc/error.h>
 
+#include <OpenColorIO/OpenColorIO.h>
 #include <OpenImageIO/oiioversion.h>
 
 #include <algorithm>
-#include <filesystem>
 #include <sstream>
-#include <string_view>
-#include <system_error>
 
 FPC_NAMESPACE_BEGIN
 namespace oiio {
 
 namespace {
 
-enum class OptionId {
-    Input,
-    Info,
-    Stats,
-    Flatten,
-    Output,
-    DataType,
-    Part,
-    Backend,
-    Schedule,
-    Threads,
-    Verbose,
-    Help,
-    Version,
-};
+/// Where a command's --help line goes.
+enum class Section { General, Input, Deep, Flat, Output };
 
-/// One option: its names, the name of its value (empty for flags) and its --help line.
-struct OptionSpec {
-    OptionId id;
+/// One command: its spelling, arguments, modifiers and --help line.
+struct CommandSpec {
+    CommandId id;
     std::string_view name;
-    std::string_view alias;
-    std::string_view value;
+    std::string_view alias;     ///< a second spelling, or empty
+    std::string_view args;      ///< names of its arguments, space separated ("SRC DST")
+    std::string_view modifiers; ///< the modifier keys it takes, comma separated
+    Section section;
     std::string_view help;
 };
 
-constexpr OptionSpec k_options[] = {
-    {OptionId::Input, "-i", "", "FILE", "read the deep EXR FILE (a bare file name does the same)"},
-    {OptionId::Info, "--info", "", "",
-     "print the header of every part: resolution, data and display windows, channels with "
-     "type, role and associated alpha (how each one flattens), compression, part names and "
-     "types, tiles, deepImageState"},
-    {OptionId::Stats, "--stats", "", "",
-     "print sample statistics over all bands: samples, mean, max and where, empty pixels, "
-     "histogram, sorted?, volume samples?, overlaps?, coincident samples?"},
-    {OptionId::Flatten, "--flatten", "", "",
+constexpr CommandSpec k_commands[] = {
+    {CommandId::Help, "--help", "-h", "", "", Section::General, "print this help"},
+    {CommandId::Version, "--version", "", "", "", Section::General,
+     "print the versions of fpctool and its libraries"},
+    {CommandId::Verbose, "-v", "", "", "", Section::General,
+     "verbose: timings, bands, backend, schedule, channels written and dropped; with --info, "
+     "every attribute"},
+    {CommandId::Quiet, "-q", "", "", "", Section::General, "quiet: no progress bar, no -v report"},
+    {CommandId::Info, "--info", "", "", "", Section::General,
+     "print the header of every part of every input: resolution, data and display windows, "
+     "channels with type, role and associated alpha (how each one flattens), compression, part "
+     "names and types, tiles, deepImageState"},
+    {CommandId::Stats, "--stats", "", "", "", Section::General,
+     "print the sample statistics of every input (every deep part, or the part --subimage "
+     "picks): samples, mean, max and where, empty pixels, histogram, sorted?, volume samples?, "
+     "overlaps?, coincident samples?"},
+    {CommandId::Threads, "--threads", "", "N", "", Section::General,
+     "CPU threads (default 0: one per core)"},
+    {CommandId::Backend, "--backend", "", "cpu|cuda|auto", "", Section::General,
+     "where to flatten (default auto: CUDA when a GPU is usable, else CPU)"},
+    {CommandId::Schedule, "--schedule", "", "auto|pixel|fragment", "", Section::General,
+     "pixel-parallel or fragment-parallel composite (default auto: chosen per band)"},
+    {CommandId::Frames, "--frames", "", "RANGE", "", Section::General,
+     "frames for the wildcards in file names (1001-1100, 1-10x2, 1,5,9); see Sequences below"},
+    {CommandId::Input, "-i", "", "FILE", "", Section::Input,
+     "read the deep EXR FILE and push it on the stack (a bare file name does the same)"},
+    {CommandId::Subimage, "--subimage", "--part", "N|NAME", "", Section::Input,
+     "use the part with index N or name NAME of the input on top of the stack (default: part "
+     "0; --stats without it covers every deep part)"},
+    {CommandId::Flatten, "--flatten", "", "", "", Section::Deep,
      "composite the deep image into a flat one (sorted, split and merged as the OpenEXR deep "
      "spec says; Z = front depth)"},
-    {OptionId::Output, "-o", "", "FILE", "write the flattened image to FILE (after --flatten)"},
-    {OptionId::DataType, "-d", "", "float|half",
-     "pixel type of EXR outputs (default float: the composite is computed in double and half "
-     "would round it by up to 2.4e-4; UINT ids stay UINT)"},
-    {OptionId::Part, "--part", "", "N|NAME",
-     "use the part with index N or name NAME (default: 0; --stats without --part covers every "
-     "deep part)"},
-    {OptionId::Backend, "--backend", "", "cpu|cuda|auto",
-     "where to flatten (default auto: CUDA when a GPU is usable, else CPU)"},
-    {OptionId::Schedule, "--schedule", "", "auto|pixel|fragment",
-     "pixel-parallel or fragment-parallel composite (default auto: chosen per band)"},
-    {OptionId::Threads, "--threads", "", "N", "CPU threads (default 0: one per core)"},
-    {OptionId::Verbose, "-v", "", "",
-     "verbose: timings, bands, backend, schedule, channels written and dropped"},
-    {OptionId::Help, "--help", "-h", "", "print this help"},
-    {OptionId::Version, "--version", "", "", "print the versions of fpctool and its libraries"},
+    {CommandId::Channels, "--ch", "", "CHANLIST", "", Section::Flat,
+     "keep, reorder or rename channels of the top image, deep or flat: \"R,G,B,A\", "
+     "\"A,Z\", \"red=R\" (names or indices); keep Z on a deep image, or its samples lose their "
+     "depth"},
+    {CommandId::Crop, "--crop", "", "GEOM", "", Section::Flat,
+     "set the data window of the top image, deep or flat (WxH+X+Y or xmin,ymin,xmax,ymax), "
+     "cropping or padding with empty pixels"},
+    {CommandId::DataType, "-d", "", "TYPE|CHAN=TYPE", "", Section::Output,
+     "pixel type of later outputs, of every channel or of one (half, float; uint8, uint16, ... "
+     "for other formats). EXR default: float (the composite is computed in double and half "
+     "would round it by up to 2.4e-4); UINT ids stay UINT"},
+    {CommandId::Output, "-o", "", "FILE", "datatype", Section::Output,
+     "write the top image to FILE: a flat image to any format, a deep one to EXR"},
 };
 
-/// Looks an argument up by name or alias; oiiotool's single-dash spelling of long options
-/// ("-flatten") is accepted too.
-const OptionSpec* find_option(std::string_view arg)
+const CommandSpec* find_command(std::string_view name)
 {
-    for (const OptionSpec& o : k_options) {
-        if (arg == o.name || (!o.alias.empty() && arg == o.alias))
-            return &o;
-        if (o.name.size() > 2 && o.name.substr(0, 2) == "--" && arg == o.name.substr(1))
-            return &o;
+    for (const CommandSpec& c : k_commands) {
+        if (name == c.name || (!c.alias.empty() && name == c.alias))
+            return &c;
+        // oiiotool accepts one dash for long commands ("-flatten") as well as two.
+        if (c.name.size() > 2 && c.name.substr(0, 2) == "--" && name == c.name.substr(1))
+            return &c;
     }
     return nullptr;
 }
@@ -100,72 +106,121 @@ size_t edit_distance(std::string_view a, std::string_view b)
     return row[b.size()];
 }
 
-std::string unknown_option_message(std::string_view arg)
+/// The known name nearest to `word`: one it begins (at least 3 characters), or one at most two
+/// edits away; empty when none is that close.
+std::string nearest(std::string_view word, const std::vector<std::string_view>& names)
 {
     std::string_view best;
-    size_t best_distance = 3; // suggest only names at most two edits away, or extensions
-    for (const OptionSpec& o : k_options) {
-        const bool prefix = arg.size() >= 3 && o.name.substr(0, arg.size()) == arg;
-        const size_t d = prefix ? 0 : edit_distance(arg, o.name);
+    size_t best_distance = 3;
+    for (std::string_view name : names) {
+        const bool prefix = word.size() >= 3 && name.substr(0, word.size()) == word;
+        const size_t d = prefix ? 0 : edit_distance(word, name);
         if (d < best_distance) {
             best_distance = d;
-            best = o.name;
+            best = name;
         }
     }
-    std::string message = "unknown option \"" + std::string(arg) + "\"";
-    if (!best.empty())
-        message += " (did you mean \"" + std::string(best) + "\"?)";
-    return message + "; see fpctool --help";
+    return std::string(best);
 }
 
-bool all_digits(std::string_view s)
+std::string suggestion(std::string_view word, const std::vector<std::string_view>& names)
 {
-    return !s.empty() &&
-           std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+    const std::string best = nearest(word, names);
+    return best.empty() ? "" : " (did you mean \"" + best + "\"?)";
 }
 
-int parse_count(std::string_view option, const std::string& value, int max)
+std::vector<std::string_view> split(std::string_view text, char separator)
 {
-    if (!all_digits(value) || value.size() > 9 || std::stoi(value) > max)
-        throw UsageError(std::string(option) + " needs a whole number from 0 to " +
-                         std::to_string(max) + ", not \"" + value + "\"");
-    return std::stoi(value);
+    std::vector<std::string_view> parts;
+    if (text.empty())
+        return parts;
+    size_t start = 0;
+    for (size_t i = 0; i <= text.size(); ++i)
+        if (i == text.size() || text[i] == separator) {
+            parts.push_back(text.substr(start, i - start));
+            start = i + 1;
+        }
+    return parts;
 }
 
-/// Whether two paths name the same file (or would, once the second is created).
-bool same_file(const std::string& a, const std::string& b)
+UsageError unknown_command(std::string_view word)
 {
-    std::error_code ec;
-    if (std::filesystem::exists(a, ec) && std::filesystem::exists(b, ec))
-        return std::filesystem::equivalent(a, b, ec);
-    return std::filesystem::weakly_canonical(a, ec) == std::filesystem::weakly_canonical(b, ec);
+    std::vector<std::string_view> names;
+    for (const CommandSpec& c : k_commands) {
+        names.push_back(c.name);
+        if (!c.alias.empty())
+            names.push_back(c.alias);
+    }
+    return UsageError("unknown command \"" + std::string(word) + "\"" + suggestion(word, names) +
+                      "; see fpctool --help");
 }
 
-void set_input(Options& options, const std::string& path)
+/// "--flatten:zmode=front:filter=box" -> the modifiers, checked against the command's keys.
+std::map<std::string, std::string> parse_modifiers(const CommandSpec& spec,
+                                                   std::string_view written, std::string_view text)
 {
-    if (!options.input.empty())
-        throw UsageError("one input file per run: got \"" + options.input + "\" and \"" + path +
-                         "\"");
-    options.input = path;
+    std::map<std::string, std::string> modifiers;
+    const std::vector<std::string_view> keys = split(spec.modifiers, ',');
+    for (std::string_view item : split(text, ':')) {
+        const size_t eq = item.find('=');
+        const std::string_view key = item.substr(0, eq);
+        if (eq == std::string_view::npos || key.empty())
+            throw UsageError(std::string(written) + ": modifier \"" + std::string(item) +
+                             "\" is not key=value");
+        if (std::find(keys.begin(), keys.end(), key) == keys.end())
+            throw UsageError(std::string(spec.name) + ": unknown modifier \"" + std::string(key) +
+                             "\"" + suggestion(key, keys) +
+                             (keys.empty() ? "; " + std::string(spec.name) + " takes none"
+                                           : "; it takes " + std::string(spec.modifiers)));
+        modifiers[std::string(key)] = std::string(item.substr(eq + 1));
+    }
+    return modifiers;
 }
 
-void check_complete(const Options& options)
+size_t argument_count(const CommandSpec& spec)
 {
-    if (options.help || options.version)
-        return;
-    if (options.input.empty())
-        throw UsageError("no input file (try: fpctool IN.exr --flatten -o OUT.exr; see --help)");
-    if (!options.info && !options.stats && !options.flatten)
-        throw UsageError("nothing to do with \"" + options.input +
-                         "\": give --info, --stats or --flatten -o OUT");
-    for (const std::string& output : options.outputs)
-        if (same_file(output, options.input))
-            throw UsageError("output \"" + output +
-                             "\" is the input file; fpctool never "
-                             "writes over its input");
+    return split(spec.args, ' ').size();
 }
 
-/// Column of the option descriptions in --help.
+void apply_flag(Settings& settings, const Command& command)
+{
+    const auto to_usage = [](auto parse) {
+        try {
+            return parse();
+        } catch (const Error& e) {
+            throw UsageError(e.what());
+        }
+    };
+    switch (command.id) {
+    case CommandId::Help: settings.help = true; break;
+    case CommandId::Version: settings.version = true; break;
+    case CommandId::Verbose: settings.verbose = true; break;
+    case CommandId::Quiet: settings.quiet = true; break;
+    case CommandId::Info: settings.info = true; break;
+    case CommandId::Stats: settings.stats = true; break;
+    case CommandId::Threads:
+        settings.threads = parse_count("--threads", command.args[0], 4096);
+        break;
+    case CommandId::Backend:
+        settings.backend = to_usage([&] { return parse_backend(command.args[0]); });
+        break;
+    case CommandId::Schedule:
+        settings.schedule = to_usage([&] { return parse_schedule(command.args[0]); });
+        break;
+    case CommandId::Frames:
+        parse_frame_range(command.args[0]); // checked now, expanded by the sequence runner
+        settings.frames = command.args[0];
+        break;
+    default: break;
+    }
+}
+
+bool is_flag(CommandId id)
+{
+    return id < CommandId::Input;
+}
+
+/// Column of the command descriptions in --help.
 constexpr size_t k_help_column = 34;
 
 /// `text` broken into lines of at most `width` columns, continuation lines indented to `indent`.
@@ -189,109 +244,129 @@ std::string wrap(std::string_view text, size_t indent, size_t width)
     return out;
 }
 
+void print_section(std::ostream& os, Section section, const char* title)
+{
+    os << title << ":\n";
+    for (const CommandSpec& c : k_commands) {
+        if (c.section != section)
+            continue;
+        std::string names(c.name);
+        if (!c.alias.empty())
+            names += ", " + std::string(c.alias);
+        if (!c.modifiers.empty())
+            names += "[:" + std::string(c.modifiers) + "=]";
+        if (!c.args.empty())
+            names += " " + std::string(c.args);
+        os << "  " << names;
+        if (names.size() + 3 > k_help_column)
+            os << "\n" << std::string(k_help_column, ' ');
+        else
+            os << std::string(k_help_column - 2 - names.size(), ' ');
+        os << wrap(c.help, k_help_column, 100) << "\n";
+    }
+    os << "\n";
+}
+
 } // namespace
 
-Options parse_command_line(const std::vector<std::string>& args)
+std::string Command::modifier(const std::string& key, const std::string& fallback) const
 {
-    Options options;
+    const auto it = modifiers.find(key);
+    return it == modifiers.end() ? fallback : it->second;
+}
+
+int parse_count(std::string_view what, const std::string& value, int max)
+{
+    const bool digits =
+        !value.empty() && value.size() <= 9 &&
+        std::all_of(value.begin(), value.end(), [](char c) { return c >= '0' && c <= '9'; });
+    if (!digits || std::stoi(value) > max)
+        throw UsageError(std::string(what) + " needs a whole number from 0 to " +
+                         std::to_string(max) + ", not \"" + value + "\"");
+    return std::stoi(value);
+}
+
+Program parse_command_line(const std::vector<std::string>& args)
+{
+    Program program;
     for (size_t i = 0; i < args.size(); ++i) {
         const std::string& arg = args[i];
         if (arg.size() < 2 || arg[0] != '-') {
-            set_input(options, arg);
+            program.commands.push_back({CommandId::Input, "-i", {arg}, {}});
             continue;
         }
-        const OptionSpec* option = find_option(arg);
-        if (!option)
-            throw UsageError(unknown_option_message(arg));
-        std::string value;
-        if (!option->value.empty()) {
-            if (i + 1 >= args.size())
-                throw UsageError(std::string(option->name) + " needs a value: " +
-                                 std::string(option->name) + " " + std::string(option->value));
-            value = args[++i];
-        }
-        switch (option->id) {
-        case OptionId::Input: set_input(options, value); break;
-        case OptionId::Info: options.info = true; break;
-        case OptionId::Stats: options.stats = true; break;
-        case OptionId::Flatten: options.flatten = true; break;
-        case OptionId::Output:
-            if (!options.flatten)
-                throw UsageError("-o \"" + value +
-                                 "\" comes before --flatten: fpctool writes "
-                                 "flat images only (IN.exr --flatten -o OUT)");
-            options.outputs.push_back(value);
-            break;
-        case OptionId::DataType:
-            if (value == "float")
-                options.exr_type = PixelType::Float;
-            else if (value == "half")
-                options.exr_type = PixelType::Half;
-            else
-                throw UsageError("-d \"" + value + "\": expected float or half");
-            break;
-        case OptionId::Part:
-            options.part = -1;
-            options.part_name.clear();
-            if (all_digits(value))
-                options.part = parse_count("--part", value, 1 << 20);
-            else
-                options.part_name = value;
-            break;
-        case OptionId::Backend: try { options.backend = parse_backend(value);
-            } catch (const Error& e) {
-                throw UsageError(e.what());
-            }
-            break;
-        case OptionId::Schedule: try { options.schedule = parse_schedule(value);
-            } catch (const Error& e) {
-                throw UsageError(e.what());
-            }
-            break;
-        case OptionId::Threads: options.threads = parse_count("--threads", value, 4096); break;
-        case OptionId::Verbose: options.verbose = true; break;
-        case OptionId::Help: options.help = true; break;
-        case OptionId::Version: options.version = true; break;
-        }
+        const size_t colon = arg.find(':');
+        const std::string_view written = std::string_view(arg).substr(0, colon);
+        const CommandSpec* spec = find_command(written);
+        if (!spec)
+            throw unknown_command(written);
+        Command command{spec->id, std::string(spec->name), {}, {}};
+        if (colon != std::string::npos)
+            command.modifiers = parse_modifiers(*spec, written, arg.substr(colon + 1));
+        const size_t count = argument_count(*spec);
+        if (i + count >= args.size() && count > 0)
+            throw UsageError(std::string(written) + " needs " +
+                             (count == 1 ? "a value" : std::to_string(count) + " values") + ": " +
+                             std::string(written) + " " + std::string(spec->args));
+        for (size_t k = 0; k < count; ++k)
+            command.args.push_back(args[++i]);
+        if (is_flag(command.id))
+            apply_flag(program.settings, command);
+        else
+            program.commands.push_back(std::move(command));
     }
-    check_complete(options);
-    return options;
+    if (program.settings.quiet)
+        program.settings.verbose = false; // oiiotool: -q turns verbose off
+    if (program.settings.help || program.settings.version)
+        return program;
+    check_program(program);
+    return program;
 }
 
 std::string help_text()
 {
     std::ostringstream os;
     os << "fpctool " FPC_VERSION_STRING
-          " -- flatten and inspect OpenEXR deep images (oiiotool-style commands)\n\n"
-          "Usage:\n"
+          " -- flatten, merge and inspect OpenEXR deep images, with oiiotool's commands\n\n"
+          "Usage: fpctool [FILE|COMMAND]...\n"
+          "  Read left to right, as oiiotool does: a file name (or -i FILE) pushes the image on\n"
+          "  a stack, commands act on the top image, -o writes it. Modifiers follow a command\n"
+          "  after colons: -o:datatype=half out.exr.\n\n"
           "  fpctool IN.exr --flatten -o OUT.exr      flatten a deep image\n"
-          "  fpctool IN.exr --flatten -o OUT.png      ... and convert it (see below)\n"
+          "  fpctool IN.exr --flatten -o OUT.png      ... and convert it (see Output formats)\n"
           "  fpctool --info IN.exr                    describe every part\n"
-          "  fpctool IN.exr --stats                   sample statistics\n\n"
-          "Options:\n";
-    for (const OptionSpec& o : k_options) {
-        std::string names(o.name);
-        if (!o.alias.empty())
-            names += ", " + std::string(o.alias);
-        if (!o.value.empty())
-            names += " " + std::string(o.value);
-        os << "  " << names << std::string(k_help_column - 2 - names.size(), ' ')
-           << wrap(o.help, k_help_column, 100) << "\n";
-    }
-    os << "\nOutputs:\n"
-          "  .exr  a flat scanline EXR with every flattened channel (colour and AOVs, alpha, Z\n"
-          "        as the front depth, ids of the front visible sample; no ZBack) and the input\n"
-          "        part's metadata (display window, pixelAspectRatio, chromaticities, ...).\n"
+          "  fpctool IN.exr --stats                   sample statistics\n"
+          "  fpctool --frames 1001-1100 shot.#.exr --flatten -o flat.#.exr\n\n";
+    print_section(os, Section::General, "General");
+    print_section(os, Section::Input, "Inputs");
+    print_section(os, Section::Deep, "Deep images");
+    print_section(os, Section::Flat, "Deep or flat images");
+    print_section(os, Section::Output, "Outputs");
+    os << "Output formats:\n"
+          "  .exr  a flat image becomes a flat scanline EXR with every flattened channel (colour\n"
+          "        and AOVs, alpha, Z as the front depth, ids of the front visible sample; no\n"
+          "        ZBack) and the input part's metadata (display window, pixelAspectRatio,\n"
+          "        chromaticities, ...); a deep image (no --flatten) a deep scanline EXR.\n"
           "  other extensions (.png, .tif, .jpg, ... any OpenImageIO writer): only R, G, B and A\n"
-          "        (those present) are written; Z, ids and other AOVs are dropped (-v names\n"
-          "        them). Values stay linear and premultiplied, as oiiotool writes them: no\n"
-          "        colour transform; OpenImageIO converts to the format's pixel type (clamping\n"
-          "        to [0, 1] for 8/16-bit files) and un-premultiplies for formats that store\n"
-          "        unassociated alpha (PNG). Formats without display windows get the display\n"
-          "        window (empty pixels are transparent black); formats without alpha (JPEG)\n"
-          "        get R, G, B only.\n"
+          "        (those present) of a flat image are written; Z, ids and other AOVs are dropped\n"
+          "        (-v names them). Values stay premultiplied, as oiiotool writes them, in the\n"
+          "        image's colour space; OpenImageIO converts to the format's pixel type\n"
+          "        (clamping to [0, 1] for 8/16-bit files) and un-premultiplies for formats\n"
+          "        that store unassociated alpha (PNG). Formats without display windows get the\n"
+          "        display window (empty pixels are transparent black); formats without alpha\n"
+          "        (JPEG) get R, G, B only.\n"
           "  Every output is written to a temporary file in the same folder and renamed, so a\n"
-          "  failed run leaves no file behind and an existing file unchanged.\n\n"
+          "  failed run leaves no file behind and an existing file unchanged. fpctool never\n"
+          "  writes over one of its inputs.\n\n"
+          "Sequences:\n"
+          "  As in oiiotool, '#' in a file name stands for a frame number of 4 digits ('##' for\n"
+          "  8), '@' for one digit each ('@@@' = 3), %0Nd for N digits; 'shot.1-10#.exr' gives\n"
+          "  the range in the name. The whole command line runs once per frame, frames in\n"
+          "  parallel as far as memory allows. Without --frames or a range, the frames are the\n"
+          "  files on disk that match the first input. A failing frame is reported and the\n"
+          "  others still run; the exit status is then 1.\n\n"
+          "Progress: a bar with rate and time left on stderr when stderr is a terminal (not\n"
+          "  with -q).\n\n"
           "Exit status: 0 success, 1 error (message on stderr), 2 bad command line.\n";
     return os.str();
 }
@@ -299,7 +374,8 @@ std::string help_text()
 std::string version_text()
 {
     return "fpctool " FPC_VERSION_STRING " (fpc " FPC_VERSION_STRING ", OpenImageIO " +
-           std::string(OIIO_VERSION_STRING) + ", CUDA " +
+           std::string(OIIO_VERSION_STRING) + ", OpenColorIO " +
+           std::string(OCIO_NAMESPACE::GetVersion()) + ", CUDA " +
            (cuda_available() ? "available" : "not available") + ")\n";
 }
 

@@ -1,25 +1,53 @@
-// fpctool's commands: each one runs one action of an Options value.
+// fpctool's commands on stack images. Each one acts on the image it is given; the runner
+// (program_runner.cpp) picks the images off the stack.
 #pragma once
 
 #include "command_line_pvt.h"
+#include "output_types_pvt.h"
+#include "stack_image_pvt.h"
 
 #include <fpc/config.h>
 
+#include <functional>
 #include <iosfwd>
+#include <string>
 
 FPC_NAMESPACE_BEGIN
 namespace oiio {
 
-/// --info: prints the header of every part of options.input.
-void print_info(const Options& options, std::ostream& out);
+/// --info: prints the header of every part of the file at `path`; `verbose` adds every
+/// attribute.
+void print_info(const std::string& path, bool verbose, std::ostream& out);
 
-/// --stats: prints DeepStats of the selected part, or of every deep part without --part.
-/// Reads band by band, so memory stays bounded. Values are not validated.
-void print_stats(const Options& options, std::ostream& out);
+/// --stats: prints DeepStats of the image's part when one was chosen, else of every deep part
+/// of its file. Reads band by band, so memory stays bounded. Values are not validated.
+void print_stats(const StackImage& image, int threads, std::ostream& out);
 
-/// --flatten: flattens the selected part and writes every output. With options.verbose, logs
-/// timings, bands, backend, schedule and the channels each output keeps and drops.
-void run_flatten(const Options& options, std::ostream& log);
+/// Told (rows done, rows in all) as a long command goes; may be empty.
+using RowProgress = std::function<void(int, int)>;
+
+/// --flatten: makes `image` flat. An input not read yet is streamed band by band, reporting
+/// rows to `progress`. With settings.verbose, logs timings, bands, backend and schedule.
+void flatten_image(StackImage& image, const Settings& settings, const RowProgress& progress,
+                   std::ostream& log);
+
+/// --ch: keeps, reorders and renames channels (oiiotool's CHANLIST: names, indices, new=old).
+/// Roles and associated alphas follow the new names (make_channel_table).
+void select_channels(StackImage& image, const std::string& list, int threads);
+/// Checks a CHANLIST's syntax (UsageError), for the command-line check.
+void check_channel_list(const std::string& list);
+
+/// --crop: sets the data window, cropping or padding with empty pixels (deep: no samples;
+/// flat: colour and alpha 0, Z +inf, ids 0). GEOM is oiiotool's WxH+X+Y, WxH (origin kept) or
+/// xmin,ymin,xmax,ymax (inclusive).
+void crop_image(StackImage& image, const std::string& geometry, int threads);
+/// Checks GEOM's syntax (UsageError), for the command-line check.
+void check_geometry(const std::string& geometry);
+
+/// -o: writes the image: a flat one to any format (flat_output_pvt.h), a deep one to a deep
+/// EXR. Logs what it wrote with settings.verbose.
+void write_image(StackImage& image, const std::string& path, const OutputTypes& types,
+                 const Settings& settings, std::ostream& log);
 
 } // namespace oiio
 FPC_NAMESPACE_END

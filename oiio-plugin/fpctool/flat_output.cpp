@@ -8,11 +8,10 @@
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
+#include <functional>
 
 FPC_NAMESPACE_BEGIN
 namespace oiio {
-
-namespace {
 
 std::string lower_extension(const std::string& path)
 {
@@ -27,12 +26,46 @@ bool is_exr(const std::string& path)
     return lower_extension(path) == ".exr";
 }
 
-OutputReport write_exr(const std::string& path, const FlatImage& image, const ExrHeader& header,
-                       PixelType type)
+namespace {
+
+/// A copy of `image` whose channels are written as `types` say.
+FlatImage retyped(const FlatImage& image, const std::vector<PixelType>& types)
 {
+    std::vector<Channel> channels = image.channels();
+    for (size_t c = 0; c < channels.size(); ++c)
+        channels[c].type = types[c];
+    FlatImage copy(image.data_window(), image.display_window(), channels);
+    const size_t pixels = size_t(image.pixel_count());
+    for (int c = 0; c < image.channel_count(); ++c) {
+        if (channels[size_t(c)].type == PixelType::Uint)
+            std::copy_n(image.uints(c), pixels, copy.uints(c));
+        else
+            std::copy_n(image.floats(c), pixels, copy.floats(c));
+    }
+    return copy;
+}
+
+OutputReport write_exr(const std::string& path, const FlatImage& image, const ExrHeader& header,
+                       const OutputTypes& types)
+{
+    std::vector<PixelType> wanted;
+    for (const Channel& c : image.channels())
+        wanted.push_back(exr_output_type(types, c));
+    // One type for every half and float channel is the writer's force_type; a mix needs a copy
+    // of the image with those types.
+    std::vector<PixelType> float_types;
+    for (size_t c = 0; c < wanted.size(); ++c)
+        if (wanted[c] != PixelType::Uint)
+            float_types.push_back(wanted[c]);
+    const bool one_type = std::adjacent_find(float_types.begin(), float_types.end(),
+                                             std::not_equal_to<>()) == float_types.end();
     FlatWriteOptions options;
-    options.force_type = type;
-    write_flat_exr(path, image, &header, options);
+    if (one_type) {
+        options.force_type = float_types.empty() ? PixelType::Uint : float_types.front();
+        write_flat_exr(path, image, &header, options);
+    } else {
+        write_flat_exr(path, retyped(image, wanted), &header, options);
+    }
     OutputReport report;
     report.format = "openexr";
     for (const Channel& c : image.channels())
@@ -61,10 +94,10 @@ void check_output_path(const std::string& path)
 }
 
 OutputReport write_flat_output(const std::string& path, const FlatImage& image,
-                               const ExrHeader& header, PixelType exr_type)
+                               const ExrHeader& header, const OutputSettings& settings)
 {
-    return is_exr(path) ? write_exr(path, image, header, exr_type)
-                        : oiio_output_module().write(path, image);
+    return is_exr(path) ? write_exr(path, image, header, settings.types)
+                        : oiio_output_module().write(path, image, settings);
 }
 
 } // namespace oiio

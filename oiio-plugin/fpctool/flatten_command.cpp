@@ -1,5 +1,4 @@
 #include "commands_pvt.h"
-#include "flat_output_pvt.h"
 
 #include <fpc/flatten_file.h>
 
@@ -22,54 +21,49 @@ double milliseconds_since(Clock::time_point start)
     return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
-std::string join(const std::vector<std::string>& names)
+size_t active_threads()
 {
-    std::string text;
-    for (const std::string& n : names)
-        text += (text.empty() ? "" : ", ") + n;
-    return text;
+    return tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism);
 }
 
 } // namespace
 
-void run_flatten(const Options& options, std::ostream& log)
+void flatten_image(StackImage& image, const Settings& settings, const RowProgress& progress,
+                   std::ostream& log)
 {
-    FlattenFileOptions flatten_options;
-    flatten_options.part = std::max(0, options.part);
-    flatten_options.part_name = options.part_name;
-    flatten_options.flatten.schedule = options.schedule;
-    const Exec exec{options.backend, options.threads};
-
+    FlattenOptions options;
+    options.schedule = settings.schedule;
+    const Exec exec{settings.backend, settings.threads};
     const Clock::time_point start = Clock::now();
-    const FlattenFileResult result = flatten_exr_file(options.input, flatten_options, exec);
-    const double flatten_ms = milliseconds_since(start);
-    if (options.verbose) {
-        const Box2i& w = result.image.data_window();
-        log << std::fixed << std::setprecision(1) << "flatten \"" << options.input << "\"";
-        if (options.part_given())
-            log << " part "
-                << (options.part_name.empty() ? std::to_string(options.part)
-                                              : "\"" + options.part_name + "\"");
-        log << ": " << w.width() << " x " << w.height() << ", " << result.bands
-            << (result.bands == 1 ? " band" : " bands") << ", backend " << to_string(result.backend)
-            << ", schedule " << to_string(options.schedule) << " ("
-            << flatten_options.flatten.policy << "), "
-            << tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism)
-            << " threads: " << flatten_ms << " ms (read, validate, flatten)\n";
+    const std::string label = image.label();
+    Backend backend = Backend::Cpu;
+    int bands = 1;
+    if (image.kind() == StackImage::Kind::DeepFile) {
+        FlattenFileOptions file_options;
+        file_options.part = image.part();
+        file_options.part_name = image.part_name();
+        file_options.flatten = options;
+        file_options.progress = progress;
+        FlattenFileResult result = flatten_exr_file(image.path(), file_options, exec);
+        backend = result.backend;
+        bands = result.bands;
+        image.set_header(result.header);
+        image.set_flat(std::move(result.image));
+    } else {
+        const DeepImage& deep = image.deep(settings.threads);
+        FlatImage flat = make_flat_image(deep);
+        backend = resolve_backend(exec.backend);
+        flatten(flat, deep, options, Exec{backend, settings.threads});
+        image.set_flat(std::move(flat));
     }
-    for (const std::string& output : options.outputs) {
-        const Clock::time_point write_start = Clock::now();
-        const OutputReport report =
-            write_flat_output(output, result.image, result.header, options.exr_type);
-        if (!options.verbose)
-            continue;
-        log << "write \"" << output << "\" (" << report.format << "): " << join(report.written);
-        if (!report.dropped.empty())
-            log << "; dropped " << join(report.dropped) << " (not stored by this format)";
-        log << ": " << milliseconds_since(write_start) << " ms\n";
-        if (!report.note.empty())
-            log << "  " << report.note << "\n";
-    }
+    if (!settings.verbose)
+        return;
+    const Box2i& w = image.flat().data_window();
+    log << std::fixed << std::setprecision(1) << "flatten " << label << ": " << w.width() << " x "
+        << w.height() << ", " << bands << (bands == 1 ? " band" : " bands") << ", backend "
+        << to_string(backend) << ", schedule " << to_string(settings.schedule) << " ("
+        << options.policy << "), " << active_threads() << " threads: " << milliseconds_since(start)
+        << " ms (read, validate, flatten)\n";
 }
 
 } // namespace oiio

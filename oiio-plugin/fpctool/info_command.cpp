@@ -101,13 +101,12 @@ void print_part(const ExrPartInfo& part, bool verbose, std::ostream& out)
 
 } // namespace
 
-void print_info(const Options& options, std::ostream& out)
+void print_info(const std::string& path, bool verbose, std::ostream& out)
 {
-    const std::vector<ExrPartInfo> parts = read_exr_parts(options.input);
-    out << quoted(options.input) << ": " << parts.size() << (parts.size() == 1 ? " part" : " parts")
-        << "\n";
+    const std::vector<ExrPartInfo> parts = read_exr_parts(path);
+    out << quoted(path) << ": " << parts.size() << (parts.size() == 1 ? " part" : " parts") << "\n";
     for (const ExrPartInfo& part : parts)
-        print_part(part, options.verbose, out);
+        print_part(part, verbose, out);
 }
 
 } // namespace oiio

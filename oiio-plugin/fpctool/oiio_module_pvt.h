@@ -15,7 +15,8 @@ namespace oiio {
 struct OiioOutputModule {
     /// Writes R, G, B, A of `image` to `path` through an OpenImageIO ImageOutput (see
     /// write_flat_output), atomically.
-    OutputReport (*write)(const std::string& path, const FlatImage& image);
+    OutputReport (*write)(const std::string& path, const FlatImage& image,
+                          const OutputSettings& settings);
     /// Whether OpenImageIO has a writer for the extension of `path`.
     bool (*can_write)(const std::string& path);
 };

@@ -79,7 +79,14 @@ std::string describe(const Box2i& b)
            std::to_string(b.xmax) + ", " + std::to_string(b.ymax) + ")";
 }
 
-OutputReport write_with_oiio(const std::string& path, const FlatImage& image)
+/// -d's type name as OpenImageIO's TypeDesc (the names are oiiotool's, so TypeDesc parses them).
+OIIO::TypeDesc type_named(const std::string& name, OIIO::TypeDesc fallback)
+{
+    return name.empty() ? fallback : OIIO::TypeDesc(name);
+}
+
+OutputReport write_with_oiio(const std::string& path, const FlatImage& image,
+                             const OutputSettings& settings)
 {
     TemporaryFile temp(path); // declared first: removed after the writer has closed it
     auto out = OIIO::ImageOutput::create(path);
@@ -124,8 +131,9 @@ OutputReport write_with_oiio(const std::string& path, const FlatImage& image)
         any_float = any_float || image.channels()[c].type == PixelType::Float;
     const Box2i& w = report.window;
     const int nch = int(channels.size());
-    OIIO::ImageSpec spec(w.width(), w.height(), nch,
-                         any_float ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::HALF);
+    const OIIO::TypeDesc default_type =
+        type_named(settings.types.all, any_float ? OIIO::TypeDesc::FLOAT : OIIO::TypeDesc::HALF);
+    OIIO::ImageSpec spec(w.width(), w.height(), nch, default_type);
     spec.x = w.xmin;
     spec.y = w.ymin;
     spec.full_x = display.xmin;
@@ -133,12 +141,19 @@ OutputReport write_with_oiio(const std::string& path, const FlatImage& image)
     spec.full_width = display.width();
     spec.full_height = display.height();
     spec.channelnames.clear();
+    bool per_channel = false;
     for (int c : channels) {
-        spec.channelnames.push_back(image.channels()[c].name);
-        report.written.push_back(image.channels()[c].name);
+        const std::string& name = image.channels()[c].name;
+        spec.channelnames.push_back(name);
+        spec.channelformats.push_back(type_named(settings.types.type_of(name), default_type));
+        per_channel = per_channel || spec.channelformats.back() != default_type;
+        report.written.push_back(name);
     }
+    if (!per_channel)
+        spec.channelformats.clear();
     spec.alpha_channel = alpha;
-    spec.attribute("oiio:ColorSpace", "Linear");
+    spec.attribute("oiio:ColorSpace",
+                   settings.colorspace.empty() ? std::string("Linear") : settings.colorspace);
     spec.attribute("Software", "fpctool " FPC_VERSION_STRING);
 
     std::vector<float> pixels(size_t(w.area()) * size_t(nch), 0.0f);

@@ -40,29 +40,29 @@ void print_part_stats(DeepExrReader& reader, std::ostream& out)
 
 } // namespace
 
-void print_stats(const Options& options, std::ostream& out)
+void print_stats(const StackImage& image, int threads, std::ostream& out)
 {
-    if (!options.part_name.empty()) {
-        DeepExrReader reader(options.input, std::string_view(options.part_name), options.threads);
+    if (!image.part_name().empty()) {
+        DeepExrReader reader(image.path(), std::string_view(image.part_name()), threads);
         print_part_stats(reader, out);
         return;
     }
-    if (options.part >= 0) {
-        DeepExrReader reader(options.input, options.part, options.threads);
+    if (image.part_given()) {
+        DeepExrReader reader(image.path(), image.part(), threads);
         print_part_stats(reader, out);
         return;
     }
     bool any_deep = false;
-    for (const ExrPartInfo& part : read_exr_parts(options.input)) {
+    for (const ExrPartInfo& part : read_exr_parts(image.path())) {
         if (!part.deep)
             continue;
         any_deep = true;
-        DeepExrReader reader(options.input, part.index, options.threads);
+        DeepExrReader reader(image.path(), part.index, threads);
         print_part_stats(reader, out);
     }
     if (!any_deep)
         throw Error(ErrorCode::NotDeep,
-                    "\"" + options.input + "\" has no deep part: --stats needs a deep image");
+                    "\"" + image.path() + "\" has no deep part: --stats needs a deep image");
 }
 
 } // namespace oiio

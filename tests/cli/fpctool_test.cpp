@@ -1,6 +1,7 @@
 // fpctool end to end: runs the built program (FPCTOOL_PATH) on the real files of tests/data/deep
 // and on broken ones, and checks outputs, messages, exit statuses and that failed runs leave no
 // file behind.
+#include "cli_test_support.h"
 #include "test_support.h"
 
 #include <fpc/deep_image.h>
@@ -12,15 +13,11 @@
 
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <initializer_list>
-#include <iterator>
 #include <limits>
 #include <map>
 #include <set>
@@ -31,74 +28,7 @@
 namespace {
 
 namespace fs = std::filesystem;
-
-/// What one run of fpctool did.
-struct RunResult {
-    int status = -1; ///< exit status; 128 + signal when killed
-    std::string out;
-    std::string err;
-};
-
-std::string read_text(const std::string& path)
-{
-    std::ifstream in(path, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
-void write_text(const std::string& path, const std::string& text)
-{
-    std::ofstream(path, std::ios::binary) << text;
-}
-
-std::string shell_quote(const std::string& arg)
-{
-    std::string quoted = "'";
-    for (char c : arg)
-        quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
-    return quoted + "'";
-}
-
-/// A scratch folder named after the running test.
-std::string test_dir()
-{
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::string name = std::string(info->test_suite_name()) + "." + info->name();
-    std::replace(name.begin(), name.end(), '/', '_');
-    return fpc_test::scratch_dir(name);
-}
-
-/// Runs fpctool with `args` under `timeout 60`; stdout and stderr go to files in `dir`.
-RunResult run_fpctool(const std::string& dir, const std::vector<std::string>& args)
-{
-    std::string command = "timeout 60 " + shell_quote(FPCTOOL_PATH);
-    for (const std::string& a : args)
-        command += " " + shell_quote(a);
-    const std::string out = dir + "/.stdout";
-    const std::string err = dir + "/.stderr";
-    command += " >" + shell_quote(out) + " 2>" + shell_quote(err);
-    const int raw = std::system(command.c_str());
-    RunResult run;
-    run.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
-    run.out = read_text(out);
-    run.err = read_text(err);
-    fs::remove(out);
-    fs::remove(err);
-    return run;
-}
-
-std::string deep(const std::string& name)
-{
-    return fpc_test::data_path("deep/" + name);
-}
-
-/// The files in a folder, by name.
-std::set<std::string> listing(const std::string& dir)
-{
-    std::set<std::string> names;
-    for (const auto& entry : fs::directory_iterator(dir))
-        names.insert(entry.path().filename().string());
-    return names;
-}
+using namespace fpc_cli_test;
 
 /// Pixels of a deep file holding two samples with equal Z and ZBack. fpc merges them (SPEC.md
 /// section 3); oiiotool composites one over the other, so its references differ there.
@@ -133,20 +63,6 @@ void skip_pixels(fpc::FlatImage& ref, const fpc::FlatImage& got, const std::vect
             if (mask[p])
                 ref.floats(c)[p] = got.floats(gc)[p];
     }
-}
-
-/// Checks a failed run: the expected status, one line "fpctool: error: ..." naming every
-/// `mentions`, no crash and no hang.
-void expect_failure(const RunResult& run, int status, std::initializer_list<std::string> mentions)
-{
-    EXPECT_EQ(run.status, status) << "stderr: " << run.err;
-    EXPECT_LT(run.status, 124) << "crashed or hung; stderr: " << run.err;
-    EXPECT_EQ(run.err.rfind("fpctool: error: ", 0), 0u) << run.err;
-    ASSERT_FALSE(run.err.empty());
-    EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1) << run.err;
-    EXPECT_EQ(run.err.back(), '\n');
-    for (const std::string& m : mentions)
-        EXPECT_NE(run.err.find(m), std::string::npos) << "\"" << m << "\" not in: " << run.err;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -703,8 +619,13 @@ TEST(FpctoolUsage, CommandsThatCannotRun)
     const std::string input = deep("tinydeep.exr");
     expect_failure(run_fpctool(dir, {}), 2, {"no input"});
     expect_failure(run_fpctool(dir, {input}), 2, {"nothing to do"});
-    expect_failure(run_fpctool(dir, {input, "-o", dir + "/x.exr", "--flatten"}), 2, {"--flatten"});
-    expect_failure(run_fpctool(dir, {input, input, "--info"}), 2, {"one input"});
+    // A deep image can only go to EXR (as a deep file): a PNG needs --flatten before -o.
+    expect_failure(run_fpctool(dir, {input, "-o", dir + "/x.png", "--flatten"}), 2,
+                   {"x.png", "deep", "--flatten"});
+    expect_failure(run_fpctool(dir, {"--flatten", input, "-o", dir + "/x.exr"}), 2,
+                   {"--flatten", "needs an image"});
+    expect_failure(run_fpctool(dir, {input, "--flatten", "--flatten", "-o", dir + "/x.exr"}), 2,
+                   {"--flatten", "already flat"});
     EXPECT_TRUE(listing(dir).empty());
 }
 

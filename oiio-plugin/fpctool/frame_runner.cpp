@@ -1,0 +1,106 @@
+#include "frame_runner_pvt.h"
+#include "stack_checks_pvt.h"
+
+#include <fpc/error.h>
+
+#include <ostream>
+
+FPC_NAMESPACE_BEGIN
+namespace oiio {
+
+namespace {
+
+class FrameRunner {
+public:
+    FrameRunner(const Settings& settings, std::ostream& out, const RowProgress& progress)
+        : m_settings(settings), m_out(out), m_progress(progress)
+    {
+    }
+
+    void run(const Command& command)
+    {
+        switch (command.id) {
+        case CommandId::Input: m_stack.push_back({StackImage(command.args[0]), false}); return;
+        case CommandId::DataType: add_output_type(m_types, command.args[0]); return;
+        case CommandId::Subimage: top().select_part(command.args[0]); return;
+        default: break;
+        }
+        report_inputs();
+        StackImage& image = top();
+        const int threads = m_settings.threads;
+        switch (command.id) {
+        case CommandId::Flatten: flatten_image(image, m_settings, m_progress, m_out); break;
+        case CommandId::Channels: select_channels(image, command.args[0], threads); break;
+        case CommandId::Crop: crop_image(image, command.args[0], threads); break;
+        case CommandId::Output:
+            write_image(image, command.args[0], types_for(command), m_settings, m_out);
+            break;
+        default: break;
+        }
+    }
+
+    /// Prints --info and --stats of the inputs not printed yet.
+    void report_inputs()
+    {
+        for (Entry& entry : m_stack) {
+            if (entry.reported)
+                continue;
+            entry.reported = true;
+            if (m_settings.info)
+                print_info(entry.image.path(), m_settings.verbose, m_out);
+            if (m_settings.stats)
+                print_stats(entry.image, m_settings.threads, m_out);
+        }
+    }
+
+private:
+    struct Entry {
+        StackImage image;
+        bool reported; ///< --info and --stats printed
+    };
+
+    StackImage& top() { return m_stack.back().image; }
+
+    OutputTypes types_for(const Command& output) const
+    {
+        OutputTypes types = m_types;
+        if (const std::string type = output.modifier("datatype"); !type.empty())
+            add_output_type(types, type);
+        return types;
+    }
+
+    const Settings& m_settings;
+    std::ostream& m_out;
+    const RowProgress& m_progress;
+    std::vector<Entry> m_stack;
+    OutputTypes m_types;
+};
+
+/// An output over an input, checked again on the names of this frame.
+void check_outputs_are_not_inputs(const std::vector<Command>& commands)
+{
+    for (const Command& output : commands) {
+        if (!writes_file(output))
+            continue;
+        for (const Command& input : commands)
+            if (reads_file(input) && same_file(output.args[0], input.args[0]))
+                throw Error(ErrorCode::InvalidArgument,
+                            "output \"" + output.args[0] +
+                                "\" is an input file; fpctool never writes over its input");
+    }
+}
+
+} // namespace
+
+void run_frame(const std::vector<Command>& commands, const Settings& settings, std::ostream& out,
+               const RowProgress& progress)
+{
+    check_outputs_are_not_inputs(commands);
+    FrameRunner runner(settings, out, progress);
+    for (const Command& command : commands)
+        runner.run(command);
+    runner.report_inputs();
+}
+
+} // namespace oiio
+FPC_NAMESPACE_END

@@ -1,0 +1,99 @@
+#include "progress_pvt.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+
+FPC_NAMESPACE_BEGIN
+namespace oiio {
+
+namespace {
+
+constexpr int k_bar_width = 30;
+constexpr std::chrono::milliseconds k_redraw_interval{100};
+
+std::string clock_text(double seconds)
+{
+    const long s = std::lround(std::max(0.0, seconds));
+    char text[32];
+    if (s >= 3600)
+        std::snprintf(text, sizeof text, "%ld:%02ld:%02ld", s / 3600, s / 60 % 60, s % 60);
+    else
+        std::snprintf(text, sizeof text, "%ld:%02ld", s / 60, s % 60);
+    return text;
+}
+
+std::string rate_text(double per_second, const std::string& unit)
+{
+    char text[64];
+    if (per_second >= 1e6)
+        std::snprintf(text, sizeof text, "%.1fM %s/s", per_second / 1e6, unit.c_str());
+    else if (per_second >= 1e4)
+        std::snprintf(text, sizeof text, "%.1fk %s/s", per_second / 1e3, unit.c_str());
+    else
+        std::snprintf(text, sizeof text, "%.1f %s/s", per_second, unit.c_str());
+    return text;
+}
+
+} // namespace
+
+Progress::Progress(bool enabled, std::string unit, size_t slots, double slot_total)
+    : m_enabled(enabled), m_unit(std::move(unit)), m_done(slots, 0.0), m_total(slots, slot_total)
+{
+}
+
+Progress::~Progress()
+{
+    if (m_drawn)
+        std::fputs("\n", stderr);
+}
+
+bool Progress::stderr_is_terminal()
+{
+    return ::isatty(STDERR_FILENO) == 1;
+}
+
+void Progress::update(size_t slot, double done, double total)
+{
+    if (!m_enabled)
+        return;
+    std::lock_guard<std::mutex> lock(m_mutex);
+    m_done[slot] = done;
+    m_total[slot] = total;
+    const double all_done = std::accumulate(m_done.begin(), m_done.end(), 0.0);
+    const double all_total = std::accumulate(m_total.begin(), m_total.end(), 0.0);
+    const bool final = all_total > 0 && all_done >= all_total;
+    if (!final && m_drawn && Clock::now() - m_last_draw < k_redraw_interval)
+        return;
+    draw(final);
+}
+
+void Progress::draw(bool final)
+{
+    const double done = std::accumulate(m_done.begin(), m_done.end(), 0.0);
+    const double total = std::accumulate(m_total.begin(), m_total.end(), 0.0);
+    const double fraction = total > 0 ? std::clamp(done / total, 0.0, 1.0) : 0.0;
+    const double elapsed = std::chrono::duration<double>(Clock::now() - m_start).count();
+    const int filled = int(fraction * k_bar_width);
+    std::string bar = "[" + std::string(size_t(filled), '#') +
+                      std::string(size_t(k_bar_width - filled), '-') + "]";
+    char percent[16];
+    std::snprintf(percent, sizeof percent, "%3d%%", int(fraction * 100));
+    std::string line = "\r" + bar + " " + percent;
+    if (elapsed > 0 && done > 0) {
+        line += "  " + rate_text(done / elapsed, m_unit);
+        line += final ? "  took " + clock_text(elapsed)
+                      : "  ETA " + clock_text(elapsed * (1 - fraction) / fraction);
+    }
+    line += "\033[K"; // clears what a longer earlier line left
+    std::fputs(line.c_str(), stderr);
+    std::fflush(stderr);
+    m_drawn = true;
+    m_last_draw = Clock::now();
+}
+
+} // namespace oiio
+FPC_NAMESPACE_END

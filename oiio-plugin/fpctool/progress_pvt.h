@@ -1,0 +1,49 @@
+// fpctool's progress bar: percent, rate and time left on stderr, redrawn in place, when stderr
+// is a terminal; nothing at all otherwise (pipes and log files stay clean) or with -q.
+#pragma once
+
+#include <fpc/config.h>
+
+#include <chrono>
+#include <mutex>
+#include <string>
+#include <vector>
+
+FPC_NAMESPACE_BEGIN
+namespace oiio {
+
+/// Work split into slots (one per frame of a sequence, or one for a single run), each with its
+/// own done and total units. Thread safe: parallel frames update their own slots.
+class Progress {
+public:
+    /// `unit` names what the rate counts ("rows", "frames"); every slot starts with
+    /// `slot_total` units to do.
+    Progress(bool enabled, std::string unit, size_t slots, double slot_total);
+    /// Ends the bar's line if one was drawn.
+    ~Progress();
+    Progress(const Progress&) = delete;
+    Progress& operator=(const Progress&) = delete;
+
+    /// Whether stderr is a terminal, and so whether a bar may be drawn.
+    static bool stderr_is_terminal();
+
+    /// Sets slot `slot` to `done` of `total` units and redraws (at most ten times a second,
+    /// and always when all the work is done).
+    void update(size_t slot, double done, double total);
+
+private:
+    using Clock = std::chrono::steady_clock;
+    void draw(bool final);
+
+    bool m_enabled;
+    std::string m_unit;
+    std::vector<double> m_done;
+    std::vector<double> m_total;
+    Clock::time_point m_start = Clock::now();
+    Clock::time_point m_last_draw;
+    bool m_drawn = false;
+    std::mutex m_mutex;
+};
+
+} // namespace oiio
+FPC_NAMESPACE_END

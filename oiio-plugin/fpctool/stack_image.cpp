@@ -1,0 +1,101 @@
+#include "stack_image_pvt.h"
+
+#include <fpc/error.h>
+#include <fpc/exr_reader.h>
+#include <fpc/validate.h>
+
+#include <algorithm>
+
+FPC_NAMESPACE_BEGIN
+namespace oiio {
+
+namespace {
+
+DeepExrReader open_part(const StackImage& image, int threads)
+{
+    if (!image.part_name().empty())
+        return DeepExrReader(image.path(), std::string_view(image.part_name()), threads);
+    return DeepExrReader(image.path(), image.part(), threads);
+}
+
+} // namespace
+
+StackImage::StackImage(std::string path) : m_path(std::move(path)) {}
+
+std::string StackImage::label() const
+{
+    std::string label = "\"" + m_path + "\"";
+    if (m_part_given)
+        label +=
+            " part " + (m_part_name.empty() ? std::to_string(m_part) : "\"" + m_part_name + "\"");
+    return label;
+}
+
+void StackImage::select_part(const std::string& index_or_name)
+{
+    if (m_kind != Kind::DeepFile)
+        throw Error(ErrorCode::InvalidArgument,
+                    "--subimage must follow its input directly; " + label() + " has been read");
+    const bool index = !index_or_name.empty() &&
+                       std::all_of(index_or_name.begin(), index_or_name.end(),
+                                   [](char c) { return c >= '0' && c <= '9'; }) &&
+                       index_or_name.size() < 8;
+    m_part = index ? std::stoi(index_or_name) : 0;
+    m_part_name = index ? std::string() : index_or_name;
+    m_part_given = true;
+}
+
+DeepImage& StackImage::deep(int threads)
+{
+    if (m_kind == Kind::Flat)
+        throw Error(ErrorCode::NotDeep, label() + " has been flattened; this needs a deep image");
+    if (m_kind == Kind::DeepFile) {
+        DeepExrReader reader = open_part(*this, threads);
+        m_header = reader.info().header;
+        m_have_header = true;
+        DeepImage image = reader.read_all();
+        try {
+            validate_samples(image);
+        } catch (const Error& e) {
+            std::string where = "\"" + m_path + "\" part " + std::to_string(reader.info().index);
+            if (!reader.info().name.empty())
+                where += " (\"" + reader.info().name + "\")";
+            throw Error(e.code(), where + ": " + e.what());
+        }
+        m_deep = std::move(image);
+        m_kind = Kind::Deep;
+    }
+    return m_deep;
+}
+
+const ExrHeader& StackImage::header()
+{
+    if (!m_have_header) {
+        m_header = open_part(*this, 1).info().header;
+        m_have_header = true;
+    }
+    return m_header;
+}
+
+void StackImage::set_deep(DeepImage image)
+{
+    m_deep = std::move(image);
+    m_flat = FlatImage();
+    m_kind = Kind::Deep;
+}
+
+void StackImage::set_flat(FlatImage image)
+{
+    m_flat = std::move(image);
+    m_deep = DeepImage();
+    m_kind = Kind::Flat;
+}
+
+void StackImage::set_header(ExrHeader header)
+{
+    m_header = std::move(header);
+    m_have_header = true;
+}
+
+} // namespace oiio
+FPC_NAMESPACE_END

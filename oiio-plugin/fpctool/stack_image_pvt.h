@@ -1,0 +1,67 @@
+// An image on fpctool's stack: a deep EXR part not read yet, a deep image in memory, or a flat
+// image. An input stays a file reference until a command needs its samples, so that --flatten
+// straight after an input streams the file band by band (bounded memory) and --info, --stats,
+// --heatmap read only what they print.
+#pragma once
+
+#include <fpc/config.h>
+#include <fpc/deep_image.h>
+#include <fpc/exr_header.h>
+#include <fpc/flat_image.h>
+
+#include <string>
+
+FPC_NAMESPACE_BEGIN
+namespace oiio {
+
+class StackImage {
+public:
+    enum class Kind { DeepFile, Deep, Flat };
+
+    /// An input: part 0 of `path` until select_part().
+    explicit StackImage(std::string path);
+
+    Kind kind() const { return m_kind; }
+    bool is_deep() const { return m_kind != Kind::Flat; }
+    /// The input file this image came from.
+    const std::string& path() const { return m_path; }
+    /// "\"in.exr\"" or "\"in.exr\" part 1 (\"right\")", for messages.
+    std::string label() const;
+
+    /// Chooses the part of an input that has not been read yet (an index or a name).
+    void select_part(const std::string& index_or_name);
+    bool part_given() const { return m_part_given; }
+    int part() const { return m_part; }
+    const std::string& part_name() const { return m_part_name; }
+
+    /// The deep samples, read from the file (and validated) on first use.
+    DeepImage& deep(int threads);
+    const FlatImage& flat() const { return m_flat; }
+    FlatImage& flat() { return m_flat; }
+    /// The attributes of the input part, carried to EXR outputs; read on first use.
+    const ExrHeader& header();
+
+    void set_deep(DeepImage image);
+    void set_flat(FlatImage image);
+    /// Sets the header an input's part had, when a command read it another way.
+    void set_header(ExrHeader header);
+
+    /// The colour space the pixels are in: --iscolorspace, a conversion, or empty (unknown).
+    const std::string& colorspace() const { return m_colorspace; }
+    void set_colorspace(std::string name) { m_colorspace = std::move(name); }
+
+private:
+    Kind m_kind = Kind::DeepFile;
+    std::string m_path;
+    int m_part = 0;
+    std::string m_part_name;
+    bool m_part_given = false;
+    bool m_have_header = false;
+    ExrHeader m_header;
+    DeepImage m_deep;
+    FlatImage m_flat;
+    std::string m_colorspace;
+};
+
+} // namespace oiio
+FPC_NAMESPACE_END
