@@ -19,6 +19,7 @@ set(FPC_CORE_PUBLIC_HEADERS
   include/fpc/flatten_file.h
   include/fpc/flatten_reference.h
   include/fpc/resample.h
+  include/fpc/subpixel_mask.h
   include/fpc/validate.h
   include/fpc/detail/sample_math.h
 )
@@ -40,6 +41,7 @@ set(FPC_CORE_SOURCES
   src/flatten.cpp
   src/flatten_reference.cpp
   src/resample_plan.cpp
+  src/subpixel_mask.cpp
   src/validate.cpp
   src/flatten_layout.cpp
   src/cpu/band_access.cpp

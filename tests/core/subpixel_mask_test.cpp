@@ -1,0 +1,223 @@
+// OpenDCX subpixel masks: hand-computed pixels, the mask layout, and a per-subpixel reference
+// (the reference flatten of each subpixel's samples, averaged as OpenDCX's flattener does).
+#include "test_support.h"
+
+#include <fpc/error.h>
+#include <fpc/flatten_reference.h>
+#include <fpc/subpixel_mask.h>
+
+#include <cstring>
+#include <random>
+
+namespace {
+
+using fpc::Box2i;
+using fpc::DeepImage;
+using fpc::FlatImage;
+
+float bits_as_float(uint32_t bits)
+{
+    float f = 0.0f;
+    std::memcpy(&f, &bits, sizeof f);
+    return f;
+}
+
+/// Channels R G B A Z deepabuf.sp1 deepabuf.sp2 deepmeta.flags.
+std::vector<fpc::Channel> masked_channels()
+{
+    return fpc::make_channel_table({{"R"},
+                                    {"G"},
+                                    {"B"},
+                                    {"A"},
+                                    {"Z"},
+                                    {"deepabuf.sp1"},
+                                    {"deepabuf.sp2"},
+                                    {"deepmeta.flags"}});
+}
+
+struct Sample {
+    float r, g, b, a, z;
+    uint64_t mask;
+};
+
+/// A one-row image of the given pixels' samples.
+DeepImage masked_image(const std::vector<std::vector<Sample>>& pixels)
+{
+    const Box2i window{0, 0, int(pixels.size()) - 1, 0};
+    DeepImage image(window, window, masked_channels());
+    std::vector<uint32_t> counts;
+    for (const auto& p : pixels)
+        counts.push_back(uint32_t(p.size()));
+    image.set_sample_counts(counts.data());
+    uint64_t i = 0;
+    for (const auto& p : pixels)
+        for (const Sample& s : p) {
+            const float values[] = {s.r,
+                                    s.g,
+                                    s.b,
+                                    s.a,
+                                    s.z,
+                                    bits_as_float(uint32_t(s.mask)),
+                                    bits_as_float(uint32_t(s.mask >> 32)),
+                                    0.0f};
+            for (int c = 0; c < 8; ++c)
+                image.floats(c)[i] = values[c];
+            ++i;
+        }
+    return image;
+}
+
+constexpr uint64_t k_left_half = 0x0f0f0f0f0f0f0f0full; // columns 0..3 of every row
+constexpr uint64_t k_bottom_row = 0xffull;              // OpenDCX row 0: the pixel's bottom
+
+TEST(SubpixelMask, HalfCoveredFrontSampleGivesHalfItsColour)
+{
+    // An opaque red sample in front over the left half, an opaque blue legacy sample (mask 0,
+    // whole pixel) behind: 32 subpixels see red, 32 blue.
+    const DeepImage image = masked_image(
+        {{{1.0f, 0.0f, 0.0f, 1.0f, 1.0f, k_left_half}, {0.0f, 0.0f, 1.0f, 1.0f, 2.0f, 0}}});
+    ASSERT_TRUE(fpc::has_subpixel_masks(image.channels()));
+    const FlatImage flat = fpc::flatten_subpixel_masks(image);
+    ASSERT_EQ(flat.data_window(), image.data_window());
+    EXPECT_FLOAT_EQ(flat.floats(flat.find_channel("R"))[0], 0.5f);
+    EXPECT_FLOAT_EQ(flat.floats(flat.find_channel("B"))[0], 0.5f);
+    EXPECT_FLOAT_EQ(flat.floats(flat.find_channel("A"))[0], 1.0f);
+    EXPECT_EQ(flat.find_channel("deepabuf.sp1"), -1);
+    EXPECT_EQ(flat.find_channel("deepmeta.flags"), -1);
+}
+
+TEST(SubpixelMask, SemiTransparentCoverageByHand)
+{
+    // A 0.5-alpha sample over the bottom row only (8 of 64 subpixels), nothing behind:
+    // alpha = 8/64 * 0.5, colour the same fraction of its premultiplied 0.4.
+    const DeepImage image = masked_image({{{0.4f, 0.0f, 0.0f, 0.5f, 1.0f, k_bottom_row}}});
+    const FlatImage flat = fpc::flatten_subpixel_masks(image);
+    EXPECT_FLOAT_EQ(flat.floats(flat.find_channel("A"))[0], 0.5f / 8.0f);
+    EXPECT_FLOAT_EQ(flat.floats(flat.find_channel("R"))[0], 0.4f / 8.0f);
+}
+
+TEST(SubpixelMask, MaskBitsAreYUpAndSplitLowHigh)
+{
+    // Bit 0: bottom-left subpixel, which is EXR row 7 of the pixel. Bit 40 (sy 5, sx 0, in the
+    // high word): EXR row 2, column 0. Bit 63: top-right, EXR row 0, column 7.
+    const DeepImage image = masked_image({{{0.1f, 0.0f, 0.0f, 0.5f, 1.0f, 1ull << 0},
+                                           {0.2f, 0.0f, 0.0f, 0.5f, 2.0f, 1ull << 40},
+                                           {0.3f, 0.0f, 0.0f, 0.5f, 3.0f, 1ull << 63}},
+                                          {}});
+    const DeepImage sub = fpc::expand_subpixel_masks(image);
+    EXPECT_EQ(sub.data_window(), (Box2i{0, 0, 15, 7}));
+    EXPECT_EQ(sub.display_window(), (Box2i{0, 0, 15, 7}));
+    EXPECT_EQ(sub.sample_count(), 3u);
+    const int r = sub.find_channel("R");
+    const auto only_sample = [&](int x, int y) {
+        const int64_t p = sub.pixel_index(x, y);
+        EXPECT_EQ(sub.samples_in_pixel(p), 1u) << x << "," << y;
+        return sub.floats(r)[sub.offsets()[p]];
+    };
+    EXPECT_FLOAT_EQ(only_sample(0, 7), 0.1f);
+    EXPECT_FLOAT_EQ(only_sample(0, 2), 0.2f);
+    EXPECT_FLOAT_EQ(only_sample(7, 0), 0.3f);
+    EXPECT_EQ(sub.channel_count(), 5);
+}
+
+TEST(SubpixelMask, OldChannelNamesAreRead)
+{
+    const auto channels = fpc::make_channel_table({{"A"}, {"spmask.1"}, {"spmask.2"}});
+    EXPECT_TRUE(fpc::has_subpixel_masks(channels));
+    EXPECT_FALSE(fpc::has_subpixel_masks(fpc::make_channel_table({{"A"}, {"deepabuf.sp1"}})));
+}
+
+TEST(SubpixelMask, HalfMaskChannelsAndMissingMasksAreRejected)
+{
+    const Box2i w{0, 0, 0, 0};
+    DeepImage half(w, w,
+                   fpc::make_channel_table({{"A"},
+                                            {"deepabuf.sp1", fpc::PixelType::Half},
+                                            {"deepabuf.sp2", fpc::PixelType::Half}}));
+    const uint32_t none = 0;
+    half.set_sample_counts(&none);
+    EXPECT_THROW(fpc::expand_subpixel_masks(half), fpc::Error);
+    DeepImage plain(w, w, fpc::make_channel_table({{"A"}}));
+    plain.set_sample_counts(&none);
+    try {
+        fpc::expand_subpixel_masks(plain);
+        FAIL() << "no error";
+    } catch (const fpc::Error& e) {
+        EXPECT_EQ(e.code(), fpc::ErrorCode::MissingChannel);
+    }
+}
+
+/// OpenDCX's flattener, literally: for each of the 64 subpixels, the reference flatten of the
+/// samples that cover it; the pixel is their mean.
+FlatImage per_subpixel_reference(const DeepImage& image)
+{
+    const auto out_channels = fpc::make_channel_table({{"R"}, {"G"}, {"B"}, {"A"}, {"Z"}});
+    FlatImage result(image.data_window(), image.display_window(), out_channels);
+    for (int64_t p = 0; p < image.pixel_count(); ++p)
+        for (int bit = 0; bit < 64; ++bit) {
+            std::vector<uint64_t> covering;
+            for (uint64_t i = image.offsets()[p]; i < image.offsets()[p + 1]; ++i) {
+                uint32_t lo = 0, hi = 0;
+                std::memcpy(&lo, &image.floats(5)[i], 4);
+                std::memcpy(&hi, &image.floats(6)[i], 4);
+                const uint64_t mask = uint64_t(lo) | uint64_t(hi) << 32;
+                if (mask == 0 || (mask >> bit & 1))
+                    covering.push_back(i);
+            }
+            const Box2i one{0, 0, 0, 0};
+            DeepImage bin(one, one, out_channels);
+            const uint32_t n = uint32_t(covering.size());
+            bin.set_sample_counts(&n);
+            for (uint32_t k = 0; k < n; ++k)
+                for (int c = 0; c < 5; ++c)
+                    bin.floats(c)[k] = image.floats(c)[covering[k]];
+            FlatImage flat(one, one, out_channels);
+            fpc::flatten_reference(flat, bin);
+            for (int c = 0; c < 4; ++c)
+                result.floats(c)[p] += flat.floats(c)[0] / 64.0f;
+        }
+    return result;
+}
+
+TEST(SubpixelMask, BoxFlattenEqualsPerSubpixelReference)
+{
+    std::mt19937_64 rng(3);
+    std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+    std::vector<std::vector<Sample>> pixels(12);
+    for (auto& p : pixels) {
+        const int n = int(rng() % 5);
+        for (int k = 0; k < n; ++k) {
+            const float a = unit(rng) < 0.2f ? 1.0f : unit(rng);
+            // Random masks, some legacy (0), some full, some a few bits.
+            const uint64_t r = rng();
+            const uint64_t mask = k == 0 && unit(rng) < 0.3f ? 0 : unit(rng) < 0.3f ? r & rng() : r;
+            p.push_back({a * unit(rng), a * unit(rng), a * unit(rng), a, 10.0f * unit(rng), mask});
+        }
+    }
+    const DeepImage image = masked_image(pixels);
+    const FlatImage got = fpc::flatten_subpixel_masks(image, {}, {}, {fpc::Backend::Cpu});
+    EXPECT_TRUE(fpc_test::flat_near(got, per_subpixel_reference(image), {2e-6, 1e-6},
+                                    {"R", "G", "B", "A"}));
+}
+
+TEST(SubpixelMask, OtherFiltersReconstructFromTheSubpixels)
+{
+    // A sample over the 2x2 subpixels at the pixel's centre: the box gives it 4/64 of the pixel,
+    // a gaussian one pixel wide (heavier at the centre)
+    // more. It equals flatten_filtered of the expanded image
+    // with the same options.
+    const uint64_t centre = (1ull << 27) | (1ull << 28) | (1ull << 35) | (1ull << 36);
+    const DeepImage image = masked_image(
+        {{{1.0f, 0.0f, 0.0f, 1.0f, 1.0f, centre}}, {{0.0f, 1.0f, 0.0f, 1.0f, 1.0f, 0}}});
+    fpc::ResampleOptions options;
+    options.filter = fpc::make_filter("gaussian", 1.0f); // one output pixel wide
+    const FlatImage got = fpc::flatten_subpixel_masks(image, options);
+    options.display_window = image.display_window();
+    const FlatImage expected = fpc::flatten_filtered(fpc::expand_subpixel_masks(image), options);
+    EXPECT_TRUE(fpc_test::flat_near(got, expected, {0.0, 0.0}));
+    const FlatImage box = fpc::flatten_subpixel_masks(image);
+    EXPECT_FLOAT_EQ(box.floats(0)[0], 4.0f / 64.0f);
+    EXPECT_GT(got.floats(0)[0], box.floats(0)[0] + 1e-3f);
+}
+
+} // namespace
