@@ -25,8 +25,12 @@
 //   the largest. UINT ids take the value of the tap that gave Z (or, without a Z channel, of
 //   the tap with the largest weight). oiiotool blends Z and ids like colours; compare them only
 //   where it does not matter.
-// - Non-separable kernels with different ratios on the two axes: OpenImageIO 2.4 walks a tap
-//   window of the x radius in both axes there, so only equal ratios line up with it.
+// - The tap window is sized from the kernel's width on both axes, as OpenImageIO 2.4 sizes it:
+//   a kernel taller than wide (a default-width kernel where y enlarges more than x) can lose
+//   its outer rows, in both. For non-separable kernels with different ratios on the two axes
+//   OpenImageIO 2.4 also walks its window misaligned, so only equal ratios line up with it.
+// - Channels that flatten's policies gave front, min or max (channel_policy.h) are float
+//   channels of role Color here and are filtered like colour; only Z, ZBack and ids are not.
 #pragma once
 
 #include <fpc/box.h>
