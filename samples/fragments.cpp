@@ -1,6 +1,7 @@
 #include "fragments.h"
 
 #include <fpc/channel.h>
+#include <fpc/error.h>
 
 #include <algorithm>
 #include <cmath>
@@ -27,7 +28,14 @@ bool is_volume(const Fragment& f)
 
 } // namespace
 
-FragmentBuffer::FragmentBuffer(int width, int height) : m_width(width), m_height(height) {}
+FragmentBuffer::FragmentBuffer(int width, int height) : m_width(width), m_height(height)
+{
+    // Pixel indices are 32-bit.
+    if (int64_t(width) * int64_t(height) >= int64_t(1) << 31)
+        throw fpc::Error(fpc::ErrorCode::InvalidArgument,
+                         "an image of " + std::to_string(width) + "x" + std::to_string(height) +
+                             " pixels is too large for the sample programs (at most 2^31 pixels)");
+}
 
 void FragmentBuffer::add(int x, int y, double z, double zback, const Vec3& colour, double alpha)
 {

@@ -25,7 +25,8 @@ struct Fragment {
 /// Fragments in the order a renderer makes them, each with its pixel.
 class FragmentBuffer {
 public:
-    /// A buffer for an image of width x height pixels (subpixels for a supersampled scene).
+    /// A buffer for an image of width x height pixels (subpixels for a supersampled scene),
+    /// fewer than 2^31 of them; throws fpc::Error(InvalidArgument) otherwise.
     FragmentBuffer(int width, int height);
 
     int width() const { return m_width; }

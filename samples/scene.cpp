@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 
 namespace fpc_samples {
 
@@ -34,6 +35,18 @@ void add_shared_options(OptionParser& parser, const Scene& scene, GeneratorSetti
 double seconds_since(std::chrono::steady_clock::time_point start)
 {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+/// Fails before rendering, not after, when an output cannot be written for want of its folder.
+void check_output_folder(const std::string& path)
+{
+    if (path.empty())
+        return;
+    const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+    std::error_code error;
+    if (!folder.empty() && !std::filesystem::is_directory(folder, error))
+        throw fpc::Error(fpc::ErrorCode::Io,
+                         "cannot write \"" + path + "\": no folder \"" + folder.string() + "\"");
 }
 
 void write_float(const std::string& path, const fpc::FlatImage& image)
@@ -91,6 +104,9 @@ int generator_main(Scene& scene, int argc, const char* const* argv)
         if (settings.output.empty())
             throw fpc::Error(fpc::ErrorCode::InvalidArgument,
                              "no output file (-o OUT.exr; see --help)");
+        for (const std::string* path :
+             {&settings.output, &settings.beauty, &settings.filtered_beauty})
+            check_output_folder(*path);
         generate(scene, settings);
         return 0;
     } catch (const std::exception& e) {

@@ -233,7 +233,9 @@ INSTANTIATE_TEST_SUITE_P(Samples, BadOptions,
                          ::testing::Values("--width 0 -o OUT", "--width 12x -o OUT",
                                            "--seed -1 -o OUT", "--frobnicate -o OUT", "--width",
                                            "--width 16", "--beauty -o OUT",
-                                           "-o /nonexistent-folder/out.exr"));
+                                           "-o /nonexistent-folder/out.exr",
+                                           "-o OUT --beauty /nonexistent-folder/beauty.exr",
+                                           "--width 65536 --height 65536 -o OUT"));
 
 TEST(Samples, HelpPrintsUsageAndSucceeds)
 {
