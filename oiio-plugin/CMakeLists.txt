@@ -2,7 +2,8 @@
 # fpctool's own link line: its writers for non-EXR outputs live in a module loaded on first use
 # (fpctool/oiio_module_pvt.h says why).
 
-add_library(fpctool_oiio MODULE fpctool/oiio_output.cpp fpctool/output_types.cpp)
+add_library(fpctool_oiio MODULE fpctool/oiio_output.cpp fpctool/oiio_pictures.cpp
+  fpctool/oiio_pictures_pvt.h fpctool/temporary_file_pvt.h fpctool/output_types.cpp)
 set_target_properties(fpctool_oiio PROPERTIES PREFIX "" OUTPUT_NAME "fpctool-oiio"
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 target_link_libraries(fpctool_oiio PRIVATE fpc::core OpenImageIO::OpenImageIO)
@@ -31,6 +32,7 @@ add_executable(fpctool
   fpctool/flatten_command.cpp
   fpctool/channels_command.cpp
   fpctool/crop_command.cpp
+  fpctool/pictures_command.cpp
   fpctool/output_command.cpp
   fpctool/output_types.cpp
   fpctool/output_types_pvt.h

@@ -62,6 +62,12 @@ constexpr CommandSpec k_commands[] = {
     {CommandId::Flatten, "--flatten", "", "", "", Section::Deep,
      "composite the deep image into a flat one (sorted, split and merged as the OpenEXR deep "
      "spec says; Z = front depth)"},
+    {CommandId::Heatmap, "--heatmap", "", "FILE", "max", Section::Deep,
+     "write a picture of the samples per pixel of the deep image on top: a colour map on a log "
+     "scale with a legend (:max=N fixes the top of the scale)"},
+    {CommandId::Histogram, "--histogram", "", "FILE", "", Section::Deep,
+     "write a bar chart of how many pixels of the deep image on top hold each number of "
+     "samples, on a log axis"},
     {CommandId::Channels, "--ch", "", "CHANLIST", "", Section::Flat,
      "keep, reorder or rename channels of the top image, deep or flat: \"R,G,B,A\", "
      "\"A,Z\", \"red=R\" (names or indices); keep Z on a deep image, or its samples lose their "

@@ -43,6 +43,8 @@ enum class CommandId {
     Crop,
     DataType,
     Output,
+    Heatmap,
+    Histogram,
 };
 
 /// One command of the line, with its arguments and modifiers as written.

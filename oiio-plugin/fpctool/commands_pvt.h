@@ -44,6 +44,11 @@ void crop_image(StackImage& image, const std::string& geometry, int threads);
 /// Checks GEOM's syntax (UsageError), for the command-line check.
 void check_geometry(const std::string& geometry);
 
+/// --heatmap FILE[:max=N]: a picture of the samples per pixel (OiioOutputModule::write_heatmap).
+void write_heatmap(StackImage& image, const Command& command, int threads);
+/// --histogram FILE: a bar chart of the samples-per-pixel histogram on a log axis.
+void write_histogram(StackImage& image, const Command& command, int threads);
+
 /// -o: writes the image: a flat one to any format (flat_output_pvt.h), a deep one to a deep
 /// EXR. Logs what it wrote with settings.verbose.
 void write_image(StackImage& image, const std::string& path, const OutputTypes& types,

@@ -32,6 +32,8 @@ public:
         case CommandId::Flatten: flatten_image(image, m_settings, m_progress, m_out); break;
         case CommandId::Channels: select_channels(image, command.args[0], threads); break;
         case CommandId::Crop: crop_image(image, command.args[0], threads); break;
+        case CommandId::Heatmap: write_heatmap(image, command, threads); break;
+        case CommandId::Histogram: write_histogram(image, command, threads); break;
         case CommandId::Output:
             write_image(image, command.args[0], types_for(command), m_settings, m_out);
             break;

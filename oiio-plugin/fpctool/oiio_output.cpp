@@ -2,6 +2,8 @@
 // Debian's OpenImageIO into fpctool itself loads about 260 shared libraries at every start,
 // 0.35-0.5 s and 120 MiB before main(), a fifth of a 40M-sample flatten.
 #include "oiio_module_pvt.h"
+#include "oiio_pictures_pvt.h"
+#include "temporary_file_pvt.h"
 
 #include <fpc/error.h>
 
@@ -19,44 +21,6 @@ namespace {
 
 /// The channels a non-EXR output may get, in file order.
 constexpr const char* k_display_channels[] = {"R", "G", "B", "A"};
-
-/// A temporary file next to the destination, with the same extension (so that a writer chosen
-/// by extension accepts it), removed unless commit() renames it onto the destination.
-class TemporaryFile {
-public:
-    explicit TemporaryFile(const std::string& destination) : m_destination(destination)
-    {
-        const std::filesystem::path dest(destination);
-        const std::string name = "." + dest.filename().string() + ".fpctool-" +
-                                 std::to_string(::getpid()) + dest.extension().string();
-        m_path = (dest.parent_path() / name).string();
-    }
-    ~TemporaryFile()
-    {
-        if (!m_committed) {
-            std::error_code ec;
-            std::filesystem::remove(m_path, ec);
-        }
-    }
-    TemporaryFile(const TemporaryFile&) = delete;
-    TemporaryFile& operator=(const TemporaryFile&) = delete;
-
-    const std::string& path() const { return m_path; }
-
-    void commit()
-    {
-        std::error_code ec;
-        std::filesystem::rename(m_path, m_destination, ec);
-        if (ec)
-            throw Error(ErrorCode::Io, "cannot write \"" + m_destination + "\": " + ec.message());
-        m_committed = true;
-    }
-
-private:
-    std::string m_destination;
-    std::string m_path;
-    bool m_committed = false;
-};
 
 std::string oiio_message(const std::string& message)
 {
@@ -183,7 +147,8 @@ bool can_write(const std::string& path)
     return false;
 }
 
-const OiioOutputModule k_module = {&write_with_oiio, &can_write};
+const OiioOutputModule k_module = {&write_with_oiio, &can_write, &write_heatmap_picture,
+                                   &write_histogram_picture};
 
 } // namespace
 } // namespace oiio

@@ -23,6 +23,9 @@ void check_arguments(const Command& command, OutputTypes& types)
     case CommandId::Channels: check_channel_list(command.args[0]); break;
     case CommandId::Crop: check_geometry(command.args[0]); break;
     case CommandId::DataType: add_output_type(types, command.args[0]); break;
+    case CommandId::Heatmap:
+        parse_count("--heatmap:max", command.modifier("max", "0"), 1 << 30);
+        break;
     case CommandId::Output:
         if (const std::string type = command.modifier("datatype"); !type.empty()) {
             OutputTypes one;
@@ -76,6 +79,11 @@ void check_stack(const Program& program)
             top = Kind::Flat;
             break;
         case CommandId::Output: check_output(command, top, types); break;
+        case CommandId::Heatmap:
+        case CommandId::Histogram:
+            if (top == Kind::Flat)
+                throw UsageError(command.name + " needs a deep image: put it before --flatten");
+            break;
         default: break;
         }
     }
@@ -138,7 +146,8 @@ bool reads_file(const Command& command)
 
 bool writes_file(const Command& command)
 {
-    return command.id == CommandId::Output;
+    return command.id == CommandId::Output || command.id == CommandId::Heatmap ||
+           command.id == CommandId::Histogram;
 }
 
 void check_program(const Program& program)
