@@ -55,6 +55,15 @@ Box2i scaled(const Box2i& b)
 
 } // namespace
 
+bool is_subpixel_mask_channel(std::string_view name)
+{
+    for (const char* n :
+         {"deepabuf.sp1", "deepabuf.sp2", "deepmeta.flags", "spmask.1", "spmask.2", "spmask.3"})
+        if (name == n)
+            return true;
+    return false;
+}
+
 bool has_subpixel_masks(const std::vector<Channel>& channels)
 {
     const MaskChannels m = find_mask_channels(channels);

@@ -1,4 +1,5 @@
 #include <fpc/error.h>
+#include <fpc/subpixel_mask.h>
 #include <fpc/validate.h>
 
 #include <tbb/blocked_range.h>
@@ -118,7 +119,8 @@ void validate_samples(const DeepImage& image)
 {
     std::vector<CheckedChannel> checked;
     for (int c = 0; c < image.channel_count(); ++c)
-        if (image.channels()[c].type != PixelType::Uint)
+        if (image.channels()[c].type != PixelType::Uint &&
+            !is_subpixel_mask_channel(image.channels()[c].name)) // bits, not values
             checked.push_back({c, bounds_of(rule_of(image.channels()[c].role))});
     const uint64_t total = image.sample_count();
     if (checked.empty() || total == 0)

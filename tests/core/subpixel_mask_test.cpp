@@ -5,7 +5,9 @@
 #include <fpc/error.h>
 #include <fpc/flatten_reference.h>
 #include <fpc/subpixel_mask.h>
+#include <fpc/validate.h>
 
+#include <cmath>
 #include <cstring>
 #include <random>
 
@@ -118,6 +120,18 @@ TEST(SubpixelMask, MaskBitsAreYUpAndSplitLowHigh)
     EXPECT_FLOAT_EQ(only_sample(0, 2), 0.2f);
     EXPECT_FLOAT_EQ(only_sample(7, 0), 0.3f);
     EXPECT_EQ(sub.channel_count(), 5);
+}
+
+TEST(SubpixelMask, MaskBitsThatReadAsNaNOrInfPassValidation)
+{
+    // High word 0x7f800000 reads as +Inf, 0xffc00001 as a NaN: valid masks (rows 6 and 7).
+    DeepImage image = masked_image({{{0.1f, 0.0f, 0.0f, 0.5f, 1.0f, 0x7f80000000000000ull},
+                                     {0.1f, 0.0f, 0.0f, 0.5f, 2.0f, 0xffc0000100000000ull}}});
+    EXPECT_NO_THROW(fpc::validate_samples(image));
+    EXPECT_TRUE(fpc::is_subpixel_mask_channel("deepmeta.flags"));
+    EXPECT_FALSE(fpc::is_subpixel_mask_channel("R"));
+    image.floats(0)[1] = NAN; // a NaN colour is still invalid input
+    EXPECT_THROW(fpc::validate_samples(image), fpc::Error);
 }
 
 TEST(SubpixelMask, OldChannelNamesAreRead)

@@ -21,12 +21,18 @@
 #include <fpc/flatten.h>
 #include <fpc/resample.h>
 
+#include <string_view>
 #include <vector>
 
 FPC_NAMESPACE_BEGIN
 
 /// Subpixels per pixel side of an OpenDCX mask.
 constexpr int k_subpixel_mask_size = 8;
+
+/// Whether a channel holds OpenDCX mask or flag bits (deepabuf.sp1, deepabuf.sp2,
+/// deepmeta.flags, or 2.2.1's spmask.1 to spmask.3): bit patterns stored as float, which may
+/// read as NaN or Inf and are not values (validate_samples skips them).
+bool is_subpixel_mask_channel(std::string_view name);
 
 /// Whether the channels carry OpenDCX masks (both halves, under either spelling).
 bool has_subpixel_masks(const std::vector<Channel>& channels);

@@ -10,7 +10,8 @@ FPC_NAMESPACE_BEGIN
 /// alpha outside [0, 1], negative Z or ZBack. The message names the pixel (x, y), the sample
 /// index within the pixel, the channel (in quotes) and the value, e.g.
 ///   pixel (12, 40) sample 3 channel "A": alpha 1.5 is outside [0, 1]
-/// Callers prefix the file and part. A ZBack smaller than Z is legal (a point sample).
+/// Callers prefix the file and part. A ZBack smaller than Z is legal (a point sample). OpenDCX
+/// mask and flag channels hold bit patterns and are not checked (is_subpixel_mask_channel).
 /// Runs in parallel over blocks of samples (so one very deep pixel is shared by every thread) on
 /// the calling thread's oneTBB arena; the reported value is the first in row order all the same.
 void validate_samples(const DeepImage& image);
