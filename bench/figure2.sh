@@ -39,7 +39,9 @@ done
 mkdir -p "$out"
 
 plots=no
-if [[ -x $fpctool ]] && "$fpctool" --help 2>&1 | grep -q -- '--histogram'; then
+# The help text is read whole first: grep -q would stop reading early, and the broken pipe
+# would fail the test under pipefail.
+if [[ -x $fpctool ]] && [[ $("$fpctool" --help 2>&1) == *--histogram* ]]; then
   plots=yes
 fi
 
