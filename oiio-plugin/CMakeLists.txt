@@ -10,6 +10,13 @@ target_link_libraries(fpctool_oiio PRIVATE fpc::core OpenImageIO::OpenImageIO)
 target_link_options(fpctool_oiio PRIVATE -Wl,--no-undefined)
 fpc_set_warnings(fpctool_oiio)
 
+# The embedded OpenColorIO config, from its YAML file (tests run ociocheck on that file).
+set(_ocio_config ${CMAKE_CURRENT_SOURCE_DIR}/fpctool/fpctool_config.ocio)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_ocio_config})
+file(READ ${_ocio_config} FPC_EMBEDDED_OCIO_CONFIG)
+configure_file(fpctool/embedded_ocio_config.cpp.in
+  ${CMAKE_CURRENT_BINARY_DIR}/embedded_ocio_config.cpp @ONLY)
+
 add_executable(fpctool
   fpctool/main.cpp
   fpctool/command_line.cpp
@@ -33,6 +40,12 @@ add_executable(fpctool
   fpctool/channels_command.cpp
   fpctool/crop_command.cpp
   fpctool/pictures_command.cpp
+  fpctool/colour_command.cpp
+  fpctool/colour.cpp
+  fpctool/colour_pvt.h
+  fpctool/colour_config.cpp
+  fpctool/colour_config_pvt.h
+  ${CMAKE_CURRENT_BINARY_DIR}/embedded_ocio_config.cpp
   fpctool/output_command.cpp
   fpctool/output_types.cpp
   fpctool/output_types_pvt.h
@@ -45,6 +58,7 @@ add_executable(fpctool
 target_include_directories(fpctool PRIVATE
   $<TARGET_PROPERTY:OpenImageIO::OpenImageIO,INTERFACE_INCLUDE_DIRECTORIES>)
 # OpenColorIO is linked: it loads in milliseconds (OpenImageIO takes 0.4 s).
+target_include_directories(fpctool PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/fpctool)
 target_link_libraries(fpctool PRIVATE fpc::core TBB::tbb OpenColorIO::OpenColorIO ${CMAKE_DL_LIBS})
 add_dependencies(fpctool fpctool_oiio)
 fpc_set_warnings(fpctool)

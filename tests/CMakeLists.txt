@@ -49,11 +49,14 @@ if(TARGET fpctool)
   target_compile_definitions(fpc_cli_test_support PUBLIC FPCTOOL_PATH="$<TARGET_FILE:fpctool>"
     OIIOTOOL_PATH="$<TARGET_FILE:OpenImageIO::oiiotool>")
   fpc_set_warnings(fpc_cli_test_support)
-  foreach(_cli_test fpctool_test fpctool_commands_test fpctool_pictures_test)
+  foreach(_cli_test fpctool_test fpctool_commands_test fpctool_pictures_test fpctool_colour_test)
     fpc_add_test(${_cli_test} SOURCES cli/${_cli_test}.cpp
       LIBS fpc_cli_test_support OpenImageIO::OpenImageIO)
     add_dependencies(${_cli_test} fpctool)
   endforeach()
+  target_link_libraries(fpctool_colour_test PRIVATE OpenColorIO::OpenColorIO)
+  target_compile_definitions(fpctool_colour_test PRIVATE
+    FPCTOOL_OCIO_CONFIG="${PROJECT_SOURCE_DIR}/oiio-plugin/fpctool/fpctool_config.ocio")
 endif()
 
 # GPU tests (tests/gpu): the CUDA flatten against the reference; they skip without a device.

@@ -17,7 +17,7 @@ namespace oiio {
 namespace {
 
 /// Where a command's --help line goes.
-enum class Section { General, Input, Deep, Flat, Output };
+enum class Section { General, Input, Deep, Flat, Colour, Output };
 
 /// One command: its spelling, arguments, modifiers and --help line.
 struct CommandSpec {
@@ -54,20 +54,31 @@ constexpr CommandSpec k_commands[] = {
      "pixel-parallel or fragment-parallel composite (default auto: chosen per band)"},
     {CommandId::Frames, "--frames", "", "RANGE", "", Section::General,
      "frames for the wildcards in file names (1001-1100, 1-10x2, 1,5,9); see Sequences below"},
+    {CommandId::ColorConfig, "--colorconfig", "", "FILE", "", Section::Colour,
+     "the OpenColorIO config (default: $OCIO, else fpctool's embedded config: ACES2065-1, "
+     "ACEScg, ACEScct, Linear Rec.709 (sRGB), sRGB - Texture, the sRGB - Display display with "
+     "ACES 1.0 - SDR Video, Un-tone-mapped and Raw views, Raw)"},
     {CommandId::Input, "-i", "", "FILE", "", Section::Input,
      "read the deep EXR FILE and push it on the stack (a bare file name does the same)"},
     {CommandId::Subimage, "--subimage", "--part", "N|NAME", "", Section::Input,
      "use the part with index N or name NAME of the input on top of the stack (default: part "
      "0; --stats without it covers every deep part)"},
-    {CommandId::Flatten, "--flatten", "", "", "", Section::Deep,
+    {CommandId::Flatten, "--flatten", "", "", "policy,zmode,filter,width,res", Section::Deep,
      "composite the deep image into a flat one (sorted, split and merged as the OpenEXR deep "
-     "spec says; Z = front depth)"},
+     "spec says). :zmode=front|opaque|filtered|range (default front: Z of the first visible "
+     "sample); :policy=GLOB=POLICY,... per channel (composite, front, min, max, depth; "
+     "\"P.*=front,N.*=front\"); :filter=NAME|FILE :width=W :res=WxH|S% composite and filter "
+     "to a resolution in one step (OpenImageIO's filter names and widths; a FILE is an "
+     "fpc-filter table)"},
     {CommandId::Heatmap, "--heatmap", "", "FILE", "max", Section::Deep,
      "write a picture of the samples per pixel of the deep image on top: a colour map on a log "
      "scale with a legend (:max=N fixes the top of the scale)"},
     {CommandId::Histogram, "--histogram", "", "FILE", "", Section::Deep,
      "write a bar chart of how many pixels of the deep image on top hold each number of "
      "samples, on a log axis"},
+    {CommandId::Resize, "--resize", "", "GEOM", "filter,width", Section::Flat,
+     "resize the flat image on top to GEOM (640x480, 50%) as oiiotool --resize does (default "
+     "filter blackman-harris when enlarging, else lanczos3); Z takes the front tap's depth"},
     {CommandId::Channels, "--ch", "", "CHANLIST", "", Section::Flat,
      "keep, reorder or rename channels of the top image, deep or flat: \"R,G,B,A\", "
      "\"A,Z\", \"red=R\" (names or indices); keep Z on a deep image, or its samples lose their "
@@ -75,6 +86,15 @@ constexpr CommandSpec k_commands[] = {
     {CommandId::Crop, "--crop", "", "GEOM", "", Section::Flat,
      "set the data window of the top image, deep or flat (WxH+X+Y or xmin,ymin,xmax,ymax), "
      "cropping or padding with empty pixels"},
+    {CommandId::IsColorSpace, "--iscolorspace", "", "COLORSPACE", "", Section::Colour,
+     "say which colour space the top image is in (no pixel changes)"},
+    {CommandId::ToColorSpace, "--tocolorspace", "", "COLORSPACE", "unpremult", Section::Colour,
+     "convert the top image from its colour space (the last one set, else the file's "
+     "oiio:ColorSpace, else scene_linear) to COLORSPACE"},
+    {CommandId::ColorConvert, "--colorconvert", "", "SRC DST", "unpremult", Section::Colour,
+     "convert the top image from colour space SRC to DST"},
+    {CommandId::OcioDisplay, "--ociodisplay", "", "DISPLAY VIEW", "from,unpremult", Section::Colour,
+     "apply an OpenColorIO display and view to the top image (:from= its colour space)"},
     {CommandId::DataType, "-d", "", "TYPE|CHAN=TYPE", "", Section::Output,
      "pixel type of later outputs, of every channel or of one (half, float; uint8, uint16, ... "
      "for other formats). EXR default: float (the composite is computed in double and half "
@@ -217,6 +237,7 @@ void apply_flag(Settings& settings, const Command& command)
         parse_frame_range(command.args[0]); // checked now, expanded by the sequence runner
         settings.frames = command.args[0];
         break;
+    case CommandId::ColorConfig: settings.colorconfig = command.args[0]; break;
     default: break;
     }
 }
@@ -347,6 +368,7 @@ std::string help_text()
     print_section(os, Section::Input, "Inputs");
     print_section(os, Section::Deep, "Deep images");
     print_section(os, Section::Flat, "Deep or flat images");
+    print_section(os, Section::Colour, "Colour (OpenColorIO 2.1)");
     print_section(os, Section::Output, "Outputs");
     os << "Output formats:\n"
           "  .exr  a flat image becomes a flat scanline EXR with every flattened channel (colour\n"
@@ -371,6 +393,13 @@ std::string help_text()
           "  parallel as far as memory allows. Without --frames or a range, the frames are the\n"
           "  files on disk that match the first input. A failing frame is reported and the\n"
           "  others still run; the exit status is then 1.\n\n"
+          "Colour: a 3x3-matrix conversion (between linear spaces) is exact on premultiplied\n"
+          "  colour, so on a deep image it gives the same result before or after --flatten;\n"
+          "  other conversions (curves, views) on a deep image wait for --flatten and run on the\n"
+          "  flat result, or, for a deep output, run on each sample's unpremultiplied colour.\n"
+          "  On flat images, as in oiiotool 2.4, :unpremult=1 divides colour by alpha first\n"
+          "  (the default is 0). The colour space is recorded as oiio:ColorSpace in non-EXR\n"
+          "  outputs.\n\n"
           "Progress: a bar with rate and time left on stderr when stderr is a terminal (not\n"
           "  with -q).\n\n"
           "Exit status: 0 success, 1 error (message on stderr), 2 bad command line.\n";

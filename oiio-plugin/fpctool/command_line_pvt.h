@@ -35,6 +35,7 @@ enum class CommandId {
     Backend,
     Schedule,
     Frames,
+    ColorConfig,
     // Commands on the image stack, in command-line order.
     Input,
     Subimage,
@@ -45,6 +46,11 @@ enum class CommandId {
     Output,
     Heatmap,
     Histogram,
+    Resize,
+    IsColorSpace,
+    ToColorSpace,
+    ColorConvert,
+    OcioDisplay,
 };
 
 /// One command of the line, with its arguments and modifiers as written.
@@ -68,8 +74,9 @@ struct Settings {
     bool version = false;
     Backend backend = Backend::Auto;
     Schedule schedule = Schedule::Auto;
-    int threads = 0;    ///< 0 = one per core
-    std::string frames; ///< --frames, as written ("1001-1100"); empty when not given
+    int threads = 0;         ///< 0 = one per core
+    std::string frames;      ///< --frames, as written ("1001-1100"); empty when not given
+    std::string colorconfig; ///< --colorconfig FILE; empty when not given
 };
 
 /// A parsed and checked command line.

@@ -26,10 +26,21 @@ void print_stats(const StackImage& image, int threads, std::ostream& out);
 /// Told (rows done, rows in all) as a long command goes; may be empty.
 using RowProgress = std::function<void(int, int)>;
 
-/// --flatten: makes `image` flat. An input not read yet is streamed band by band, reporting
-/// rows to `progress`. With settings.verbose, logs timings, bands, backend and schedule.
-void flatten_image(StackImage& image, const Settings& settings, const RowProgress& progress,
-                   std::ostream& log);
+/// --flatten: makes `image` flat. Modifiers: policy=GLOB=POLICY,... and zmode=front|opaque|
+/// filtered|range (channel_policy.h); filter=NAME|FILE, width=W, res=WxH|S% filter the composite
+/// to a resolution (resample.h: flatten_filtered). An input not read yet and not filtered is
+/// streamed band by band, reporting rows to `progress`. With settings.verbose, logs timings,
+/// bands, backend, schedule.
+void flatten_image(StackImage& image, const Command& command, const Settings& settings,
+                   const RowProgress& progress, std::ostream& log);
+/// Checks --flatten's modifiers (UsageError), for the command-line check.
+void check_flatten_modifiers(const Command& command, const Settings& settings);
+
+/// --resize GEOM[:filter=NAME:width=W]: resamples a flat image to GEOM ("640x480", "50%") as
+/// oiiotool --resize does (resample.h).
+void resize_image(StackImage& image, const Command& command, int threads);
+/// Checks --resize's geometry and modifiers (UsageError).
+void check_resize(const Command& command);
 
 /// --ch: keeps, reorders and renames channels (oiiotool's CHANLIST: names, indices, new=old).
 /// Roles and associated alphas follow the new names (make_channel_table).
@@ -48,6 +59,14 @@ void check_geometry(const std::string& geometry);
 void write_heatmap(StackImage& image, const Command& command, int threads);
 /// --histogram FILE: a bar chart of the samples-per-pixel histogram on a log axis.
 void write_histogram(StackImage& image, const Command& command, int threads);
+
+/// --iscolorspace, --tocolorspace, --colorconvert, --ociodisplay (colour_pvt.h says when a
+/// deep image's colour is converted). A --tocolorspace or --ociodisplay without :from= starts
+/// from the image's colour space: the last one set, else the file's oiio:ColorSpace, else the
+/// config's scene_linear.
+void run_colour_command(StackImage& image, const Command& command, const Settings& settings);
+/// Checks a colour command's names against the config and its modifiers (UsageError).
+void check_colour_command(const Command& command, const Settings& settings);
 
 /// -o: writes the image: a flat one to any format (flat_output_pvt.h), a deep one to a deep
 /// EXR. Logs what it wrote with settings.verbose.

@@ -106,7 +106,7 @@ void check_geometry(const std::string& geometry)
 void crop_image(StackImage& image, const std::string& geometry, int threads)
 {
     if (image.is_deep()) {
-        const DeepImage& deep = image.deep(threads);
+        const DeepImage& deep = image.deep_samples(threads);
         image.set_deep(crop_deep(deep, parse_geometry(geometry, deep.data_window())));
     } else {
         const FlatImage& flat = image.flat();

@@ -29,11 +29,18 @@ public:
         StackImage& image = top();
         const int threads = m_settings.threads;
         switch (command.id) {
-        case CommandId::Flatten: flatten_image(image, m_settings, m_progress, m_out); break;
+        case CommandId::Flatten:
+            flatten_image(image, command, m_settings, m_progress, m_out);
+            break;
+        case CommandId::Resize: resize_image(image, command, threads); break;
         case CommandId::Channels: select_channels(image, command.args[0], threads); break;
         case CommandId::Crop: crop_image(image, command.args[0], threads); break;
         case CommandId::Heatmap: write_heatmap(image, command, threads); break;
         case CommandId::Histogram: write_histogram(image, command, threads); break;
+        case CommandId::IsColorSpace:
+        case CommandId::ToColorSpace:
+        case CommandId::ColorConvert:
+        case CommandId::OcioDisplay: run_colour_command(image, command, m_settings); break;
         case CommandId::Output:
             write_image(image, command.args[0], types_for(command), m_settings, m_out);
             break;

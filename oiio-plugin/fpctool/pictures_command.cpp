@@ -39,7 +39,7 @@ SampleCounts sample_counts(StackImage& image, int threads)
         }
         return counts;
     }
-    const DeepImage& deep = image.deep(threads);
+    const DeepImage& deep = image.deep_samples(threads);
     counts.data_window = deep.data_window();
     counts.display_window = deep.display_window();
     counts.counts.resize(size_t(deep.pixel_count()));

@@ -23,6 +23,7 @@ void check_arguments(const Command& command, OutputTypes& types)
     case CommandId::Channels: check_channel_list(command.args[0]); break;
     case CommandId::Crop: check_geometry(command.args[0]); break;
     case CommandId::DataType: add_output_type(types, command.args[0]); break;
+    case CommandId::Resize: check_resize(command); break;
     case CommandId::Heatmap:
         parse_count("--heatmap:max", command.modifier("max", "0"), 1 << 30);
         break;
@@ -57,12 +58,20 @@ void check_output(const Command& output, Kind top, const OutputTypes& types)
         check_exr_types(output_types(output, types), path);
 }
 
+bool is_colour_command(CommandId id)
+{
+    return id == CommandId::IsColorSpace || id == CommandId::ToColorSpace ||
+           id == CommandId::ColorConvert || id == CommandId::OcioDisplay;
+}
+
 void check_stack(const Program& program)
 {
     std::vector<Kind> stack;
     OutputTypes types;
     for (const Command& command : program.commands) {
         check_arguments(command, types);
+        if (is_colour_command(command.id))
+            check_colour_command(command, program.settings);
         if (command.id == CommandId::Input) {
             stack.push_back(Kind::Deep);
             continue;
@@ -76,7 +85,14 @@ void check_stack(const Program& program)
         case CommandId::Flatten:
             if (top == Kind::Flat)
                 throw UsageError("--flatten: the top image is already flat");
+            check_flatten_modifiers(command, program.settings);
             top = Kind::Flat;
+            break;
+        case CommandId::Resize:
+            if (top == Kind::Deep)
+                throw UsageError("--resize needs a flat image: put it after --flatten, or "
+                                 "filter while flattening with --flatten:res=" +
+                                 command.args[0]);
             break;
         case CommandId::Output: check_output(command, top, types); break;
         case CommandId::Heatmap:

@@ -47,6 +47,15 @@ void StackImage::select_part(const std::string& index_or_name)
 
 DeepImage& StackImage::deep(int threads)
 {
+    DeepImage& image = deep_samples(threads);
+    for (const ColourStep& step : m_waiting_colour)
+        apply_colour(image, step, label());
+    m_waiting_colour.clear();
+    return image;
+}
+
+DeepImage& StackImage::deep_samples(int threads)
+{
     if (m_kind == Kind::Flat)
         throw Error(ErrorCode::NotDeep, label() + " has been flattened; this needs a deep image");
     if (m_kind == Kind::DeepFile) {
@@ -89,6 +98,18 @@ void StackImage::set_flat(FlatImage image)
     m_flat = std::move(image);
     m_deep = DeepImage();
     m_kind = Kind::Flat;
+    for (const ColourStep& step : m_waiting_colour)
+        apply_colour(m_flat, step, label());
+    m_waiting_colour.clear();
+}
+
+void StackImage::convert_colour(const ColourStep& step)
+{
+    if (m_kind == Kind::Flat)
+        apply_colour(m_flat, step, label());
+    else
+        m_waiting_colour.push_back(step);
+    m_colorspace = step.to;
 }
 
 void StackImage::set_header(ExrHeader header)

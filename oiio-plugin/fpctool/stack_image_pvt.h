@@ -4,12 +4,15 @@
 // --heatmap read only what they print.
 #pragma once
 
+#include "colour_pvt.h"
+
 #include <fpc/config.h>
 #include <fpc/deep_image.h>
 #include <fpc/exr_header.h>
 #include <fpc/flat_image.h>
 
 #include <string>
+#include <vector>
 
 FPC_NAMESPACE_BEGIN
 namespace oiio {
@@ -34,14 +37,20 @@ public:
     int part() const { return m_part; }
     const std::string& part_name() const { return m_part_name; }
 
-    /// The deep samples, read from the file (and validated) on first use.
+    /// The deep samples, read from the file (and validated) on first use, with the colour
+    /// conversions given so far applied to them (colour_pvt.h).
     DeepImage& deep(int threads);
+    /// The deep samples without the colour conversions still waiting for --flatten: for
+    /// commands that colour commutes with (--flatten, --crop, sample counts).
+    DeepImage& deep_samples(int threads);
     const FlatImage& flat() const { return m_flat; }
     FlatImage& flat() { return m_flat; }
     /// The attributes of the input part, carried to EXR outputs; read on first use.
     const ExrHeader& header();
 
+    /// Replaces the samples (colour conversions still waiting stay waiting).
     void set_deep(DeepImage image);
+    /// Makes the image flat; the colour conversions that were waiting run on it now.
     void set_flat(FlatImage image);
     /// Sets the header an input's part had, when a command read it another way.
     void set_header(ExrHeader header);
@@ -49,6 +58,9 @@ public:
     /// The colour space the pixels are in: --iscolorspace, a conversion, or empty (unknown).
     const std::string& colorspace() const { return m_colorspace; }
     void set_colorspace(std::string name) { m_colorspace = std::move(name); }
+    /// Converts the colour: a flat image now, a deep one when it can be done exactly
+    /// (colour_pvt.h). The colour space becomes step.to.
+    void convert_colour(const ColourStep& step);
 
 private:
     Kind m_kind = Kind::DeepFile;
@@ -61,6 +73,7 @@ private:
     DeepImage m_deep;
     FlatImage m_flat;
     std::string m_colorspace;
+    std::vector<ColourStep> m_waiting_colour; ///< conversions of a deep image, in order
 };
 
 } // namespace oiio

@@ -6,9 +6,11 @@
 #include "test_support.h"
 
 #include <fpc/deep_image.h>
+#include <fpc/exec.h>
 #include <fpc/exr_reader.h>
 #include <fpc/exr_writer.h>
 #include <fpc/flat_image.h>
+#include <fpc/flatten.h>
 
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
@@ -393,3 +395,91 @@ TEST(FpctoolSequence, BadSequences)
 }
 
 } // namespace
+
+// ---------------------------------------------------------------------------------------------
+// --flatten's modifiers and --resize: the core's options reached through the command line.
+
+namespace {
+
+/// The core's flatten of `input` under `options`, the expectation for --flatten:zmode/policy.
+fpc::FlatImage core_flatten(const std::string& input, const fpc::FlattenOptions& options)
+{
+    const fpc::DeepImage image = fpc::DeepExrReader(input).read_all();
+    fpc::FlatImage flat = fpc::make_flat_image(image, options);
+    fpc::flatten(flat, image, options, fpc::Exec{fpc::Backend::Cpu, 0});
+    return flat;
+}
+
+} // namespace
+
+TEST(FpctoolFlattenModifiers, ZModesAndPoliciesAreTheCores)
+{
+    const std::string dir = test_dir();
+    const std::string input = deep("input-crop.deep.exr"); // volumes, RA/GA/BA
+    struct Case {
+        std::string modifiers;
+        fpc::FlattenOptions options;
+    };
+    fpc::FlattenOptions opaque, range, front_r;
+    opaque.z_mode = fpc::ZMode::Opaque;
+    range.z_mode = fpc::ZMode::Range;
+    front_r.channel_rules = {{"R", fpc::ChannelPolicy::Front}, {"G", fpc::ChannelPolicy::Max}};
+    for (const Case& c : {Case{":zmode=opaque", opaque}, Case{":zmode=range", range},
+                          Case{":policy=R=front,G=max", front_r}}) {
+        SCOPED_TRACE(c.modifiers);
+        const std::string out = dir + "/m.exr";
+        const RunResult run = run_fpctool(dir, {input, "--flatten" + c.modifiers, "-o", out});
+        ASSERT_EQ(run.status, 0) << run.err;
+        const fpc::FlatImage want = core_flatten(input, c.options);
+        const fpc::FlatImage got = fpc::read_flat_exr(out);
+        EXPECT_EQ(channel_names(got), channel_names(want));
+        EXPECT_TRUE(fpc_test::flat_near(got, want, {}));
+    }
+    expect_failure(run_fpctool(dir, {input, "--flatten:zmode=back", "-o", dir + "/x.exr"}), 2,
+                   {"--flatten", "back", "opaque"});
+    expect_failure(run_fpctool(dir, {input, "--flatten:policy=R=blend", "-o", dir + "/x.exr"}), 2,
+                   {"--flatten", "blend"});
+    expect_failure(run_fpctool(dir, {input, "--flatten:filter=nope", "-o", dir + "/x.exr"}), 2,
+                   {"nope", "lanczos3"});
+    expect_failure(run_fpctool(dir, {input, "--flatten:width=2", "-o", dir + "/x.exr"}), 2,
+                   {"width", "filter"});
+    EXPECT_FALSE(fs::exists(dir + "/x.exr"));
+}
+
+TEST(FpctoolFlattenModifiers, FilteredFlattenAndResizeMatchOiiotoolResize)
+{
+    const std::string dir = test_dir();
+    const std::string input = deep("Balls_LowResLeftView.exr");
+    const std::string plain = plain_flatten(dir, input);
+    struct Case {
+        std::vector<std::string> fpctool;  ///< commands after the input
+        std::vector<std::string> oiiotool; ///< on the plain flatten
+    };
+    for (const Case& c :
+         {Case{{"--flatten:res=50%"}, {"--resize", "50%"}},
+          Case{{"--flatten:res=512x288:filter=gaussian"}, {"--resize:filter=gaussian", "512x288"}},
+          Case{{"--flatten", "--resize", "200%"}, {"--resize", "200%"}},
+          Case{{"--flatten", "--resize:filter=box", "341x192"},
+               {"--resize:filter=box", "341x192"}}}) {
+        SCOPED_TRACE(c.fpctool.back());
+        std::vector<std::string> args = {input};
+        args.insert(args.end(), c.fpctool.begin(), c.fpctool.end());
+        args.insert(args.end(), {"-o", dir + "/r.exr"});
+        const RunResult run = run_fpctool(dir, args);
+        ASSERT_EQ(run.status, 0) << run.err;
+        const fpc::FlatImage got = fpc::read_flat_exr(dir + "/r.exr");
+        const fpc::FlatImage want = oiiotool_result(dir, plain, c.oiiotool);
+        EXPECT_EQ(got.display_window(), want.display_window());
+        EXPECT_EQ(got.data_window(), want.data_window());
+        EXPECT_TRUE(fpc_test::flat_near(got, want, {1e-5, 1e-5}, {"R", "G", "B", "A"}));
+    }
+    // A box of one pixel at the input resolution is the plain flatten.
+    ASSERT_EQ(
+        run_fpctool(dir, {input, "--flatten:filter=box:width=1", "-o", dir + "/b.exr"}).status, 0);
+    EXPECT_TRUE(fpc_test::flat_near(fpc::read_flat_exr(dir + "/b.exr"), fpc::read_flat_exr(plain),
+                                    {1e-6, 1e-6}, {"R", "G", "B", "A"}));
+    expect_failure(run_fpctool(dir, {input, "--resize", "50%", "-o", dir + "/x.exr"}), 2,
+                   {"--resize", "--flatten:res=50%"});
+    expect_failure(run_fpctool(dir, {input, "--flatten", "--resize", "half", "-o", dir + "/x.exr"}),
+                   2, {"--resize", "half"});
+}

@@ -1,0 +1,101 @@
+#include "commands_pvt.h"
+
+#include <fpc/error.h>
+
+FPC_NAMESPACE_BEGIN
+namespace oiio {
+
+namespace {
+
+/// The value of a string attribute of an EXR header, or empty.
+std::string string_attribute(const ExrHeader& header, const std::string& name)
+{
+    const std::string prefix = "string: \"";
+    for (const auto& [key, value] : header.describe())
+        if (key == name && value.rfind(prefix, 0) == 0 && value.size() > prefix.size())
+            return value.substr(prefix.size(), value.size() - prefix.size() - 1);
+    return "";
+}
+
+/// The colour space the image is in: set by a command, else the file's oiio:ColorSpace, else
+/// the config's scene_linear (EXR colour is scene-linear unless the file says otherwise).
+std::string current_colour_space(StackImage& image, const ColourConfig& config,
+                                 const std::string& what)
+{
+    if (!image.colorspace().empty())
+        return image.colorspace();
+    const std::string tagged = string_attribute(image.header(), "oiio:ColorSpace");
+    if (!tagged.empty() && config.config->getColorSpace(tagged.c_str()))
+        return colour_space_name(config, tagged, what);
+    return colour_space_name(config, OCIO::ROLE_SCENE_LINEAR, what);
+}
+
+bool unpremult(const Command& command)
+{
+    const std::string value = command.modifier("unpremult", "0"); // oiiotool 2.4's default
+    if (value != "0" && value != "1")
+        throw UsageError(command.name + ":unpremult=" + value + ": expected 0 or 1");
+    return value == "1";
+}
+
+} // namespace
+
+void check_colour_command(const Command& command, const Settings& settings)
+{
+    try {
+        const ColourConfig& config = colour_config(settings.colorconfig);
+        unpremult(command);
+        switch (command.id) {
+        case CommandId::IsColorSpace:
+        case CommandId::ToColorSpace:
+            colour_space_name(config, command.args[0], command.name);
+            break;
+        case CommandId::ColorConvert:
+            colour_space_name(config, command.args[0], command.name);
+            colour_space_name(config, command.args[1], command.name);
+            break;
+        case CommandId::OcioDisplay:
+            check_display_view(config, command.args[0], command.args[1]);
+            if (const std::string from = command.modifier("from"); !from.empty())
+                colour_space_name(config, from, command.name);
+            break;
+        default: break;
+        }
+    } catch (const Error& e) {
+        throw UsageError(e.what());
+    }
+}
+
+void run_colour_command(StackImage& image, const Command& command, const Settings& settings)
+{
+    const ColourConfig& config = colour_config(settings.colorconfig);
+    const std::string& what = command.name;
+    switch (command.id) {
+    case CommandId::IsColorSpace:
+        image.set_colorspace(colour_space_name(config, command.args[0], what));
+        break;
+    case CommandId::ToColorSpace:
+        image.convert_colour(colour_conversion(config, current_colour_space(image, config, what),
+                                               colour_space_name(config, command.args[0], what),
+                                               unpremult(command)));
+        break;
+    case CommandId::ColorConvert:
+        image.convert_colour(colour_conversion(
+            config, colour_space_name(config, command.args[0], what),
+            colour_space_name(config, command.args[1], what), unpremult(command)));
+        break;
+    case CommandId::OcioDisplay: {
+        const std::string from = command.modifier("from");
+        image.convert_colour(
+            display_conversion(config,
+                               from.empty() ? current_colour_space(image, config, what)
+                                            : colour_space_name(config, from, what),
+                               command.args[0], command.args[1], unpremult(command)));
+        break;
+    }
+    default: break;
+    }
+}
+
+} // namespace oiio
+FPC_NAMESPACE_END

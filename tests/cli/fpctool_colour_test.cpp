@@ -1,0 +1,263 @@
+// fpctool's OpenColorIO commands: the embedded config passes ociocheck; conversions of flat
+// images equal oiiotool's --colorconvert / --ociodisplay with the same config; conversions of
+// deep images equal oiiotool's on the flattened image, and deep outputs equal OCIO's CPU
+// processor applied to each sample (premultiplied for a matrix, unpremultiplied otherwise).
+#include "cli_test_support.h"
+#include "test_support.h"
+
+#include <fpc/deep_image.h>
+#include <fpc/exr_reader.h>
+#include <fpc/exr_writer.h>
+#include <fpc/flat_image.h>
+
+#include <OpenColorIO/OpenColorIO.h>
+#include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace OCIO = OCIO_NAMESPACE;
+using namespace fpc_cli_test;
+
+const std::string k_config = FPCTOOL_OCIO_CONFIG;
+const fpc_test::Tolerance k_float{1e-5, 1e-5};
+
+RunResult run_oiiotool(const std::string& dir, const std::vector<std::string>& args)
+{
+    return run_program(dir, OIIOTOOL_PATH, args);
+}
+
+/// Runs fpctool on `input` with `commands` before -o, reads the result.
+fpc::FlatImage fpctool_result(const std::string& dir, const std::string& input,
+                              const std::vector<std::string>& commands)
+{
+    std::vector<std::string> args = {input};
+    args.insert(args.end(), commands.begin(), commands.end());
+    args.insert(args.end(), {"-o", dir + "/fpctool.exr"});
+    const RunResult run = run_fpctool(dir, args);
+    EXPECT_EQ(run.status, 0) << run.err;
+    return fpc::read_flat_exr(dir + "/fpctool.exr");
+}
+
+/// Runs oiiotool, with fpctool's config, on fpctool's plain flatten of `input`.
+fpc::FlatImage oiiotool_result(const std::string& dir, const std::string& input,
+                               const std::vector<std::string>& commands)
+{
+    const std::string plain = dir + "/plain.exr";
+    EXPECT_EQ(run_fpctool(dir, {input, "--flatten", "-o", plain}).status, 0);
+    std::vector<std::string> args = {"--colorconfig", k_config, plain};
+    args.insert(args.end(), commands.begin(), commands.end());
+    args.insert(args.end(), {"-d", "float", "-o", dir + "/oiiotool.exr"});
+    const RunResult run = run_oiiotool(dir, args);
+    EXPECT_EQ(run.status, 0) << run.err;
+    return fpc::read_flat_exr(dir + "/oiiotool.exr");
+}
+
+TEST(FpctoolColourConfig, EmbeddedConfigPassesOciocheck)
+{
+    const std::string dir = test_dir();
+    const RunResult check = run_program(dir, "ociocheck", {"--iconfig", k_config});
+    EXPECT_NE(check.out.find("passed"), std::string::npos) << check.out << check.err;
+    EXPECT_EQ(check.out.find("ERROR"), std::string::npos) << check.out;
+    EXPECT_EQ(check.out.find("WARNING"), std::string::npos) << check.out;
+    // The embedded text is that file: the same conversion with and without --colorconfig.
+    const std::string input = deep("Balls_LowResLeftView.exr");
+    const std::vector<std::string> convert = {"--flatten", "--colorconvert", "ACEScg",
+                                              "sRGB - Texture"};
+    const fpc::FlatImage embedded = fpctool_result(dir, input, convert);
+    std::vector<std::string> with_file = {"--colorconfig", k_config};
+    with_file.insert(with_file.end(), convert.begin(), convert.end());
+    EXPECT_TRUE(fpc_test::flat_near(fpctool_result(dir, input, with_file), embedded, {}));
+}
+
+struct Conversion {
+    const char* name;
+    std::vector<std::string> commands; ///< the same for fpctool and oiiotool
+};
+
+void PrintTo(const Conversion& c, std::ostream* os)
+{
+    *os << c.name;
+}
+
+class FpctoolColourMatchesOiiotool : public ::testing::TestWithParam<Conversion> {};
+
+TEST_P(FpctoolColourMatchesOiiotool, OnTheFlatImage)
+{
+    const std::string dir = test_dir();
+    const std::string input = deep("Balls_LowResLeftView.exr");
+    std::vector<std::string> after = {"--flatten"};
+    after.insert(after.end(), GetParam().commands.begin(), GetParam().commands.end());
+    EXPECT_TRUE(fpc_test::flat_near(fpctool_result(dir, input, after),
+                                    oiiotool_result(dir, input, GetParam().commands), k_float,
+                                    {"R", "G", "B", "A"}));
+}
+
+TEST_P(FpctoolColourMatchesOiiotool, OnTheDeepImageBeforeFlatten)
+{
+    const std::string dir = test_dir();
+    const std::string input = deep("Balls_LowResLeftView.exr");
+    std::vector<std::string> before = GetParam().commands;
+    before.push_back("--flatten");
+    EXPECT_TRUE(fpc_test::flat_near(fpctool_result(dir, input, before),
+                                    oiiotool_result(dir, input, GetParam().commands), k_float,
+                                    {"R", "G", "B", "A"}));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    FpctoolColour, FpctoolColourMatchesOiiotool,
+    ::testing::Values(
+        Conversion{"matrix", {"--colorconvert", "ACEScg", "Linear Rec.709 (sRGB)"}},
+        Conversion{"matrix_by_alias", {"--colorconvert", "lin_ap0", "lin_ap1"}},
+        Conversion{"srgb_curve", {"--colorconvert", "ACEScg", "sRGB - Texture"}},
+        Conversion{"log", {"--colorconvert", "ACES2065-1", "ACEScct"}},
+        Conversion{"unpremult", {"--colorconvert:unpremult=1", "ACEScg", "sRGB - Texture"}},
+        Conversion{"tocolorspace", {"--iscolorspace", "ACES2065-1", "--tocolorspace", "sRGB"}},
+        Conversion{"display_aces",
+                   {"--ociodisplay:from=ACEScg", "sRGB - Display", "ACES 1.0 - SDR Video"}},
+        Conversion{"display_from",
+                   {"--ociodisplay:from=lin_rec709", "sRGB - Display", "Un-tone-mapped"}}),
+    [](const ::testing::TestParamInfo<Conversion>& param) { return param.param.name; });
+
+/// Each sample of `got` against OCIO's CPU processor from `from` to `to` applied to the same
+/// sample of `input`: on the premultiplied colour, or divided by alpha (0 < alpha < 1) first
+/// and multiplied after (deep samples are always unpremultiplied for a non-matrix conversion:
+/// a curve of premultiplied samples would not composite to the curve of the composite).
+void expect_samples_converted(const std::string& input, const std::string& got, const char* from,
+                              const char* to, bool unpremult)
+{
+    const fpc::DeepImage in = fpc::DeepExrReader(input).read_all();
+    const fpc::DeepImage out = fpc::DeepExrReader(got).read_all();
+    ASSERT_EQ(out.sample_count(), in.sample_count());
+    const OCIO::ConstConfigRcPtr config = OCIO::Config::CreateFromFile(k_config.c_str());
+    const OCIO::ConstCPUProcessorRcPtr cpu =
+        config->getProcessor(from, to)->getDefaultCPUProcessor();
+    const int a = in.find_channel("A");
+    int mismatches = 0;
+    for (uint64_t s = 0; s < in.sample_count(); ++s) {
+        const float alpha = in.floats(a)[s];
+        const bool divide = unpremult && alpha > 0 && alpha < 1;
+        float rgb[3];
+        for (int k = 0; k < 3; ++k) {
+            const float c = in.floats(in.find_channel(std::string(1, "RGB"[k])))[s];
+            rgb[k] = divide ? c / alpha : c;
+        }
+        cpu->applyRGB(rgb);
+        for (int k = 0; k < 3; ++k) {
+            const float want = divide ? rgb[k] * alpha : rgb[k];
+            const float value = out.floats(out.find_channel(std::string(1, "RGB"[k])))[s];
+            if (std::abs(value - want) > 1e-5f + 1e-5f * std::abs(want) && ++mismatches < 5)
+                ADD_FAILURE() << "sample " << s << " channel "
+                              << "RGB"[k] << ": " << value << " != " << want;
+        }
+    }
+    EXPECT_EQ(mismatches, 0);
+}
+
+TEST(FpctoolColourDeep, MatrixOnPremultipliedSamples)
+{
+    const std::string dir = test_dir();
+    const std::string input = deep("Balls_LowResLeftView.exr");
+    const RunResult run = run_fpctool(dir, {input, "--colorconvert", "ACEScg", "lin_rec709", "-d",
+                                            "float", "-o", dir + "/deep.exr"});
+    ASSERT_EQ(run.status, 0) << run.err;
+    EXPECT_TRUE(fpc::read_exr_parts(dir + "/deep.exr").at(0).deep);
+    expect_samples_converted(input, dir + "/deep.exr", "ACEScg", "Linear Rec.709 (sRGB)", false);
+}
+
+TEST(FpctoolColourDeep, CurvesOnUnpremultipliedSamples)
+{
+    const std::string dir = test_dir();
+    const std::string input = deep("Balls_LowResLeftView.exr");
+    const RunResult run = run_fpctool(dir, {input, "--colorconvert", "ACEScg", "sRGB - Texture",
+                                            "-d", "float", "-o", dir + "/deep.exr"});
+    ASSERT_EQ(run.status, 0) << run.err;
+    expect_samples_converted(input, dir + "/deep.exr", "ACEScg", "sRGB - Texture", true);
+}
+
+TEST(FpctoolColourConfig, ColorconfigAndOcioEnvironment)
+{
+    // A config whose space "b" is twice "a": converting a to b doubles R, G, B, keeps A.
+    const std::string dir = test_dir();
+    const std::string config = dir + "/double.ocio";
+    write_text(config, R"(ocio_profile_version: 2.1
+roles:
+  default: a
+  scene_linear: a
+displays:
+  d:
+    - !<View> {name: v, colorspace: b}
+colorspaces:
+  - !<ColorSpace>
+    name: a
+  - !<ColorSpace>
+    name: b
+    from_scene_reference: !<MatrixTransform> {matrix: [2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 1]}
+)");
+    const std::string input = deep("multivariate.deep.exr");
+    const fpc::FlatImage plain = fpctool_result(dir, input, {"--flatten"});
+    fpc::FlatImage doubled = fpctool_result(dir, input, {"--flatten"});
+    for (const char* name : {"R", "G", "B"}) {
+        float* c = doubled.floats(doubled.find_channel(name));
+        for (int64_t p = 0; p < doubled.pixel_count(); ++p)
+            c[p] *= 2;
+    }
+    const fpc::FlatImage by_flag = fpctool_result(
+        dir, input, {"--colorconfig", config, "--colorconvert", "a", "b", "--flatten"});
+    EXPECT_TRUE(fpc_test::flat_near(by_flag, doubled, k_float, {"R", "G", "B", "A"}));
+    const RunResult by_env = run_program(dir, "env",
+                                         {"OCIO=" + config, FPCTOOL_PATH, input, "--flatten",
+                                          "--colorconvert", "a", "b", "-o", dir + "/env.exr"});
+    ASSERT_EQ(by_env.status, 0) << by_env.err;
+    EXPECT_TRUE(
+        fpc_test::flat_near(fpc::read_flat_exr(dir + "/env.exr"), doubled, k_float, {"R", "A"}));
+    // The embedded config does not know "a".
+    expect_failure(run_fpctool(dir, {input, "--colorconvert", "a", "b", "-o", dir + "/x.exr"}), 2,
+                   {"--colorconvert", "\"a\"", "embedded"});
+}
+
+TEST(FpctoolColourConfig, BadNamesGetSuggestions)
+{
+    const std::string dir = test_dir();
+    const std::string input = deep("tinydeep.exr");
+    expect_failure(run_fpctool(dir, {input, "--colorconvert", "ACEScgg", "sRGB", "--flatten", "-o",
+                                     dir + "/x.exr"}),
+                   2, {"ACEScgg", "did you mean \"ACEScg\""});
+    expect_failure(run_fpctool(dir, {input, "--ociodisplay", "sRGB", "Raw", "--flatten", "-o",
+                                     dir + "/x.exr"}),
+                   2, {"display \"sRGB\"", "sRGB - Display"});
+    expect_failure(run_fpctool(dir, {input, "--ociodisplay", "sRGB - Display", "Film", "--flatten",
+                                     "-o", dir + "/x.exr"}),
+                   2, {"\"Film\"", "ACES 1.0 - SDR Video"});
+    expect_failure(run_fpctool(dir, {input, "--colorconvert:unpremult=2", "ACEScg", "sRGB",
+                                     "--flatten", "-o", dir + "/x.exr"}),
+                   2, {"unpremult"});
+    expect_failure(run_fpctool(dir, {"--colorconfig", dir + "/none.ocio", input, "--tocolorspace",
+                                     "sRGB", "--flatten", "-o", dir + "/x.exr"}),
+                   2, {"none.ocio"});
+    // tinydeep has no R, G, B.
+    expect_failure(
+        run_fpctool(dir, {input, "--flatten", "--tocolorspace", "sRGB", "-o", dir + "/x.exr"}), 1,
+        {"tinydeep.exr", "\"R\""});
+    EXPECT_TRUE(listing(dir).empty());
+}
+
+TEST(FpctoolColourConfig, OutputsRecordTheColourSpace)
+{
+    const std::string dir = test_dir();
+    const RunResult run =
+        run_fpctool(dir, {deep("Balls_LowResLeftView.exr"), "--flatten", "--colorconvert", "ACEScg",
+                          "sRGB - Texture", "-o", dir + "/a.png"});
+    ASSERT_EQ(run.status, 0) << run.err;
+    auto in = OIIO::ImageInput::open(dir + "/a.png");
+    ASSERT_TRUE(in) << OIIO::geterror();
+    EXPECT_EQ(in->spec().get_string_attribute("oiio:ColorSpace"), "sRGB - Texture");
+}
+
+} // namespace
