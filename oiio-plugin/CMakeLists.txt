@@ -21,6 +21,8 @@ add_executable(fpctool
   fpctool/main.cpp
   fpctool/command_line.cpp
   fpctool/command_line_pvt.h
+  fpctool/nearest_name.cpp
+  fpctool/nearest_name_pvt.h
   fpctool/stack_checks.cpp
   fpctool/stack_checks_pvt.h
   fpctool/frame_sequence.cpp

@@ -1,4 +1,5 @@
 #include "colour_config_pvt.h"
+#include "nearest_name_pvt.h"
 
 #include <fpc/error.h>
 
@@ -38,23 +39,6 @@ ColourConfig load(const std::string& flag)
     return result;
 }
 
-size_t edit_distance(const std::string& a, const std::string& b)
-{
-    std::vector<size_t> row(b.size() + 1);
-    for (size_t j = 0; j <= b.size(); ++j)
-        row[j] = j;
-    for (size_t i = 1; i <= a.size(); ++i) {
-        size_t diagonal = row[0];
-        row[0] = i;
-        for (size_t j = 1; j <= b.size(); ++j) {
-            const size_t above = row[j];
-            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1])});
-            diagonal = above;
-        }
-    }
-    return row[b.size()];
-}
-
 } // namespace
 
 const ColourConfig& colour_config(const std::string& colorconfig_flag)
@@ -73,20 +57,16 @@ std::string colour_space_name(const ColourConfig& config, const std::string& nam
 {
     if (OCIO::ConstColorSpaceRcPtr space = config.config->getColorSpace(name.c_str()))
         return space->getName();
-    std::string best, all;
-    size_t best_distance = 4;
+    std::vector<std::string> names;
+    std::string all;
     const int count =
         config.config->getNumColorSpaces(OCIO::SEARCH_REFERENCE_SPACE_ALL, OCIO::COLORSPACE_ALL);
     for (int i = 0; i < count; ++i) {
-        const std::string candidate = config.config->getColorSpaceNameByIndex(
-            OCIO::SEARCH_REFERENCE_SPACE_ALL, OCIO::COLORSPACE_ALL, i);
-        all += (all.empty() ? "\"" : ", \"") + candidate + "\"";
-        const size_t d = edit_distance(name, candidate);
-        if (d < best_distance) {
-            best_distance = d;
-            best = candidate;
-        }
+        names.push_back(config.config->getColorSpaceNameByIndex(OCIO::SEARCH_REFERENCE_SPACE_ALL,
+                                                                OCIO::COLORSPACE_ALL, i));
+        all += (all.empty() ? "\"" : ", \"") + names.back() + "\"";
     }
+    const std::string best = nearest_name(name, names, 3);
     throw Error(ErrorCode::InvalidArgument,
                 what + ": no colour space \"" + name + "\" in the OpenColorIO config (" +
                     config.source + ")" + (best.empty() ? "" : "; did you mean \"" + best + "\"?") +

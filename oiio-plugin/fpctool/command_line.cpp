@@ -1,5 +1,6 @@
 #include "command_line_pvt.h"
 #include "frame_sequence_pvt.h"
+#include "nearest_name_pvt.h"
 #include "output_types_pvt.h"
 #include "stack_checks_pvt.h"
 
@@ -90,7 +91,8 @@ constexpr CommandSpec k_commands[] = {
      "say which colour space the top image is in (no pixel changes)"},
     {CommandId::ToColorSpace, "--tocolorspace", "", "COLORSPACE", "unpremult", Section::Colour,
      "convert the top image from its colour space (the last one set, else the file's "
-     "oiio:ColorSpace, else scene_linear) to COLORSPACE"},
+     "oiio:ColorSpace, else the one its chromaticities name (Rec.709, AP0, AP1), else "
+     "scene_linear) to COLORSPACE"},
     {CommandId::ColorConvert, "--colorconvert", "", "SRC DST", "unpremult", Section::Colour,
      "convert the top image from colour space SRC to DST"},
     {CommandId::OcioDisplay, "--ociodisplay", "", "DISPLAY VIEW", "from,unpremult", Section::Colour,
@@ -115,43 +117,10 @@ const CommandSpec* find_command(std::string_view name)
     return nullptr;
 }
 
-size_t edit_distance(std::string_view a, std::string_view b)
-{
-    std::vector<size_t> row(b.size() + 1);
-    for (size_t j = 0; j <= b.size(); ++j)
-        row[j] = j;
-    for (size_t i = 1; i <= a.size(); ++i) {
-        size_t diagonal = row[0];
-        row[0] = i;
-        for (size_t j = 1; j <= b.size(); ++j) {
-            const size_t above = row[j];
-            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1])});
-            diagonal = above;
-        }
-    }
-    return row[b.size()];
-}
-
-/// The known name nearest to `word`: one it begins (at least 3 characters), or one at most two
-/// edits away; empty when none is that close.
-std::string nearest(std::string_view word, const std::vector<std::string_view>& names)
-{
-    std::string_view best;
-    size_t best_distance = 3;
-    for (std::string_view name : names) {
-        const bool prefix = word.size() >= 3 && name.substr(0, word.size()) == word;
-        const size_t d = prefix ? 0 : edit_distance(word, name);
-        if (d < best_distance) {
-            best_distance = d;
-            best = name;
-        }
-    }
-    return std::string(best);
-}
-
 std::string suggestion(std::string_view word, const std::vector<std::string_view>& names)
 {
-    const std::string best = nearest(word, names);
+    const std::string best =
+        nearest_name(word, std::vector<std::string>(names.begin(), names.end()));
     return best.empty() ? "" : " (did you mean \"" + best + "\"?)";
 }
 

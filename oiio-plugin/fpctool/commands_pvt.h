@@ -63,7 +63,7 @@ void write_histogram(StackImage& image, const Command& command, int threads);
 /// --iscolorspace, --tocolorspace, --colorconvert, --ociodisplay (colour_pvt.h says when a
 /// deep image's colour is converted). A --tocolorspace or --ociodisplay without :from= starts
 /// from the image's colour space: the last one set, else the file's oiio:ColorSpace, else the
-/// config's scene_linear.
+/// space its chromaticities name, else the config's scene_linear.
 void run_colour_command(StackImage& image, const Command& command, const Settings& settings);
 /// Checks a colour command's names against the config and its modifiers (UsageError).
 void check_colour_command(const Command& command, const Settings& settings);

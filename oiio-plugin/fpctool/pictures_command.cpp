@@ -13,13 +13,6 @@ namespace {
 /// Rows of sample counts read at a time from a file.
 constexpr int k_count_rows = 256;
 
-DeepExrReader open_part(const StackImage& image, int threads)
-{
-    if (!image.part_name().empty())
-        return DeepExrReader(image.path(), std::string_view(image.part_name()), threads);
-    return DeepExrReader(image.path(), image.part(), threads);
-}
-
 /// The samples per pixel: from the file's counts alone for an input not read yet (no sample is
 /// decoded), else from the image in memory.
 SampleCounts sample_counts(StackImage& image, int threads)
@@ -27,7 +20,7 @@ SampleCounts sample_counts(StackImage& image, int threads)
     SampleCounts counts;
     counts.name = image.label();
     if (image.kind() == StackImage::Kind::DeepFile) {
-        DeepExrReader reader = open_part(image, threads);
+        DeepExrReader reader = image.open_reader(threads);
         const Box2i& window = reader.info().data_window;
         counts.data_window = window;
         counts.display_window = reader.info().display_window;

@@ -9,18 +9,14 @@
 FPC_NAMESPACE_BEGIN
 namespace oiio {
 
-namespace {
-
-DeepExrReader open_part(const StackImage& image, int threads)
-{
-    if (!image.part_name().empty())
-        return DeepExrReader(image.path(), std::string_view(image.part_name()), threads);
-    return DeepExrReader(image.path(), image.part(), threads);
-}
-
-} // namespace
-
 StackImage::StackImage(std::string path) : m_path(std::move(path)) {}
+
+DeepExrReader StackImage::open_reader(int threads) const
+{
+    if (!m_part_name.empty())
+        return DeepExrReader(m_path, std::string_view(m_part_name), threads);
+    return DeepExrReader(m_path, m_part, threads);
+}
 
 std::string StackImage::label() const
 {
@@ -59,7 +55,7 @@ DeepImage& StackImage::deep_samples(int threads)
     if (m_kind == Kind::Flat)
         throw Error(ErrorCode::NotDeep, label() + " has been flattened; this needs a deep image");
     if (m_kind == Kind::DeepFile) {
-        DeepExrReader reader = open_part(*this, threads);
+        DeepExrReader reader = open_reader(threads);
         m_header = reader.info().header;
         m_have_header = true;
         DeepImage image = reader.read_all();
@@ -80,7 +76,7 @@ DeepImage& StackImage::deep_samples(int threads)
 const ExrHeader& StackImage::header()
 {
     if (!m_have_header) {
-        m_header = open_part(*this, 1).info().header;
+        m_header = open_reader(1).info().header;
         m_have_header = true;
     }
     return m_header;

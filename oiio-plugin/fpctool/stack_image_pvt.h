@@ -9,6 +9,7 @@
 #include <fpc/config.h>
 #include <fpc/deep_image.h>
 #include <fpc/exr_header.h>
+#include <fpc/exr_reader.h>
 #include <fpc/flat_image.h>
 
 #include <string>
@@ -36,6 +37,9 @@ public:
     bool part_given() const { return m_part_given; }
     int part() const { return m_part; }
     const std::string& part_name() const { return m_part_name; }
+
+    /// A reader of the chosen part of the input file.
+    DeepExrReader open_reader(int threads) const;
 
     /// The deep samples, read from the file (and validated) on first use, with the colour
     /// conversions given so far applied to them (colour_pvt.h).

@@ -42,13 +42,8 @@ void print_part_stats(DeepExrReader& reader, std::ostream& out)
 
 void print_stats(const StackImage& image, int threads, std::ostream& out)
 {
-    if (!image.part_name().empty()) {
-        DeepExrReader reader(image.path(), std::string_view(image.part_name()), threads);
-        print_part_stats(reader, out);
-        return;
-    }
     if (image.part_given()) {
-        DeepExrReader reader(image.path(), image.part(), threads);
+        DeepExrReader reader = image.open_reader(threads);
         print_part_stats(reader, out);
         return;
     }

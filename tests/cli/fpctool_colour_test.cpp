@@ -248,6 +248,24 @@ TEST(FpctoolColourConfig, BadNamesGetSuggestions)
     EXPECT_TRUE(listing(dir).empty());
 }
 
+TEST(FpctoolColourConfig, InputColourSpaceFromChromaticities)
+{
+    // representativeDeepImage.exr carries Rec.709 chromaticities (and no oiio:ColorSpace):
+    // --tocolorspace starts from Linear Rec.709, not from scene_linear (ACEScg).
+    const std::string dir = test_dir();
+    const std::string input = deep("representativeDeepImage.exr");
+    EXPECT_TRUE(
+        fpc_test::flat_near(fpctool_result(dir, input, {"--flatten", "--tocolorspace", "ACEScg"}),
+                            oiiotool_result(dir, input, {"--colorconvert", "lin_rec709", "ACEScg"}),
+                            k_float, {"R", "G", "B", "A"}));
+    // --iscolorspace wins over the file.
+    EXPECT_TRUE(fpc_test::flat_near(
+        fpctool_result(dir, input,
+                       {"--iscolorspace", "ACES2065-1", "--flatten", "--tocolorspace", "ACEScg"}),
+        oiiotool_result(dir, input, {"--colorconvert", "ACES2065-1", "ACEScg"}), k_float,
+        {"R", "G", "B", "A"}));
+}
+
 TEST(FpctoolColourConfig, OutputsRecordTheColourSpace)
 {
     const std::string dir = test_dir();
