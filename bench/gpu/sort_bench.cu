@@ -122,6 +122,7 @@ SortTimes time_sorts(const fpc::DeepImage& image, int reps)
         seg_end.push_back(off[size_t(p) + 1]);
         if (c <= kSmallSort) {
             ++plan.small_pixels;
+            plan.rank_pixels += c <= kRankSort;
         } else {
             const int bin = sort_bin(c);
             lists[bin].push_back(uint32_t(p));

@@ -55,21 +55,18 @@ bool is_written(const Channel& channel, const FlattenOptions& options)
     return policy != ChannelPolicy::Depth || options.z_mode == ZMode::Range;
 }
 
-/// The first option the CUDA backend cannot honour yet, or nullptr.
-const char* cuda_unsupported_option(const FlattenOptions& options)
-{
-    if (!options.channel_rules.empty())
-        return "channel policy rules";
-    if (options.z_mode != ZMode::Front)
-        return "z mode other than front";
-    if (options.inverse_depth)
-        return "inverse depth (1/Z)";
-    if (options.has_semantic_options())
-        return "empty-pixel depth fill";
-    return nullptr;
-}
-
 } // namespace
+
+Backend flatten_backend(const FlattenOptions& options, Backend requested)
+{
+    if (options.z_mode != ZMode::Filtered)
+        return resolve_backend(requested);
+    if (requested == Backend::Cuda)
+        throw Error(ErrorCode::InvalidArgument,
+                    "flatten: the CUDA backend does not support the filtered z mode yet (use "
+                    "backend cpu or auto)");
+    return Backend::Cpu;
+}
 
 std::vector<Channel> flatten_channels(const std::vector<Channel>& channels,
                                       const FlattenOptions& options)
@@ -117,18 +114,6 @@ Schedule choose_schedule(const DeepImage& src, const SchedulePolicy& policy)
     const bool long_tail = deepest >= policy.fragment_min_depth &&
                            double(deepest) >= policy.fragment_tail_ratio * mean;
     return long_tail ? Schedule::Fragment : Schedule::Pixel;
-}
-
-Backend flatten_backend(const FlattenOptions& options, Backend requested)
-{
-    const char* unsupported = cuda_unsupported_option(options);
-    if (!unsupported)
-        return resolve_backend(requested);
-    if (requested == Backend::Cuda)
-        throw Error(ErrorCode::InvalidArgument,
-                    std::string("flatten: the CUDA backend does not support the ") + unsupported +
-                        " yet (use backend cpu or auto)");
-    return Backend::Cpu;
 }
 
 void flatten(FlatImage& dst, const DeepImage& src, const FlattenOptions& options, const Exec& exec)

@@ -3,10 +3,10 @@
 # filled .device/ here and the call carried it: GPU tests, compute-sanitizer memcheck and
 # racecheck, and the benchmarks, each with its own time limit, logs under $OUT.
 #
-# Usage: bash .device/device_run.sh MODE...   MODE: tests sanitize sorts fig4 file (default:
+# Usage: bash .device/device_run.sh MODE...   MODE: tests sanitize sorts fig4 file table1 (default:
 # all of them; a full run is longer than one 10-minute call, so split it over two or three).
 set -uo pipefail
-modes=" ${*:-tests sanitize sorts fig4 file} "
+modes=" ${*:-tests sanitize sorts fig4 file table1} "
 want() { [[ $modes == *" $1 "* ]]; }
 here=$(cd "$(dirname "$0")" && pwd)
 out=${OUT:-/tmp/fpc-out}
@@ -67,5 +67,9 @@ if want file; then
 fi
 if want sorts; then
   step sorts ${T_SORTS:-45} "$bin/fpc_gpu_bench" sorts --depths "${SORT_DEPTHS:-4,32,256,1024,2048,4096}"
+fi
+if want table1; then # the paper's Table 1 on the four sample scenes, CPU and GPU columns
+  step table1 ${T_TABLE1:-200} "$bin/fpc_table1" --reps 5
+  step table1_sorted ${T_TABLE1:-200} "$bin/fpc_table1" --reps 5 --sorted
 fi
 echo "done" | tee -a "$summary"

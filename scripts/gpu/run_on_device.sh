@@ -13,11 +13,12 @@ bundle=$root/.device
 
 cmake -S "$root" -B "$build" -G Ninja -DFPC_BUILD_OIIO=OFF -DCMAKE_CUDA_ARCHITECTURES=90 \
       -DCMAKE_BUILD_TYPE=Release >/dev/null
-ninja -C "$build" flatten_cuda_test fpc_gpu_bench fpc-deep-random
+ninja -C "$build" flatten_cuda_test fpc_gpu_bench fpc-deep-random fpc_table1
 
 rm -rf "$bundle"
 mkdir -p "$bundle/bin" "$bundle/lib"
-bins=("$build/tests/flatten_cuda_test" "$build/bench/gpu/fpc_gpu_bench" "$build/samples/fpc-deep-random")
+bins=("$build/tests/flatten_cuda_test" "$build/bench/gpu/fpc_gpu_bench" "$build/samples/fpc-deep-random"
+      "$build/bench/fpc_table1")
 cp "${bins[@]}" "$bundle/bin/"
 # Non-system libraries: fpc itself, OpenEXR 3.1 (+ Iex, IlmThread, Imath), oneTBB, the CUDA
 # runtime, libdeflate. glibc, libstdc++, libgcc_s, libz are on the device machine already.

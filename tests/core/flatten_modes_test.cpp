@@ -248,10 +248,10 @@ TEST(FlattenPolicies, IdsAreNeverBlended)
     EXPECT_THROW(flatten(flat, three_samples(), o, Exec{Backend::Cpu, 1}), Error);
 }
 
-TEST(FlattenModes, CudaBackendRefusesOptionsItLacks)
+TEST(FlattenModes, FilteredModeRunsOnTheCpu)
 {
     FlattenOptions o;
-    o.z_mode = ZMode::Opaque;
+    o.z_mode = ZMode::Filtered;
     const DeepImage deep = three_samples();
     FlatImage flat = make_flat_image(deep, o);
     try {
@@ -259,47 +259,17 @@ TEST(FlattenModes, CudaBackendRefusesOptionsItLacks)
         FAIL() << "expected an error";
     } catch (const Error& e) {
         EXPECT_EQ(e.code(), ErrorCode::InvalidArgument);
-        EXPECT_NE(std::string(e.what()).find("z mode"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("filtered z mode"), std::string::npos) << e.what();
     }
     EXPECT_EQ(flatten_backend(o, Backend::Auto), Backend::Cpu);
-    o.z_mode = ZMode::Front;
+    o.z_mode = ZMode::Opaque;
     o.inverse_depth = true;
-    EXPECT_EQ(flatten_backend(o, Backend::Auto), Backend::Cpu);
+    EXPECT_EQ(flatten_backend(o, Backend::Cpu), Backend::Cpu);
 }
 
 namespace {
 
-struct OptionCase {
-    const char* name;
-    FlattenOptions options;
-};
-
-std::vector<OptionCase> option_cases()
-{
-    std::vector<OptionCase> cases;
-    FlattenOptions o;
-    o.z_mode = ZMode::Opaque;
-    cases.push_back({"Opaque", o});
-    o.z_mode = ZMode::Filtered;
-    cases.push_back({"Filtered", o});
-    o.z_mode = ZMode::Range;
-    cases.push_back({"Range", o});
-    o = {};
-    o.inverse_depth = true;
-    o.empty_depth = 1e6f;
-    cases.push_back({"InverseDepthAndFill", o});
-    o = {};
-    o.channel_rules = parse_policy_rules("R=front,G=min,B=max,*A*=max,id=max,Z=min,ZBack=max");
-    cases.push_back({"Policies", o});
-    return cases;
-}
-
-void PrintTo(const OptionCase& c, std::ostream* os)
-{
-    *os << c.name;
-}
-
-using SuiteAndOptions = std::tuple<fpc_test::RandomSuite, OptionCase>;
+using SuiteAndOptions = std::tuple<fpc_test::RandomSuite, fpc_test::OptionCase>;
 class FlattenOptionSuite : public ::testing::TestWithParam<SuiteAndOptions> {};
 
 /// Fast path vs reference, to float rounding of the output.
@@ -323,7 +293,7 @@ TEST_P(FlattenOptionSuite, SchedulesEqualReference)
 
 INSTANTIATE_TEST_SUITE_P(Random, FlattenOptionSuite,
                          ::testing::Combine(::testing::ValuesIn(fpc_test::random_suites()),
-                                            ::testing::ValuesIn(option_cases())),
+                                            ::testing::ValuesIn(fpc_test::flatten_option_cases())),
                          [](const ::testing::TestParamInfo<SuiteAndOptions>& param) {
                              return std::string(std::get<0>(param.param).name) + "_" +
                                     std::get<1>(param.param).name;

@@ -11,6 +11,7 @@
 #include <fpc/error.h>
 #include <fpc/exec.h>
 #include <fpc/flatten.h>
+#include <fpc/flatten_reference.h>
 
 #include <gtest/gtest.h>
 
@@ -20,6 +21,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 using namespace fpc;
@@ -84,9 +86,9 @@ constexpr double k_rel = 1e-5;
 }
 
 /// A flat image for src whose float values are NaN and ids 0xdeadbeef: unwritten outputs fail.
-FlatImage poisoned_flat(const DeepImage& src)
+FlatImage poisoned_flat(const DeepImage& src, const FlattenOptions& options = {})
 {
-    FlatImage flat = make_flat_image(src);
+    FlatImage flat = make_flat_image(src, options);
     for (int c = 0; c < flat.channel_count(); ++c) {
         if (flat.channels()[c].type == PixelType::Uint)
             std::fill_n(flat.uints(c), flat.pixel_count(), 0xdeadbeefu);
@@ -198,6 +200,45 @@ TEST_P(CudaFlattenSuite, BandsOfOneThreeAndSevenRowsEqualReference)
 
 INSTANTIATE_TEST_SUITE_P(Random, CudaFlattenSuite, ::testing::ValuesIn(fpc_test::random_suites()),
                          suite_name);
+
+namespace {
+using SuiteAndOptions = std::tuple<RandomSuite, fpc_test::OptionCase>;
+class CudaFlattenOptionSuite : public ::testing::TestWithParam<SuiteAndOptions> {};
+} // namespace
+
+// Z modes, 1/Z and fill, front/min/max policies: the CUDA backend against the reference.
+TEST_P(CudaFlattenOptionSuite, EverySchedulesEqualsReference)
+{
+    FPC_REQUIRE_CUDA();
+    const DeepImage deep = fpc_test::random_deep(std::get<0>(GetParam()).options);
+    FlattenOptions options = std::get<1>(GetParam()).options;
+    FlatImage ref = make_flat_image(deep, options);
+    flatten_reference(ref, deep, options);
+    for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto}) {
+        options.schedule = schedule;
+        FlatImage flat = poisoned_flat(deep, options);
+        flatten(flat, deep, options, Exec{Backend::Cuda, 1});
+        EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule);
+    }
+}
+
+/// The option cases the CUDA backend takes (all but the filtered z mode: flatten_backend).
+std::vector<fpc_test::OptionCase> cuda_option_cases()
+{
+    std::vector<fpc_test::OptionCase> cases;
+    for (const fpc_test::OptionCase& c : fpc_test::flatten_option_cases())
+        if (c.options.z_mode != ZMode::Filtered)
+            cases.push_back(c);
+    return cases;
+}
+
+INSTANTIATE_TEST_SUITE_P(Random, CudaFlattenOptionSuite,
+                         ::testing::Combine(::testing::ValuesIn(fpc_test::random_suites()),
+                                            ::testing::ValuesIn(cuda_option_cases())),
+                         [](const ::testing::TestParamInfo<SuiteAndOptions>& param) {
+                             return std::string(std::get<0>(param.param).name) + "_" +
+                                    std::get<1>(param.param).name;
+                         });
 
 TEST(CudaFlatten, DeviceResidentRunsAgreeAndReportWhatTheyFound)
 {

@@ -1,5 +1,7 @@
 #include "random_suites.h"
 
+#include <fpc/channel_policy.h>
+
 #include <ostream>
 
 namespace fpc_test {
@@ -122,6 +124,31 @@ std::vector<RandomSuite> random_suites()
 void PrintTo(const RandomSuite& suite, std::ostream* os)
 {
     *os << suite.name;
+}
+
+std::vector<OptionCase> flatten_option_cases()
+{
+    std::vector<OptionCase> cases;
+    fpc::FlattenOptions o;
+    o.z_mode = fpc::ZMode::Opaque;
+    cases.push_back({"Opaque", o});
+    o.z_mode = fpc::ZMode::Filtered;
+    cases.push_back({"Filtered", o});
+    o.z_mode = fpc::ZMode::Range;
+    cases.push_back({"Range", o});
+    o = {};
+    o.inverse_depth = true;
+    o.empty_depth = 1e6f;
+    cases.push_back({"InverseDepthAndFill", o});
+    o = {};
+    o.channel_rules = fpc::parse_policy_rules("R=front,G=min,B=max,*A*=max,id=max,Z=min,ZBack=max");
+    cases.push_back({"Policies", o});
+    return cases;
+}
+
+void PrintTo(const OptionCase& option_case, std::ostream* os)
+{
+    *os << option_case.name;
 }
 
 } // namespace fpc_test

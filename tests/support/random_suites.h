@@ -3,6 +3,8 @@
 
 #include "random_deep.h"
 
+#include <fpc/flatten.h>
+
 #include <iosfwd>
 #include <vector>
 
@@ -21,5 +23,15 @@ std::vector<RandomSuite> random_suites();
 
 /// Prints the suite's name (GoogleTest would print its bytes).
 void PrintTo(const RandomSuite& suite, std::ostream* os);
+
+/// Flatten options beyond the defaults, one case each (SPEC.md sections 4 and 5), that every
+/// backend is tested with on every random suite: each z mode, 1/Z with an empty-depth fill, and
+/// front/min/max rules on colours, alphas, ids, Z and ZBack.
+struct OptionCase {
+    const char* name;
+    fpc::FlattenOptions options;
+};
+std::vector<OptionCase> flatten_option_cases();
+void PrintTo(const OptionCase& option_case, std::ostream* os);
 
 } // namespace fpc_test

@@ -102,16 +102,15 @@ FlatImage make_flat_image(const Box2i& data_window, const Box2i& display_window,
                           const std::vector<Channel>& deep_channels,
                           const FlattenOptions& options = {});
 
-/// Flattens src into dst (rules at the top of this header). Deterministic for a given input,
-/// schedule and thread count; schedules agree to float rounding. Backend::Auto runs on the CPU
-/// when has_semantic_options() (the CUDA backend has only the defaults so far); Backend::Cuda
-/// then throws Error(InvalidArgument) naming the option.
+/// Flattens src into dst (rules at the top of this header) on flatten_backend(options,
+/// exec.backend). Deterministic for a given input, backend, schedule and thread count;
+/// schedules and backends agree to float rounding.
 void flatten(FlatImage& dst, const DeepImage& src, const FlattenOptions& options = {},
              const Exec& exec = {});
 
-/// The backend flatten() runs on for these options: resolve_backend(requested), except that
-/// options the CUDA backend lacks (has_semantic_options()) give Cpu under Auto and throw
-/// Error(InvalidArgument) naming the option under Cuda.
+/// The backend flatten() runs on: resolve_backend(requested), except for the filtered z mode,
+/// which the CUDA backend lacks (its general path has no tidy midpoints yet): Cpu under Auto,
+/// Error(InvalidArgument) naming it under Cuda. Every other option runs on both.
 Backend flatten_backend(const FlattenOptions& options, Backend requested);
 
 /// Which schedule `Schedule::Auto` picks for this image.

@@ -230,19 +230,9 @@ namespace {
 template <class T, class Read>
 T fold_visible(const BandAccess& band, int64_t p, bool max, Read read)
 {
-    const uint64_t first = band.offsets[p];
-    const uint64_t last = band.offsets[p + 1];
-    bool seen = false;
-    T best = T(0);
-    for (uint64_t i = first; i < last; ++i) {
-        if (!is_visible(band, i))
-            continue;
-        const T v = read(i);
-        if (!seen || (max ? v > best : v < best))
-            best = v;
-        seen = true;
-    }
-    return best;
+    return detail::fold_visible<T>(
+        band.offsets[p], band.offsets[p + 1], max, [&](uint64_t i) { return is_visible(band, i); },
+        read);
 }
 
 /// The depth where the coverage alpha first reaches 1: the least Z of the samples whose

@@ -29,8 +29,11 @@ __host__ __device__ inline bool is_general(uint32_t flags)
 /// Colour channels one pass over an alpha group composites.
 constexpr int kPassColours = 4;
 
-/// Sort bins of unsorted pixels: <= kSmallSort samples are packed into tiles of that many
-/// samples; then one block per pixel up to kBinLimit[b]; above the last, CUB's segmented sort.
+/// Sort classes of unsorted pixels: <= kRankSort samples are ranked in place (every sample
+/// counts the keys before it, a memory-speed sort for shallow pixels); <= kSmallSort samples are
+/// packed into tiles of that many samples and merge-sorted per tile; then one block per pixel up
+/// to the bin limits below; above the last, CUB's segmented sort.
+constexpr uint32_t kRankSort = 32;
 constexpr uint32_t kSmallSort = 1024;
 constexpr int kSortBins = 4; ///< (1024, 2048], (2048, 4096], (4096, 8192], above 8192
 
@@ -61,6 +64,7 @@ struct DevStats {
     unsigned long long unsorted_pixels;
     unsigned long long unsorted_samples;
     unsigned long long small_unsorted;       ///< unsorted pixels of <= kSmallSort samples
+    unsigned long long rank_unsorted;        ///< of those, pixels of <= kRankSort samples
     unsigned long long bin_count[kSortBins]; ///< larger unsorted pixels, per bin
     unsigned long long big_samples;          ///< samples of the last bin's pixels
     unsigned long long general_pixels;

@@ -1,8 +1,9 @@
 // Kernels of the simple path (sorted point samples at distinct depths) and of classification,
-// for the CUDA flatten. Included by flatten_cuda.cu only.
+// for the CUDA flatten (the per-pixel finish is finish_pvt.cuh). Included by flatten_cuda.cu.
 #pragma once
 
 #include "cuda/band_pvt.cuh"
+#include "cuda/finish_pvt.cuh"
 
 #include <cub/block/block_scan.cuh>
 
@@ -25,19 +26,6 @@ struct FpcPartials {
     double* head_c = nullptr; ///< [tile * kPassColours + c]
     double* tail_c = nullptr;
     int* last_pixel = nullptr; ///< [tile]: pixel of the tile's last sample
-};
-
-/// What the front kernel needs: every alpha channel, Z output, id channels, and the alpha and
-/// colour outputs (cleared for pixels whose samples all have zero alpha).
-struct FrontView {
-    const float* const* alphas = nullptr;
-    int alpha_count = 0;
-    float* const* composited = nullptr;
-    int composited_count = 0;
-    const uint32_t* const* ids_in = nullptr;
-    uint32_t* const* ids_out = nullptr;
-    int id_count = 0;
-    float* z_out = nullptr;
 };
 
 __device__ __forceinline__ uint32_t global_thread()
@@ -155,13 +143,13 @@ __device__ __forceinline__ unsigned long long warp_max(unsigned long long v)
 /// would serialise: 2M of them for 64M pixels). mode 0 also clears kTie of unsorted pixels
 /// (their stored order says nothing about ties).
 constexpr int kStatsThreads = 256;
-constexpr int kStatsFields = 7;
+constexpr int kStatsFields = 8;
 
 __global__ void __launch_bounds__(kStatsThreads)
     stats_kernel(BandView b, DevStats* st, BinLists lists, int mode)
 {
     // nonempty, max depth, unsorted pixels, unsorted samples, small unsorted, general, general
-    // samples
+    // samples, rank unsorted
     unsigned long long v[kStatsFields] = {};
     for (uint32_t p = global_thread(); p < uint32_t(b.npix); p += gridDim.x * blockDim.x) {
         const uint32_t n = b.off[p + 1] - b.off[p];
@@ -178,6 +166,7 @@ __global__ void __launch_bounds__(kStatsThreads)
                 v[3] += n;
                 if (n <= kSmallSort) {
                     v[4] += 1;
+                    v[7] += n <= kRankSort;
                 } else {
                     const int bin = sort_bin(n);
                     const unsigned long long slot = atomicAdd(&st->bin_count[bin], 1ull);
@@ -210,7 +199,7 @@ __global__ void __launch_bounds__(kStatsThreads)
             unsigned long long* field[kStatsFields] = {&st->nonempty,        &st->max_depth,
                                                        &st->unsorted_pixels, &st->unsorted_samples,
                                                        &st->small_unsorted,  &st->general_pixels,
-                                                       &st->general_samples};
+                                                       &st->general_samples, &st->rank_unsorted};
             if (k == 1)
                 atomicMax(field[k], t);
             else
@@ -222,26 +211,42 @@ __global__ void __launch_bounds__(kStatsThreads)
 // ---- pixel-parallel composite (PPC) --------------------------------------------------------
 
 /// One thread walks one simple pixel front to back: T *= (1 - a), C += T_before * c.
-template <int NC> __global__ void ppc_kernel(BandView b, PassView pass)
+/// FRONT: this pass is the image's only one (one alpha group of at most kPassColours colours)
+/// and the options are the defaults, and the kernel also does finish_kernel's work for the
+/// pixels it owns: front Z, front ids, and the outputs of empty and all-zero-alpha pixels; one
+/// read of the pixel instead of two.
+template <int NC, bool FRONT> __global__ void ppc_kernel(BandView b, PassView pass, FinishView fv)
 {
     const uint32_t p = global_thread();
     if (p >= uint32_t(b.npix))
         return;
     const uint32_t f = b.flags[p];
     const uint32_t s = b.off[p], e = b.off[p + 1];
-    if (s == e || is_general(f))
+    if (is_general(f) || (!FRONT && s == e))
         return;
     double t = 1.0;
     double c[NC > 0 ? NC : 1] = {};
+    uint32_t found = UINT_MAX; // first sample with non-zero alpha
     for (uint32_t i = s; i < e; ++i) {
         const uint32_t idx = stored_index(b, f, i);
         const float a = pass.alpha[idx];
+        if (FRONT && found == UINT_MAX && a > 0.0f)
+            found = idx;
 #pragma unroll
         for (int k = 0; k < NC; ++k)
             c[k] += t * double(pass.col[k][idx]);
         t *= 1.0 - double(a);
         if (t == 0.0)
             break; // opaque: nothing behind contributes (no 0 * Inf)
+    }
+    if (FRONT) {
+        write_front(b, fv, p, found);
+        if (found == UINT_MAX) { // empty, or only zero alpha: flattens as empty
+            t = 1.0;
+#pragma unroll
+            for (int k = 0; k < NC; ++k)
+                c[k] = 0.0;
+        }
     }
     if (pass.alpha_out)
         pass.alpha_out[p] = float(1.0 - t);
@@ -430,38 +435,6 @@ __global__ void fpc_fixup_kernel(BandView b, PassView pass, FpcPartials part, ui
 #pragma unroll
     for (int m = 0; m < NC; ++m)
         pass.col_out[m][p] = float(c[m]);
-}
-
-// ---- front depth and ids -------------------------------------------------------------------
-
-/// Z and ids of the first sample in sorted order with non-zero alpha (any group); +inf and 0
-/// when there is none. Such pixels (empty, or only zero alpha) get alpha and colour 0 here: the
-/// composite kernels do not write empty pixels, and a pixel of zero alphas flattens as an empty
-/// one (SPEC.md section 4). Every output of every pixel is written once per run.
-__global__ void front_kernel(BandView b, FrontView fv)
-{
-    const uint32_t p = global_thread();
-    if (p >= uint32_t(b.npix))
-        return;
-    const uint32_t f = b.flags[p];
-    const uint32_t s = b.off[p], e = b.off[p + 1];
-    uint32_t found = UINT_MAX;
-    for (uint32_t i = s; i < e && found == UINT_MAX; ++i) {
-        const uint32_t idx = stored_index(b, f, i);
-        for (int q = 0; q < fv.alpha_count; ++q) {
-            if (fv.alphas[q][idx] != 0.0f) {
-                found = idx;
-                break;
-            }
-        }
-    }
-    if (found == UINT_MAX) // empty, or only zero alpha: nothing else wrote its outputs
-        for (int q = 0; q < fv.composited_count; ++q)
-            fv.composited[q][p] = 0.0f;
-    if (fv.z_out)
-        fv.z_out[p] = found != UINT_MAX ? b.z[found] : INFINITY;
-    for (int q = 0; q < fv.id_count; ++q)
-        fv.ids_out[q][p] = found != UINT_MAX ? fv.ids_in[q][found] : 0u;
 }
 
 } // namespace detail

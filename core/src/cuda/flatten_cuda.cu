@@ -10,6 +10,7 @@
 #include "cuda/general_pvt.cuh"
 #include "cuda/sort_pvt.cuh"
 #include "cuda/workspace_pvt.cuh"
+#include "flatten_layout_pvt.h"
 
 #include <fpc/error.h>
 
@@ -79,69 +80,130 @@ void* DeviceBuffer::reserve(size_t bytes, cudaStream_t stream)
 
 namespace {
 
-/// Which deep channels the flatten reads and writes, and its passes (STYLE 5: the plan comes
-/// from depth and alpha; every colour channel goes through the same weighted sum).
+/// Which deep channels the flatten reads, which outputs it writes (flatten_channels) and how:
+/// the composite passes (STYLE 5: the plan comes from depth and alpha; every colour channel goes
+/// through the same weighted sum), the front/min/max channels and the depth mode, all under
+/// the options' policies (channel_policy.h), as the CPU's FlattenLayout resolves them. The
+/// filtered z mode is not planned here (flatten_backend sends it to the CPU).
 struct ChannelPlan {
+    static constexpr int kNone = -1;
+
     int z = -1;
     int zback = -1;
-    std::vector<int> flat_of_deep; ///< flat channel index of each deep channel (-1: ZBack)
-    std::vector<int> alphas;       ///< deep indices of the alpha channels
-    std::vector<int> ids;          ///< deep indices of the UINT channels
+    std::vector<Channel> outputs; ///< flatten_channels(channels, options)
+    std::vector<int> alphas;      ///< deep indices of the alpha channels (visibility)
     struct Pass {
         int alpha = -1;
-        bool first = false;
+        int alpha_out = kNone; ///< output index on the group's first pass
         int ncol = 0;
-        int col[kPassColours] = {};
+        int col[kPassColours] = {};     ///< deep index
+        int col_out[kPassColours] = {}; ///< output index
     };
     std::vector<Pass> passes;
+    struct Selected {
+        int in;
+        int out;
+        ChannelPolicy policy;
+        bool back;
+        bool depth;
+    };
+    std::vector<Selected> selected;
+    int z_out = kNone;     ///< output of Z under the depth policy
+    int zback_out = kNone; ///< output of ZBack under the depth policy (range mode)
+    int coverage = -1;     ///< deep index of the coverage alpha (opaque mode)
+    ZMode z_mode = ZMode::Front;
+    bool inverse_depth = false;
+    float empty_depth = INFINITY;
+    bool defaults = true; ///< default options: a single PPC pass may finish its own pixels
 };
 
-ChannelPlan plan_channels(const std::vector<Channel>& channels)
+int output_index(const std::vector<Channel>& outputs, const std::string& name)
+{
+    return find_channel(outputs, name);
+}
+
+int find_role(const std::vector<Channel>& channels, ChannelRole role)
+{
+    for (size_t c = 0; c < channels.size(); ++c)
+        if (channels[c].role == role)
+            return int(c);
+    return -1;
+}
+
+void plan_passes(ChannelPlan& plan, const std::vector<Channel>& channels,
+                 const FlattenOptions& options)
+{
+    for (int a : plan.alphas) {
+        std::vector<int> cols, outs;
+        for (size_t c = 0; c < channels.size(); ++c)
+            if (channels[c].role == ChannelRole::Color && channels[c].alpha == a &&
+                channel_policy(channels[c], options.channel_rules) == ChannelPolicy::Composite) {
+                cols.push_back(int(c));
+                outs.push_back(output_index(plan.outputs, channels[c].name));
+            }
+        int alpha_out = ChannelPlan::kNone;
+        if (channel_policy(channels[a], options.channel_rules) == ChannelPolicy::Composite)
+            alpha_out = output_index(plan.outputs, channels[a].name);
+        size_t at = 0;
+        do {
+            ChannelPlan::Pass pass;
+            pass.alpha = a;
+            pass.alpha_out = at == 0 ? alpha_out : ChannelPlan::kNone;
+            while (at < cols.size() && pass.ncol < kPassColours) {
+                pass.col[pass.ncol] = cols[at];
+                pass.col_out[pass.ncol++] = outs[at++];
+            }
+            if (pass.ncol > 0 || pass.alpha_out != ChannelPlan::kNone)
+                plan.passes.push_back(pass);
+        } while (at < cols.size());
+    }
+}
+
+ChannelPlan plan_channels(const std::vector<Channel>& channels, const FlattenOptions& options)
 {
     ChannelPlan plan;
-    plan.flat_of_deep.assign(channels.size(), -1);
-    int flat = 0;
+    plan.outputs = flatten_channels(channels, options); // throws for a rule that cannot apply
+    plan.z_mode = options.z_mode;
+    plan.inverse_depth = options.inverse_depth;
+    plan.empty_depth = options.empty_depth;
+    plan.defaults = !options.has_semantic_options();
+    plan.coverage = fpc::detail::coverage_alpha_channel(channels);
     for (size_t c = 0; c < channels.size(); ++c) {
         const Channel& ch = channels[c];
-        if (ch.role == ChannelRole::ZBack) {
-            plan.zback = int(c);
-            continue;
-        }
-        plan.flat_of_deep[c] = flat++;
+        const ChannelPolicy policy = channel_policy(ch, options.channel_rules);
+        const int out = output_index(plan.outputs, ch.name);
+        const bool depth = ch.role == ChannelRole::Z || ch.role == ChannelRole::ZBack;
         switch (ch.role) {
         case ChannelRole::Z: plan.z = int(c); break;
+        case ChannelRole::ZBack: plan.zback = int(c); break;
         case ChannelRole::Alpha: plan.alphas.push_back(int(c)); break;
-        case ChannelRole::Id: plan.ids.push_back(int(c)); break;
         case ChannelRole::Color:
             if (ch.alpha < 0)
                 throw Error(ErrorCode::MissingChannel,
                             "flatten: colour channel \"" + ch.name + "\" has no associated alpha");
             break;
-        case ChannelRole::ZBack: break;
+        case ChannelRole::Id: break;
         }
         if (ch.role != ChannelRole::Id && ch.type == PixelType::Uint)
             throw Error(ErrorCode::InvalidArgument,
                         "flatten: UINT channel \"" + ch.name + "\" is not an identifier");
+        if (policy == ChannelPolicy::Depth) {
+            if (ch.role == ChannelRole::Z)
+                plan.z_out = out;
+            else if (options.z_mode == ZMode::Range)
+                plan.zback_out = out;
+        } else if (policy != ChannelPolicy::Composite) {
+            plan.selected.push_back({int(c), out, policy, ch.role == ChannelRole::ZBack, depth});
+        }
     }
-    for (int a : plan.alphas) {
-        std::vector<int> cols;
-        for (size_t c = 0; c < channels.size(); ++c)
-            if (channels[c].role == ChannelRole::Color && channels[c].alpha == a)
-                cols.push_back(int(c));
-        size_t at = 0;
-        do {
-            ChannelPlan::Pass pass;
-            pass.alpha = a;
-            pass.first = at == 0;
-            while (at < cols.size() && pass.ncol < kPassColours)
-                pass.col[pass.ncol++] = cols[at++];
-            plan.passes.push_back(pass);
-        } while (at < cols.size());
-    }
+    if (plan.zback < 0 && plan.z >= 0 && options.z_mode == ZMode::Range)
+        plan.zback_out = output_index(plan.outputs, "ZBack"); // added by flatten_channels
+    plan_passes(plan, channels, options);
     return plan;
 }
 
-/// Device buffers of one uploaded chunk. One routine sizes and carves them.
+/// Device buffers of one uploaded chunk (they depend on its size and channels only). One
+/// routine sizes and carves them.
 struct InputBuffers {
     uint64_t* off64 = nullptr;
     uint32_t* off = nullptr;
@@ -150,18 +212,14 @@ struct InputBuffers {
     std::vector<float*> floats;   ///< per deep channel (nullptr for UINT)
     std::vector<uint32_t*> uints; ///< per deep channel (nullptr for float)
     float* zero_z = nullptr;      ///< Z = 0 when the image has no Z channel
-    std::vector<uint32_t*> out;   ///< per flat channel (float or uint32 bits)
     FpcPartials partials;
     DevStats* stats = nullptr;
     BinLists lists;
     const float** alpha_ptrs = nullptr;
-    float** composited = nullptr;
-    const uint32_t** id_in = nullptr;
-    uint32_t** id_out = nullptr;
 };
 
-InputBuffers input_layout(Layout& layout, const std::vector<Channel>& channels,
-                          const ChannelPlan& plan, int npix, uint32_t nsamp)
+InputBuffers input_layout(Layout& layout, const std::vector<Channel>& channels, int npix,
+                          uint32_t nsamp)
 {
     InputBuffers b;
     b.off64 = layout.take<uint64_t>(size_t(npix) + 1);
@@ -170,17 +228,18 @@ InputBuffers input_layout(Layout& layout, const std::vector<Channel>& channels,
     b.order = layout.take<uint32_t>(nsamp);
     b.floats.assign(channels.size(), nullptr);
     b.uints.assign(channels.size(), nullptr);
+    size_t alphas = 0;
+    bool has_z = false;
     for (size_t c = 0; c < channels.size(); ++c) {
         if (channels[c].type == PixelType::Uint)
             b.uints[c] = layout.take<uint32_t>(nsamp);
         else
             b.floats[c] = layout.take<float>(nsamp);
+        alphas += channels[c].role == ChannelRole::Alpha;
+        has_z = has_z || channels[c].role == ChannelRole::Z;
     }
-    if (plan.z < 0)
+    if (!has_z)
         b.zero_z = layout.take<float>(nsamp);
-    for (size_t c = 0; c < channels.size(); ++c)
-        if (plan.flat_of_deep[c] >= 0)
-            b.out.push_back(layout.take<uint32_t>(size_t(npix)));
     const size_t tiles = (size_t(nsamp) + kTile - 1) / kTile + 1;
     b.partials.head_t = layout.take<double>(tiles);
     b.partials.tail_t = layout.take<double>(tiles);
@@ -191,10 +250,24 @@ InputBuffers input_layout(Layout& layout, const std::vector<Channel>& channels,
     const size_t list_capacity = nsamp / (kSmallSort + 1) + 1;
     for (int bin = 0; bin < kSortBins; ++bin)
         b.lists.list[bin] = layout.take<uint32_t>(list_capacity);
-    b.alpha_ptrs = layout.take<const float*>(plan.alphas.size() + 1);
-    b.composited = layout.take<float*>(channels.size() + 1);
-    b.id_in = layout.take<const uint32_t*>(plan.ids.size() + 1);
-    b.id_out = layout.take<uint32_t*>(plan.ids.size() + 1);
+    b.alpha_ptrs = layout.take<const float*>(alphas + 1);
+    return b;
+}
+
+/// Device buffers of one run: its outputs and the tables of its kernels.
+struct OutputBuffers {
+    std::vector<uint32_t*> out;       ///< per output channel (float or uint32 bits)
+    float** composited = nullptr;     ///< [composited_count]
+    SelectedView* selected = nullptr; ///< [plan.selected.size()]
+};
+
+OutputBuffers output_layout(Layout& layout, const ChannelPlan& plan, int npix)
+{
+    OutputBuffers b;
+    for (size_t o = 0; o < plan.outputs.size(); ++o)
+        b.out.push_back(layout.take<uint32_t>(size_t(npix)));
+    b.composited = layout.take<float*>(plan.passes.size() * (kPassColours + 1) + 1);
+    b.selected = layout.take<SelectedView>(plan.selected.size() + 1);
     return b;
 }
 
@@ -203,14 +276,16 @@ unsigned grid(uint64_t n, unsigned threads = 256)
     return unsigned((n + threads - 1) / threads);
 }
 
-void launch_ppc(int ncol, unsigned blocks, cudaStream_t s, const BandView& b, const PassView& pv)
+template <bool FRONT>
+void launch_ppc(int ncol, unsigned blocks, cudaStream_t s, const BandView& b, const PassView& pv,
+                const FinishView& fv)
 {
     switch (ncol) {
-    case 0: ppc_kernel<0><<<blocks, 256, 0, s>>>(b, pv); break;
-    case 1: ppc_kernel<1><<<blocks, 256, 0, s>>>(b, pv); break;
-    case 2: ppc_kernel<2><<<blocks, 256, 0, s>>>(b, pv); break;
-    case 3: ppc_kernel<3><<<blocks, 256, 0, s>>>(b, pv); break;
-    default: ppc_kernel<4><<<blocks, 256, 0, s>>>(b, pv); break;
+    case 0: ppc_kernel<0, FRONT><<<blocks, 256, 0, s>>>(b, pv, fv); break;
+    case 1: ppc_kernel<1, FRONT><<<blocks, 256, 0, s>>>(b, pv, fv); break;
+    case 2: ppc_kernel<2, FRONT><<<blocks, 256, 0, s>>>(b, pv, fv); break;
+    case 3: ppc_kernel<3, FRONT><<<blocks, 256, 0, s>>>(b, pv, fv); break;
+    default: ppc_kernel<4, FRONT><<<blocks, 256, 0, s>>>(b, pv, fv); break;
     }
     FPC_CUDA_CHECK_LAUNCH(ppc_kernel);
 }
@@ -266,18 +341,22 @@ std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
 struct Flattener::Impl {
     cudaStream_t stream = nullptr;
     DeviceBuffer input;
+    DeviceBuffer output;
     DeviceBuffer work;
     DevStats* h_stats = nullptr; // pinned
 
     // The uploaded chunk.
     std::vector<Channel> channels;
-    ChannelPlan plan;
     InputBuffers buf;
+    int z = -1, zback = -1;
     int width = 0, xmin = 0, y0 = 0, y1 = -1;
     int npix = 0;
     uint32_t nsamp = 0;
-    int composited_count = 0;
     unsigned stats_blocks = 1024; ///< grid of the stats kernel: a few blocks per multiprocessor
+
+    // The last run.
+    ChannelPlan plan;
+    OutputBuffers obuf;
     GpuRunStats stats;
 
     Impl()
@@ -308,12 +387,14 @@ struct Flattener::Impl {
         b.npix = npix;
         b.nsamp = nsamp;
         b.off = buf.off;
-        b.z = plan.z >= 0 ? buf.floats[plan.z] : buf.zero_z;
-        b.zback = plan.zback >= 0 ? buf.floats[plan.zback] : nullptr;
+        b.z = z >= 0 ? buf.floats[z] : buf.zero_z;
+        b.zback = zback >= 0 ? buf.floats[zback] : nullptr;
         b.flags = buf.flags;
         b.order = buf.order;
         return b;
     }
+
+    float* out_f(int output) const { return reinterpret_cast<float*>(obuf.out[output]); }
 
     std::vector<PassView> pass_views() const
     {
@@ -321,16 +402,78 @@ struct Flattener::Impl {
         for (const ChannelPlan::Pass& p : plan.passes) {
             PassView v;
             v.alpha = buf.floats[p.alpha];
-            v.alpha_out =
-                p.first ? reinterpret_cast<float*>(buf.out[plan.flat_of_deep[p.alpha]]) : nullptr;
+            if (p.alpha_out >= 0)
+                v.alpha_out = out_f(p.alpha_out);
             v.ncol = p.ncol;
             for (int k = 0; k < p.ncol; ++k) {
                 v.col[k] = buf.floats[p.col[k]];
-                v.col_out[k] = reinterpret_cast<float*>(buf.out[plan.flat_of_deep[p.col[k]]]);
+                v.col_out[k] = out_f(p.col_out[k]);
             }
             views.push_back(v);
         }
         return views;
+    }
+
+    /// Carves this run's output buffers and uploads its small tables: the passes over them and
+    /// the finish kernel's view.
+    FinishView prepare_outputs(std::vector<PassView>& passes)
+    {
+        Layout sizing;
+        output_layout(sizing, plan, npix);
+        Layout carving(output.reserve(sizing.size(), stream));
+        obuf = output_layout(carving, plan, npix);
+        passes = pass_views();
+
+        std::vector<float*> composited;
+        for (const PassView& v : passes) {
+            if (v.alpha_out)
+                composited.push_back(v.alpha_out);
+            for (int k = 0; k < v.ncol; ++k)
+                composited.push_back(v.col_out[k]);
+        }
+        std::vector<SelectedView> selected;
+        for (const ChannelPlan::Selected& s : plan.selected) {
+            SelectedView v;
+            if (channels[s.in].type == PixelType::Uint) {
+                v.in_u = buf.uints[s.in];
+                v.out_u = obuf.out[s.out];
+            } else {
+                v.in_f = buf.floats[s.in];
+                v.out_f = out_f(s.out);
+            }
+            v.policy = s.policy == ChannelPolicy::Min   ? SelectedView::Min
+                       : s.policy == ChannelPolicy::Max ? SelectedView::Max
+                                                        : SelectedView::Front;
+            v.back = s.back;
+            v.depth = s.depth;
+            selected.push_back(v);
+        }
+        // Pageable sources: cudaMemcpyAsync returns once it has staged them.
+        if (!composited.empty())
+            FPC_CUDA_CHECK(cudaMemcpyAsync(obuf.composited, composited.data(),
+                                           composited.size() * sizeof(float*),
+                                           cudaMemcpyHostToDevice, stream));
+        if (!selected.empty())
+            FPC_CUDA_CHECK(cudaMemcpyAsync(obuf.selected, selected.data(),
+                                           selected.size() * sizeof(SelectedView),
+                                           cudaMemcpyHostToDevice, stream));
+        FinishView fv;
+        fv.alphas = buf.alpha_ptrs;
+        fv.alpha_count = int(plan.alphas.size());
+        fv.composited = obuf.composited;
+        fv.composited_count = int(composited.size());
+        fv.selected = obuf.selected;
+        fv.selected_count = int(selected.size());
+        fv.z_out = plan.z_out >= 0 ? out_f(plan.z_out) : nullptr;
+        fv.zback_out = plan.zback_out >= 0 ? out_f(plan.zback_out) : nullptr;
+        fv.depth_mode = plan.z_mode == ZMode::Opaque  ? kDepthOpaque
+                        : plan.z_mode == ZMode::Range ? kDepthRange
+                                                      : kDepthFront;
+        if (plan.coverage >= 0)
+            fv.coverage = buf.floats[plan.coverage];
+        fv.inverse_depth = plan.inverse_depth;
+        fv.empty_depth = plan.empty_depth;
+        return fv;
     }
 
     void read_stats()
@@ -376,7 +519,8 @@ void Flattener::upload(const DeepImage& src, int y0, int y1)
                         " pixels, more than one pass of the CUDA backend takes");
 
     m.channels = src.channels();
-    m.plan = plan_channels(m.channels);
+    m.z = find_role(m.channels, ChannelRole::Z);
+    m.zback = find_role(m.channels, ChannelRole::ZBack);
     m.width = width;
     m.xmin = dw.xmin;
     m.y0 = y0;
@@ -385,10 +529,10 @@ void Flattener::upload(const DeepImage& src, int y0, int y1)
     m.nsamp = uint32_t(nsamp);
 
     Layout sizing;
-    input_layout(sizing, m.channels, m.plan, m.npix, m.nsamp);
+    input_layout(sizing, m.channels, m.npix, m.nsamp);
     void* base_ptr = m.input.reserve(sizing.size(), m.stream);
     Layout carving(base_ptr);
-    m.buf = input_layout(carving, m.channels, m.plan, m.npix, m.nsamp);
+    m.buf = input_layout(carving, m.channels, m.npix, m.nsamp);
 
     if (npix == 0)
         return;
@@ -411,35 +555,13 @@ void Flattener::upload(const DeepImage& src, int y0, int y1)
             FPC_CUDA_CHECK(cudaMemsetAsync(m.buf.zero_z, 0, nsamp * sizeof(float), s));
     }
     std::vector<const float*> alphas;
-    for (int a : m.plan.alphas)
-        alphas.push_back(m.buf.floats[a]);
-    std::vector<float*> composited; // alpha and colour outputs
-    for (size_t c = 0; c < m.channels.size(); ++c) {
-        const ChannelRole role = m.channels[c].role;
-        if (role == ChannelRole::Alpha || role == ChannelRole::Color)
-            composited.push_back(reinterpret_cast<float*>(m.buf.out[m.plan.flat_of_deep[c]]));
-    }
-    m.composited_count = int(composited.size());
-    if (!composited.empty())
-        FPC_CUDA_CHECK(cudaMemcpyAsync(m.buf.composited, composited.data(),
-                                       composited.size() * sizeof(void*), cudaMemcpyHostToDevice,
-                                       s));
-    std::vector<const uint32_t*> ids_in;
-    std::vector<uint32_t*> ids_out;
-    for (int c : m.plan.ids) {
-        ids_in.push_back(m.buf.uints[c]);
-        ids_out.push_back(m.buf.out[m.plan.flat_of_deep[c]]);
-    }
-    // Pageable sources: cudaMemcpyAsync returns once it has staged them, so the vectors may go.
+    for (size_t c = 0; c < m.channels.size(); ++c)
+        if (m.channels[c].role == ChannelRole::Alpha)
+            alphas.push_back(m.buf.floats[c]);
+    // Pageable source: cudaMemcpyAsync returns once it has staged it, so the vector may go.
     if (!alphas.empty())
         FPC_CUDA_CHECK(cudaMemcpyAsync(m.buf.alpha_ptrs, alphas.data(),
                                        alphas.size() * sizeof(void*), cudaMemcpyHostToDevice, s));
-    if (!ids_in.empty()) {
-        FPC_CUDA_CHECK(cudaMemcpyAsync(m.buf.id_in, ids_in.data(), ids_in.size() * sizeof(void*),
-                                       cudaMemcpyHostToDevice, s));
-        FPC_CUDA_CHECK(cudaMemcpyAsync(m.buf.id_out, ids_out.data(), ids_out.size() * sizeof(void*),
-                                       cudaMemcpyHostToDevice, s));
-    }
 }
 
 void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& policy)
@@ -452,13 +574,17 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
     st.pixels = m.npix;
     st.samples = m.nsamp;
     st.schedule = options.schedule == Schedule::Auto ? Schedule::Pixel : options.schedule;
+    m.plan = plan_channels(m.channels, options);
     if (m.npix == 0)
         return;
     const BandView b = m.band();
     FPC_CUDA_CHECK(cudaMemsetAsync(m.buf.flags, 0, size_t(m.npix) * sizeof(uint32_t), s));
     FPC_CUDA_CHECK(cudaMemsetAsync(m.buf.stats, 0, sizeof(DevStats), s));
 
-    std::vector<PassView> passes = m.pass_views();
+    std::vector<PassView> passes;
+    FinishView fv = m.prepare_outputs(passes);
+    bool fused_front = false; // a single PPC pass also wrote Z, ids and empty pixels
+    uint64_t general_pixels = 0;
     if (m.nsamp > 0) {
         const unsigned tiles = unsigned((uint64_t(m.nsamp) + kTile - 1) / kTile);
         const unsigned stats_grid = std::min(grid(uint64_t(m.npix), kStatsThreads), m.stats_blocks);
@@ -476,6 +602,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         if (h.unsorted_pixels > 0) {
             SortPlan sp;
             sp.small_pixels = h.small_unsorted;
+            sp.rank_pixels = h.rank_unsorted;
             for (int bin = 0; bin < kSortBins; ++bin) {
                 sp.bin_count[bin] = h.bin_count[bin];
                 sp.bin_list[bin] = m.buf.lists.list[bin];
@@ -506,10 +633,14 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         st.schedule = schedule;
 
         // Simple pixels: the paper's two schedules.
-        if (uint64_t(h.general_pixels) < h.nonempty) {
+        general_pixels = h.general_pixels;
+        if (schedule == Schedule::Pixel && passes.size() == 1 && m.plan.defaults) {
+            launch_ppc<true>(passes[0].ncol, grid(uint64_t(m.npix)), s, b, passes[0], fv);
+            fused_front = true;
+        } else if (uint64_t(h.general_pixels) < h.nonempty) {
             for (const PassView& pv : passes) {
                 if (schedule == Schedule::Pixel)
-                    launch_ppc(pv.ncol, grid(uint64_t(m.npix)), s, b, pv);
+                    launch_ppc<false>(pv.ncol, grid(uint64_t(m.npix)), s, b, pv, fv);
                 else
                     launch_fpc(pv.ncol, tiles, s, b, pv, m.buf.partials);
             }
@@ -524,18 +655,12 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             run_general(b, gp, passes.data(), int(passes.size()), ws, s);
         }
     }
-    FrontView fv;
-    fv.alphas = m.buf.alpha_ptrs;
-    fv.alpha_count = int(m.plan.alphas.size());
-    fv.composited = m.buf.composited;
-    fv.composited_count = m.composited_count;
-    fv.ids_in = m.buf.id_in;
-    fv.ids_out = m.buf.id_out;
-    fv.id_count = int(m.plan.ids.size());
-    fv.z_out = m.plan.z >= 0 ? reinterpret_cast<float*>(m.buf.out[m.plan.flat_of_deep[m.plan.z]])
-                             : nullptr;
-    front_kernel<<<grid(uint64_t(m.npix)), 256, 0, s>>>(b, fv);
-    FPC_CUDA_CHECK_LAUNCH(front_kernel);
+    // Front depth, policies, depth mode and empty pixels, unless the fused PPC pass did them all.
+    if (fused_front && general_pixels == 0)
+        return;
+    fv.general_only = fused_front;
+    finish_kernel<<<grid(uint64_t(m.npix)), 256, 0, s>>>(b, fv);
+    FPC_CUDA_CHECK_LAUNCH(finish_kernel);
 }
 
 void Flattener::download(FlatImage& dst)
@@ -546,24 +671,22 @@ void Flattener::download(FlatImage& dst)
         const Box2i& dw = dst.data_window();
         const int rows = m.y1 - m.y0 + 1;
         const size_t row_bytes = size_t(m.width) * sizeof(uint32_t);
-        for (size_t c = 0; c < m.channels.size(); ++c) {
-            const int fc = m.plan.flat_of_deep[c];
-            if (fc < 0)
-                continue;
-            const int dc = dst.find_channel(m.channels[c].name);
-            const bool uint_channel = m.channels[c].type == PixelType::Uint;
+        for (size_t o = 0; o < m.plan.outputs.size(); ++o) {
+            const Channel& ch = m.plan.outputs[o];
+            const int dc = dst.find_channel(ch.name);
+            const bool uint_channel = ch.type == PixelType::Uint;
             if (dc < 0 || (dst.channels()[dc].type == PixelType::Uint) != uint_channel)
                 throw Error(ErrorCode::InvalidArgument,
                             "CUDA flatten: the flat image has no " +
                                 std::string(uint_channel ? "UINT" : "float") + " channel \"" +
-                                m.channels[c].name + "\" (make it with make_flat_image)");
+                                ch.name + "\" (make it with make_flat_image)");
             void* host = uint_channel ? static_cast<void*>(dst.uints(dc))
                                       : static_cast<void*>(dst.floats(dc));
             // The chunk's first pixel sits at the source data window's xmin on row y0.
             const int64_t first = int64_t(m.y0 - dw.ymin) * dw.width() + (m.xmin - dw.xmin);
             char* to = static_cast<char*>(host) + first * int64_t(sizeof(uint32_t));
             FPC_CUDA_CHECK(cudaMemcpy2DAsync(to, size_t(dw.width()) * sizeof(uint32_t),
-                                             m.buf.out[fc], row_bytes, row_bytes, size_t(rows),
+                                             m.obuf.out[o], row_bytes, row_bytes, size_t(rows),
                                              cudaMemcpyDeviceToHost, m.stream));
         }
     }
@@ -582,9 +705,10 @@ void flatten(FlatImage& dst, const DeepImage& src, const FlattenOptions& options
     if (!dst.data_window().contains(src.data_window()))
         throw Error(ErrorCode::InvalidArgument,
                     "flatten: the flat image's data window does not contain the deep image's");
-    plan_channels(src.channels()); // throws for a colour channel without alpha, before any work
-    for (const Channel& ch : src.channels())
-        if (ch.role != ChannelRole::ZBack && dst.find_channel(ch.name) < 0)
+    // Throws for a colour channel without alpha or a rule that cannot apply, before any work.
+    const ChannelPlan plan = plan_channels(src.channels(), options);
+    for (const Channel& ch : plan.outputs)
+        if (dst.find_channel(ch.name) < 0)
             throw Error(ErrorCode::InvalidArgument, "flatten: the flat image has no channel \"" +
                                                         ch.name +
                                                         "\" (make it with make_flat_image)");

@@ -53,19 +53,128 @@ __device__ __forceinline__ uint64_t sample_key(const BandView& b, uint32_t i)
     return depth_key(z, zback_of(b, i, z));
 }
 
+/// First pixel p in [lo, npix] with off[p] >= i.
+__device__ __forceinline__ int first_pixel_at_or_after(const uint32_t* off, int lo, int npix,
+                                                       uint32_t i)
+{
+    int hi = npix;
+    while (lo < hi) {
+        const int mid = (lo + hi) / 2;
+        if (off[mid] >= i)
+            hi = mid;
+        else
+            lo = mid + 1;
+    }
+    return lo;
+}
+
+/// Whether pixel p (samples [s, e)) is an unsorted pixel of the class (lo, hi] samples.
+__device__ __forceinline__ bool in_class(const BandView& b, int p, uint32_t s, uint32_t e,
+                                         uint32_t lo, uint32_t hi)
+{
+    const uint32_t n = e - s;
+    return n > lo && n <= hi && (b.flags[p] & kUnsorted);
+}
+
+// ---- the shallowest pixels: ranks in shared memory ---------------------------------------
+
+constexpr int kRankThreads = 256;
+constexpr uint32_t kRankTile = 2048; ///< samples whose pixels' starts one block owns
+constexpr uint32_t kRankSpan = kRankTile + kRankSort;
+
+/// Block t owns the unsorted pixels of 2..kRankSort samples that start in samples
+/// [t*kRankTile, (t+1)*kRankTile); they end before (t+1)*kRankTile + kRankSort. Every sample of
+/// them counts the samples of its pixel that sort before it, (key, stored index) making every
+/// key distinct, and writes itself at that rank: n compares per sample in shared memory, one
+/// read of the keys and one write of the order from global memory. The lanes of one pixel read
+/// the same key at the same time (a broadcast).
+__global__ void __launch_bounds__(kRankThreads) rank_sort_kernel(BandView b)
+{
+    __shared__ uint64_t s_key[kRankSpan];
+    __shared__ uint32_t s_seg[kRankSpan]; // (start of the sample's pixel) << 16 | n; 0: not ours
+    __shared__ int s_pa, s_pb;
+
+    const uint32_t t0 = blockIdx.x * kRankTile;
+    const uint32_t t1 = min(b.nsamp, t0 + kRankTile);
+    if (threadIdx.x == 0) {
+        s_pa = first_pixel_at_or_after(b.off, 0, b.npix, t0);
+        s_pb = first_pixel_at_or_after(b.off, s_pa, b.npix, t1) - 1;
+    }
+    for (uint32_t j = threadIdx.x; j < kRankSpan; j += kRankThreads)
+        s_seg[j] = 0;
+    __syncthreads();
+    for (int p = s_pa + int(threadIdx.x); p <= s_pb; p += kRankThreads) {
+        const uint32_t s = b.off[p], e = b.off[p + 1];
+        if (in_class(b, p, s, e, 1, kRankSort))
+            for (uint32_t i = s; i < e; ++i)
+                s_seg[i - t0] = ((s - t0) << 16) | (e - s);
+    }
+    __syncthreads();
+    for (uint32_t j = threadIdx.x; j < kRankSpan; j += kRankThreads)
+        if (s_seg[j])
+            s_key[j] = sample_key(b, t0 + j);
+    __syncthreads();
+    for (uint32_t j = threadIdx.x; j < kRankSpan; j += kRankThreads) {
+        const uint32_t seg = s_seg[j];
+        if (!seg)
+            continue;
+        const uint32_t start = seg >> 16, n = seg & 0xffffu;
+        const uint64_t key = s_key[j];
+        uint32_t rank = 0;
+        for (uint32_t q = start; q < start + n; ++q) {
+            const uint64_t other = s_key[q];
+            rank += other < key || (other == key && q < j);
+        }
+        b.order[t0 + start + rank] = t0 + j;
+    }
+}
+
 // ---- small pixels: tiles of kSmallSort samples -------------------------------------------
 
 constexpr int kTileThreads = 256;
 constexpr int kTileItems = 8; // capacity 2048 = 2 * kSmallSort (see below)
 static_assert(kTileThreads * kTileItems >= 2 * int(kSmallSort), "tile capacity");
 
-/// Tile t owns the unsorted pixels of 2..kSmallSort samples that start in samples
+/// Tile keys: pixel first, then (Z, ZBack), then stored index (which makes every key distinct,
+/// so the sort is stable by construction). Without a ZBack channel the three fit one 64-bit
+/// word, the tile being less than 2^11 samples long: (pixel start - r0) << 43 | Z key << 11 |
+/// (index - r0), which halves the shared memory the merge sort moves.
+struct PackedKeyLess {
+    __device__ __forceinline__ bool operator()(uint64_t a, uint64_t b) const { return a < b; }
+};
+struct PackedTileKeys {
+    using Key = uint64_t;
+    using Less = PackedKeyLess;
+    __device__ static Key padding() { return ~0ull; }
+    __device__ static Key make(const BandView& b, uint32_t r0, uint32_t start, uint32_t i,
+                               bool mine)
+    {
+        const uint64_t z = mine ? order_key(b.z[i]) : 0u;
+        return (uint64_t(start - r0) << 43) | (z << 11) | uint64_t(i - r0);
+    }
+    __device__ static uint32_t index(Key k, uint32_t r0) { return r0 + uint32_t(k & 0x7ffu); }
+};
+static_assert(2 * kSmallSort <= (1u << 11), "packed tile keys hold positions in 11 bits");
+
+struct WideTileKeys {
+    using Key = TileKey;
+    using Less = TileKeyLess;
+    __device__ static Key padding() { return TileKey{UINT_MAX, UINT_MAX, ~0ull}; }
+    __device__ static Key make(const BandView& b, uint32_t, uint32_t start, uint32_t i, bool mine)
+    {
+        return TileKey{start, i, mine ? sample_key(b, i) : 0ull};
+    }
+    __device__ static uint32_t index(const Key& k, uint32_t) { return k.idx; }
+};
+
+/// Tile t owns the unsorted pixels of kRankSort+1..kSmallSort samples that start in samples
 /// [t*kSmallSort, (t+1)*kSmallSort). They span less than 2*kSmallSort samples, and only whole
-/// small pixels lie between them, so one block sorts them all at once by (pixel, Z, ZBack, index).
-/// The other pixels in that span keep their order (their key is (pixel, 0, index)).
-__global__ void __launch_bounds__(kTileThreads) tile_sort_kernel(BandView b)
+/// small pixels lie between them, so one block sorts them all at once by (pixel, Z, ZBack,
+/// index). The other pixels in that span keep their order (their key is (pixel, 0, index)).
+template <class Keys> __global__ void __launch_bounds__(kTileThreads) tile_sort_kernel(BandView b)
 {
-    using Sort = cub::BlockMergeSort<TileKey, kTileThreads, kTileItems>;
+    using Key = typename Keys::Key;
+    using Sort = cub::BlockMergeSort<Key, kTileThreads, kTileItems>;
     __shared__ typename Sort::TempStorage temp;
     __shared__ int s_pa, s_pb;
     __shared__ unsigned int s_r0, s_r1;
@@ -73,25 +182,8 @@ __global__ void __launch_bounds__(kTileThreads) tile_sort_kernel(BandView b)
     const uint32_t t0 = blockIdx.x * kSmallSort;
     const uint32_t t1 = min(b.nsamp, t0 + kSmallSort);
     if (threadIdx.x == 0) {
-        // First pixel starting at or after t0, and last pixel starting before t1.
-        int lo = 0, hi = b.npix;
-        while (lo < hi) {
-            const int mid = (lo + hi) / 2;
-            if (b.off[mid] >= t0)
-                hi = mid;
-            else
-                lo = mid + 1;
-        }
-        s_pa = lo;
-        lo = s_pa, hi = b.npix;
-        while (lo < hi) {
-            const int mid = (lo + hi) / 2;
-            if (b.off[mid] >= t1)
-                hi = mid;
-            else
-                lo = mid + 1;
-        }
-        s_pb = lo - 1;
+        s_pa = first_pixel_at_or_after(b.off, 0, b.npix, t0);
+        s_pb = first_pixel_at_or_after(b.off, s_pa, b.npix, t1) - 1;
         s_r0 = UINT_MAX;
         s_r1 = 0;
     }
@@ -99,7 +191,7 @@ __global__ void __launch_bounds__(kTileThreads) tile_sort_kernel(BandView b)
     const int pa = s_pa, pb = s_pb;
     for (int p = pa + int(threadIdx.x); p <= pb; p += kTileThreads) {
         const uint32_t s = b.off[p], e = b.off[p + 1];
-        if (e - s >= 2 && e - s <= kSmallSort && (b.flags[p] & kUnsorted)) {
+        if (in_class(b, p, s, e, kRankSort, kSmallSort)) {
             atomicMin(&s_r0, s);
             atomicMax(&s_r1, e);
         }
@@ -109,29 +201,31 @@ __global__ void __launch_bounds__(kTileThreads) tile_sort_kernel(BandView b)
     if (r0 == UINT_MAX)
         return; // uniform: no small unsorted pixel starts in this tile
 
-    TileKey keys[kTileItems];
+    Key keys[kTileItems];
+    bool mine[kTileItems]; // position i0 + k belongs to a pixel of this class
     const uint32_t i0 = r0 + threadIdx.x * kTileItems;
     int p = i0 < r1 ? find_pixel(b.off, pa, pb, i0) : pb;
 #pragma unroll
     for (int k = 0; k < kTileItems; ++k) {
         const uint32_t i = i0 + k;
+        mine[k] = false;
         if (i >= r1) {
-            keys[k] = TileKey{UINT_MAX, UINT_MAX, ~0ull};
+            keys[k] = Keys::padding();
             continue;
         }
         if (b.off[p + 1] <= i)
             p = find_pixel(b.off, p + 1, pb, i);
-        const uint32_t n = b.off[p + 1] - b.off[p];
-        const bool mine = n <= kSmallSort && (b.flags[p] & kUnsorted);
-        keys[k] = TileKey{uint32_t(p), i, mine ? sample_key(b, i) : 0ull};
+        const uint32_t s = b.off[p], e = b.off[p + 1];
+        mine[k] = in_class(b, p, s, e, kRankSort, kSmallSort);
+        keys[k] = Keys::make(b, r0, s, i, mine[k]);
     }
-    Sort(temp).Sort(keys, TileKeyLess());
+    Sort(temp).Sort(keys, typename Keys::Less());
+    // Whole pixels: sorted rank k sits at position r0 + k. Positions of other pixels (already
+    // sorted, or ranked by rank_sort_kernel) are left alone.
 #pragma unroll
-    for (int k = 0; k < kTileItems; ++k) {
-        const uint32_t pos = r0 + threadIdx.x * kTileItems + k;
-        if (pos < r1)
-            b.order[pos] = keys[k].idx; // whole pixels: sorted rank k sits at position r0 + k
-    }
+    for (int k = 0; k < kTileItems; ++k)
+        if (mine[k])
+            b.order[i0 + k] = Keys::index(keys[k], r0);
 }
 
 // ---- medium pixels: one block per pixel ---------------------------------------------------
@@ -257,9 +351,17 @@ size_t sort_workspace_bytes(const SortPlan& plan)
 
 void run_sort(const BandView& b, const SortPlan& plan, void* workspace, cudaStream_t stream)
 {
-    if (plan.small_pixels > 0) {
+    if (plan.rank_pixels > 0) {
+        const unsigned tiles = unsigned((uint64_t(b.nsamp) + kRankTile - 1) / kRankTile);
+        rank_sort_kernel<<<tiles, kRankThreads, 0, stream>>>(b);
+        FPC_CUDA_CHECK_LAUNCH(rank_sort_kernel);
+    }
+    if (plan.small_pixels > plan.rank_pixels) {
         const unsigned tiles = unsigned((uint64_t(b.nsamp) + kSmallSort - 1) / kSmallSort);
-        tile_sort_kernel<<<tiles, kTileThreads, 0, stream>>>(b);
+        if (b.zback)
+            tile_sort_kernel<WideTileKeys><<<tiles, kTileThreads, 0, stream>>>(b);
+        else
+            tile_sort_kernel<PackedTileKeys><<<tiles, kTileThreads, 0, stream>>>(b);
         FPC_CUDA_CHECK_LAUNCH(tile_sort_kernel);
     }
     if (plan.bin_count[0] > 0)

@@ -15,6 +15,7 @@ namespace detail {
 /// lists of the larger ones (one list per bin, any order).
 struct SortPlan {
     uint64_t small_pixels = 0;          ///< unsorted pixels of 2..kSmallSort samples
+    uint64_t rank_pixels = 0;           ///< of those, pixels of 2..kRankSort samples
     uint64_t bin_count[kSortBins] = {}; ///< larger unsorted pixels per bin
     uint64_t big_samples = 0;           ///< samples of the last bin's pixels
     const uint32_t* bin_list[kSortBins] = {};
@@ -24,8 +25,9 @@ struct SortPlan {
 size_t sort_workspace_bytes(const SortPlan& plan);
 
 /// Writes, for every pixel with kUnsorted, order[off[p] + k] = stored index of its k-th sample
-/// in (Z, ZBack) order, ties in stored order. Small pixels are sorted in shared memory tiles,
-/// medium ones one block per pixel, the largest with cub::DeviceSegmentedSort.
+/// in (Z, ZBack) order, ties in stored order. The shallowest pixels are ranked in shared memory,
+/// small ones merge-sorted in shared memory tiles, medium ones one block per pixel, the largest
+/// with cub::DeviceSegmentedSort.
 void run_sort(const BandView& band, const SortPlan& plan, void* workspace, cudaStream_t stream);
 
 } // namespace detail

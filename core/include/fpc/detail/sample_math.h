@@ -95,5 +95,24 @@ template <class T> FPC_HD inline void over(T& acc_alpha, T& acc_colour, T alpha,
     acc_alpha += t * alpha;
 }
 
+/// The least (max = false) or greatest value of read(i) over the samples i in [first, last)
+/// with visible(i), T(0) when there are none: the min and max channel policies
+/// (channel_policy.h), on the CPU and the GPU alike.
+template <class T, class Index, class Visible, class Read>
+FPC_HD T fold_visible(Index first, Index last, bool max, Visible visible, Read read)
+{
+    bool seen = false;
+    T best = T(0);
+    for (Index i = first; i < last; ++i) {
+        if (!visible(i))
+            continue;
+        const T v = read(i);
+        if (!seen || (max ? v > best : v < best))
+            best = v;
+        seen = true;
+    }
+    return best;
+}
+
 } // namespace detail
 FPC_NAMESPACE_END
