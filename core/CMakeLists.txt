@@ -7,6 +7,7 @@ set(FPC_CORE_PUBLIC_HEADERS
   include/fpc/channel_policy.h
   include/fpc/config.h
   include/fpc/deep_image.h
+  include/fpc/deep_merge.h
   include/fpc/deep_stats.h
   include/fpc/error.h
   include/fpc/exec.h
@@ -20,6 +21,7 @@ set(FPC_CORE_PUBLIC_HEADERS
   include/fpc/flatten_reference.h
   include/fpc/resample.h
   include/fpc/subpixel_mask.h
+  include/fpc/tidy.h
   include/fpc/validate.h
   include/fpc/detail/sample_math.h
 )
@@ -51,6 +53,9 @@ set(FPC_CORE_SOURCES
   src/cpu/resample_cpu.cpp
   src/exec/flatten_file.cpp
   src/channel_policy.cpp
+  src/tidy.cpp
+  src/deep_merge.cpp
+  src/cpu/sample_sweep.cpp
 )
 
 add_library(fpc_core SHARED ${FPC_CORE_SOURCES} ${FPC_CORE_PUBLIC_HEADERS})

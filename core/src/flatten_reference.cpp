@@ -65,11 +65,10 @@ struct Layout {
     int dst_zback = -1; ///< ZBack in dst under the depth policy (range mode)
     ZMode z_mode = ZMode::Front;
     int coverage = -1; ///< the coverage alpha's channel
-    int filtered = -1; ///< value index of the filtered mode's premultiplied midpoint, or -1
     float empty_depth = 0.0f;
     bool inverse_depth = false;
     std::vector<Slot> alphas;  ///< alpha channels (each is its own alpha group)
-    std::vector<Slot> colours; ///< colour channels (then the filtered midpoint)
+    std::vector<Slot> colours; ///< colour channels
     std::vector<Selected> selected;
     int values = 0; ///< size of Sample::value
 };
@@ -163,10 +162,6 @@ Layout make_layout(const FlatImage& dst, const DeepImage& src, const FlattenOpti
         if (zback_depth)
             layout.dst_zback = dst_channel(dst, Channel{"ZBack", PixelType::Float});
     }
-    if (options.z_mode == ZMode::Filtered && layout.dst_z >= 0 && layout.coverage >= 0) {
-        layout.filtered = layout.values++;
-        layout.colours.push_back({layout.filtered, -1, layout.coverage});
-    }
     return layout;
 }
 
@@ -185,10 +180,7 @@ std::vector<Sample> gather(const DeepImage& src, const Layout& layout, int64_t p
         for (const Slot& a : layout.alphas)
             s.value[a.src] = read_value(src, a.src, i);
         for (const Slot& c : layout.colours)
-            if (c.src != layout.filtered)
-                s.value[c.src] = read_value(src, c.src, i);
-        if (layout.filtered >= 0) // Gaffer's premultiplied average Z, from the whole sample
-            s.value[layout.filtered] = 0.5 * (s.z + s.zback) * s.value[layout.coverage];
+            s.value[c.src] = read_value(src, c.src, i);
         samples.push_back(std::move(s));
     }
     return samples;
@@ -275,6 +267,14 @@ Sample merge_coincident(std::vector<Sample>::const_iterator first,
     Sample merged = *first;
     if (last - first == 1)
         return merged;
+    // Ids (tidy_reference) come from the first coincident sample with non-zero alpha.
+    for (auto s = first; s != last; ++s) {
+        if (std::any_of(layout.alphas.begin(), layout.alphas.end(),
+                        [&](const Slot& a) { return s->value[a.src] != 0.0; })) {
+            merged.index = s->index;
+            break;
+        }
+    }
     for (const Slot& a : layout.alphas) {
         int opaque = 0;
         for (auto s = first; s != last; ++s)
@@ -388,13 +388,16 @@ double flat_depth(const std::vector<Sample>& sorted, const std::vector<Sample>& 
                 return s.z;
         return layout.empty_depth;
     case ZMode::Filtered: {
+        // Each tidy sample's midpoint times its coverage alpha, composited like a colour.
         double acc_alpha = 0.0;
-        double unused = 0.0;
-        for (const Sample& s : tidy_samples)
-            detail::over(acc_alpha, unused, s.value[layout.coverage], s.value[layout.coverage]);
+        double acc_depth = 0.0;
+        for (const Sample& s : tidy_samples) {
+            const double a = s.value[layout.coverage];
+            detail::over(acc_alpha, acc_depth, a, 0.5 * (s.z + s.zback) * a);
+        }
         if (!(float(acc_alpha) > 0.0f))
             return layout.empty_depth;
-        return composite(tidy_samples, layout.coverage, layout.filtered) / acc_alpha;
+        return acc_depth / acc_alpha;
     }
     case ZMode::Range: break;
     }
@@ -480,7 +483,105 @@ void flatten_pixel(FlatImage& dst, int64_t dst_pixel, const DeepImage& src, int6
     }
 }
 
+/// The layout of tidy_reference: every alpha and colour channel, no outputs.
+Layout make_tidy_layout(const DeepImage& src)
+{
+    Layout layout;
+    const std::vector<Channel>& channels = src.channels();
+    layout.values = int(channels.size());
+    for (int c = 0; c < int(channels.size()); ++c) {
+        const Channel& channel = channels[c];
+        switch (channel.role) {
+        case ChannelRole::Z: layout.z = c; break;
+        case ChannelRole::ZBack: layout.zback = c; break;
+        case ChannelRole::Alpha: layout.alphas.push_back({c, -1, c}); break;
+        case ChannelRole::Color:
+            if (channel.alpha < 0)
+                throw Error(ErrorCode::MissingChannel,
+                            "tidy_reference: channel \"" + channel.name + "\" has no alpha");
+            layout.colours.push_back({c, -1, channel.alpha});
+            break;
+        case ChannelRole::Id: break;
+        }
+    }
+    if (layout.alphas.empty())
+        throw Error(ErrorCode::MissingChannel, "tidy_reference: the deep image has no alpha");
+    return layout;
+}
+
+/// TidyOptions' pruning, literally: drop all-zero samples, then every sample behind the first
+/// one after which each alpha group is opaque or past the threshold.
+std::vector<Sample> prune(std::vector<Sample> samples, const Layout& layout,
+                          const TidyOptions& options)
+{
+    if (options.prune_transparent) {
+        const auto all_zero = [&](const Sample& s) {
+            for (const Slot& a : layout.alphas)
+                if (s.value[a.src] != 0.0)
+                    return false;
+            for (const Slot& c : layout.colours)
+                if (s.value[c.src] != 0.0)
+                    return false;
+            return true;
+        };
+        samples.erase(std::remove_if(samples.begin(), samples.end(), all_zero), samples.end());
+    }
+    if (!options.prune_occluded)
+        return samples;
+    std::vector<double> accumulated(layout.alphas.size(), 0.0);
+    std::vector<bool> done(layout.alphas.size(), false);
+    for (size_t k = 0; k < samples.size(); ++k) {
+        for (size_t g = 0; g < layout.alphas.size(); ++g) {
+            const double a = samples[k].value[layout.alphas[g].src];
+            double unused = 0.0;
+            detail::over(accumulated[g], unused, a, a);
+            done[g] = done[g] || a >= 1.0 ||
+                      (options.occluded_threshold < 1.0f &&
+                       accumulated[g] >= double(options.occluded_threshold));
+        }
+        if (std::all_of(done.begin(), done.end(), [](bool d) { return d; })) {
+            samples.resize(k + 1);
+            break;
+        }
+    }
+    return samples;
+}
+
 } // namespace
+
+DeepImage tidy_reference(const DeepImage& src, const TidyOptions& options)
+{
+    const Layout layout = make_tidy_layout(src);
+    std::vector<std::vector<Sample>> pixels(size_t(src.pixel_count()));
+    std::vector<uint32_t> counts(pixels.size());
+    for (int64_t p = 0; p < src.pixel_count(); ++p) {
+        std::vector<Sample> sorted = gather(src, layout, p);
+        std::stable_sort(sorted.begin(), sorted.end(), depth_less);
+        pixels[size_t(p)] = prune(tidy(sorted, layout), layout, options);
+        counts[size_t(p)] = uint32_t(pixels[size_t(p)].size());
+    }
+    DeepImage dst(src.data_window(), src.display_window(), src.channels());
+    dst.set_sample_counts(counts.data());
+    uint64_t out = 0;
+    for (const std::vector<Sample>& pixel : pixels) {
+        for (const Sample& s : pixel) {
+            for (int c = 0; c < src.channel_count(); ++c) {
+                const Channel& channel = src.channels()[c];
+                if (channel.role == ChannelRole::Z)
+                    dst.floats(c)[out] = float(s.z);
+                else if (channel.role == ChannelRole::ZBack)
+                    dst.floats(c)[out] = float(s.zback);
+                else if (channel.role == ChannelRole::Id)
+                    dst.uints(c)[out] = src.uints(c)[s.index];
+                else
+                    dst.floats(c)[out] = float(s.value[size_t(c)]);
+            }
+            ++out;
+        }
+    }
+    dst.set_state(DeepState::Tidy);
+    return dst;
+}
 
 void flatten_reference(FlatImage& dst, const DeepImage& src, const FlattenOptions& options)
 {

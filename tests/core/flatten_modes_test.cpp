@@ -101,13 +101,12 @@ TEST(FlattenModes, FilteredCompositesMidpoints)
     }
 }
 
-TEST(FlattenModes, FilteredSplitsMidpointsWithTheVolume)
+TEST(FlattenModes, FilteredUsesTheTidyMidpoints)
 {
-    // A volume [0, 4) of alpha 0.75 and a point at 2 of alpha 0.5. The volume's premultiplied
-    // midpoint is 2 * 0.75 = 1.5, split like a colour: the front half [0, 2) has alpha
-    // 1 - 0.25^0.5 = 0.5 and midpoint colour 1.5 * 0.5 / 0.75 = 1; the back half the same.
-    // The point's is 2 * 0.5 = 1. Composite: 1 + 0.5 * 1 + 0.25 * 1 = 1.75; alpha:
-    // 1 - 0.5 * 0.5 * 0.5 = 0.875. Z = 1.75 / 0.875 = 2.
+    // A volume [0, 4) of alpha 0.75 and a point at 2 of alpha 0.5. Tidy: [0, 2) alpha
+    // 1 - 0.25^0.5 = 0.5 (midpoint 1), the point (2), [2, 4) alpha 0.5 (midpoint 3).
+    // Composite of midpoint * alpha: 1 * 0.5 * 1 + 0.5 * 0.5 * 2 + 0.25 * 0.5 * 3 = 1.375;
+    // alpha 1 - 0.5 * 0.5 * 0.5 = 0.875. Z = 1.375 / 0.875 = 11 / 7.
     const std::vector<ChannelSpec> specs = {
         {"A", PixelType::Float}, {"Z", PixelType::Float}, {"ZBack", PixelType::Float}};
     const DeepImage deep = make_deep(specs, {{{0.75, 0, 4}, {0.5, 2, 2}}});
@@ -115,7 +114,7 @@ TEST(FlattenModes, FilteredSplitsMidpointsWithTheVolume)
     o.z_mode = ZMode::Filtered;
     for (const auto& [name, flat] : all_flattens(deep, o)) {
         EXPECT_NEAR(at(flat, "A", 0), 0.875, k_tol) << name;
-        EXPECT_NEAR(at(flat, "Z", 0), 2.0, 1e-6) << name;
+        EXPECT_NEAR(at(flat, "Z", 0), 11.0 / 7.0, 1e-6) << name;
     }
 }
 

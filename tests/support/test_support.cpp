@@ -80,6 +80,51 @@ bool values_match(double got, double ref, Tolerance tol)
            << ", worst " << worst << "):" << report.str();
 }
 
+::testing::AssertionResult deep_near(const fpc::DeepImage& got, const fpc::DeepImage& ref,
+                                     Tolerance tol)
+{
+    if (!(got.data_window() == ref.data_window()))
+        return ::testing::AssertionFailure() << "data windows differ";
+    if (got.channel_count() != ref.channel_count())
+        return ::testing::AssertionFailure() << "channel counts differ";
+    for (int c = 0; c < ref.channel_count(); ++c)
+        if (got.channels()[c].name != ref.channels()[c].name)
+            return ::testing::AssertionFailure()
+                   << "channel " << c << " is \"" << got.channels()[c].name << "\", expected \""
+                   << ref.channels()[c].name << "\"";
+    const fpc::Box2i& w = ref.data_window();
+    for (int64_t p = 0; p < ref.pixel_count(); ++p)
+        if (got.samples_in_pixel(p) != ref.samples_in_pixel(p))
+            return ::testing::AssertionFailure()
+                   << "pixel (" << w.xmin + p % w.width() << ", " << w.ymin + p / w.width()
+                   << ") has " << got.samples_in_pixel(p) << " samples, expected "
+                   << ref.samples_in_pixel(p);
+    std::ostringstream report;
+    int64_t mismatches = 0;
+    for (int64_t p = 0; p < ref.pixel_count(); ++p) {
+        for (uint32_t k = 0; k < ref.samples_in_pixel(p); ++k) {
+            const uint64_t i = ref.offsets()[p] + k;
+            for (int c = 0; c < ref.channel_count(); ++c) {
+                const fpc::Channel& ch = ref.channels()[c];
+                const bool uints = ch.type == fpc::PixelType::Uint;
+                const bool exact =
+                    uints || ch.role == fpc::ChannelRole::Z || ch.role == fpc::ChannelRole::ZBack;
+                const double r = uints ? double(ref.uints(c)[i]) : double(ref.floats(c)[i]);
+                const double g = uints ? double(got.uints(c)[i]) : double(got.floats(c)[i]);
+                if (values_match(g, r, exact ? Tolerance{} : tol))
+                    continue;
+                if (mismatches++ < 8)
+                    report << "\n  pixel (" << w.xmin + p % w.width() << ", "
+                           << w.ymin + p / w.width() << ") sample " << k << " channel \"" << ch.name
+                           << "\": ref " << r << " got " << g;
+            }
+        }
+    }
+    if (mismatches == 0)
+        return ::testing::AssertionSuccess();
+    return ::testing::AssertionFailure() << mismatches << " values differ:" << report.str();
+}
+
 fpc::FlatImage reference_of(const fpc::DeepImage& deep)
 {
     fpc::FlatImage flat = fpc::make_flat_image(deep);

@@ -28,6 +28,12 @@ struct Tolerance {
 ::testing::AssertionResult flat_near(const fpc::FlatImage& got, const fpc::FlatImage& ref,
                                      Tolerance tol, const std::vector<std::string>& channels = {});
 
+/// Compares two deep images sample by sample: windows, channel names, sample counts, then every
+/// value (Z, ZBack and UINT channels exactly, the others within `tol`); reports the first few
+/// mismatches with pixel, sample, channel, ref and got.
+::testing::AssertionResult deep_near(const fpc::DeepImage& got, const fpc::DeepImage& ref,
+                                     Tolerance tol);
+
 /// The reference flatten (flatten_reference.h) of `deep`, into a new flat image.
 fpc::FlatImage reference_of(const fpc::DeepImage& deep);
 

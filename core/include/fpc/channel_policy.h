@@ -42,10 +42,11 @@ enum class ZMode {
     Opaque,   ///< the depth where the accumulated coverage alpha first reaches 1: the Z of the
               ///< nearest sample whose coverage alpha is exactly 1 (a volume is opaque from its
               ///< front); the fill value when none is
-    Filtered, ///< Z composited like a colour: each sample's midpoint (Z + ZBack) / 2 times its
-              ///< coverage alpha, split and merged as a colour of the coverage alpha, composited,
-              ///< then divided by the flattened coverage alpha (Gaffer's "Filtered"); the fill
-              ///< value where that alpha is 0
+    Filtered, ///< Z composited like a colour over the tidy samples: each tidy sample's
+              ///< midpoint (Z + ZBack) / 2 times its coverage alpha, composited front to back,
+              ///< then divided by the flattened coverage alpha (OpenEXR's option (a); Gaffer's
+              ///< "Filtered" takes the midpoints of the unsplit samples instead, which tidying
+              ///< would change); the fill value where that alpha is 0
     Range,    ///< Z = least Z and ZBack = greatest back depth over the visible samples; the only
               ///< mode that writes ZBack
 };

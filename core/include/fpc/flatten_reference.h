@@ -5,6 +5,7 @@
 #include <fpc/deep_image.h>
 #include <fpc/flat_image.h>
 #include <fpc/flatten.h>
+#include <fpc/tidy.h>
 
 FPC_NAMESPACE_BEGIN
 
@@ -13,8 +14,13 @@ FPC_NAMESPACE_BEGIN
 /// ZBack, merge coincident samples (opaque-exact), then composite front to back per alpha group.
 /// Same contract as flatten() in flatten.h, options included (the schedule is ignored). Depths
 /// under the depth policy are computed independently of the fast path: opaque mode walks the
-/// tidy samples, filtered mode composites the midpoints as one more colour, range and min/max
+/// tidy samples, filtered mode composites their midpoints, range and min/max
 /// scan the original samples. Slow by design: no cleverness, no threads.
 void flatten_reference(FlatImage& dst, const DeepImage& src, const FlattenOptions& options = {});
+
+/// The tidy of src by the same literal steps (gather, stable sort, split every volume at every
+/// boundary, sort the pieces, merge coincident ones pairwise, opaque-exact), then TidyOptions'
+/// pruning applied to the list. Same contract as tidy() in tidy.h.
+DeepImage tidy_reference(const DeepImage& src, const TidyOptions& options = {});
 
 FPC_NAMESPACE_END

@@ -5,7 +5,7 @@ namespace cpu {
 
 BandAccess make_band_access(const DeepImage& src, FlatImage& dst,
                             const detail::FlattenLayout& layout,
-                            const std::vector<float>& premultiplied_midpoints,
+                            const std::vector<float>& premultiplied_depths,
                             std::vector<float>& coverage_alpha)
 {
     BandAccess band;
@@ -32,8 +32,8 @@ BandAccess make_band_access(const DeepImage& src, FlatImage& dst,
     for (const auto& c : layout.colours)
         add_colour(src.floats(c.in), dst.floats(c.out), c.group);
     if (band.z_out && band.z_mode == ZMode::Filtered) {
-        // The premultiplied midpoints composite into Z; a last pass divides by the alpha.
-        add_colour(premultiplied_midpoints.data(), band.z_out, band.coverage_group);
+        // Premultiplied depths composite into Z; a last pass divides by the alpha.
+        add_colour(premultiplied_depths.data(), band.z_out, band.coverage_group);
         coverage_alpha.resize(size_t(src.pixel_count()));
         band.coverage_alpha = coverage_alpha.data();
     }

@@ -30,8 +30,9 @@ struct BandAccess {
     const float* z = nullptr;         ///< nullptr without Z: every sample sits at depth 0
     const float* zback = nullptr;     ///< nullptr without ZBack
     std::vector<const float*> alpha;  ///< per alpha group
-    std::vector<const float*> colour; ///< per FlattenLayout::colours entry, then the filtered
-                                      ///< mode's premultiplied midpoints when z_mode is Filtered
+    std::vector<const float*> colour; ///< per FlattenLayout::colours entry, then, in filtered
+                                      ///< z mode, each sample's Z times its coverage alpha (the
+                                      ///< tidy midpoint of a point; general pixels replace it)
     std::vector<int> colour_group;    ///< alpha group of each colour
     std::vector<std::vector<int>> group_colours; ///< colours of each alpha group
     std::vector<SelectedAccess> selected;
@@ -69,12 +70,12 @@ struct BandAccess {
     }
 };
 
-/// Resolves the band's arrays. `premultiplied_midpoints` (one per sample of src) is read in
+/// Resolves the band's arrays. `premultiplied_depths` (one per sample of src) is read in
 /// filtered mode and `coverage_alpha` (one per pixel of src) written there; both may be empty
 /// otherwise.
 BandAccess make_band_access(const DeepImage& src, FlatImage& dst,
                             const detail::FlattenLayout& layout,
-                            const std::vector<float>& premultiplied_midpoints,
+                            const std::vector<float>& premultiplied_depths,
                             std::vector<float>& coverage_alpha);
 
 } // namespace cpu

@@ -210,20 +210,20 @@ void flatten_fragment_parallel(const BandAccess& band)
 void flatten(FlatImage& dst, const DeepImage& src, const detail::FlattenLayout& layout,
              Schedule schedule)
 {
-    std::vector<float> midpoints;
+    // Filtered z mode: simple pixels (points at distinct depths, each its own tidy sample)
+    // composite Z * alpha like a colour; general pixels compute their tidy midpoints in the
+    // sweep (pixel_composite.cpp).
+    std::vector<float> depths;
     std::vector<float> coverage_alpha;
     if (layout.z_mode == ZMode::Filtered && layout.z_out >= 0) {
         const float* z = layout.z >= 0 ? src.floats(layout.z) : nullptr;
-        const float* zback = layout.zback >= 0 ? src.floats(layout.zback) : nullptr;
         const float* alpha = src.floats(layout.groups[size_t(layout.coverage_group)].alpha_in);
-        midpoints.resize(src.sample_count());
+        depths.resize(src.sample_count());
         tbb::parallel_for(uint64_t(0), src.sample_count(), [&](uint64_t i) {
-            const float front = z ? z[i] : 0.0f;
-            const float back = zback && zback[i] > front ? zback[i] : front;
-            midpoints[i] = float(0.5 * (double(front) + double(back)) * double(alpha[i]));
+            depths[i] = float(double(z ? z[i] : 0.0f) * double(alpha[i]));
         });
     }
-    const BandAccess band = make_band_access(src, dst, layout, midpoints, coverage_alpha);
+    const BandAccess band = make_band_access(src, dst, layout, depths, coverage_alpha);
     if (schedule == Schedule::Fragment)
         flatten_fragment_parallel(band);
     else

@@ -124,10 +124,16 @@ void sweep_group(const BandAccess& band, int64_t p, int g, PixelScratch& s)
     s.opaque_active.resize(m);
     s.prefix.resize(m + 1);
     s.prefix[0] = 0.0;
+    // Filtered z mode: each tidy sample's midpoint times its alpha, composited.
+    const bool filtered_depth = band.coverage_alpha && band.z_out && g == band.coverage_group;
+    double midpoint_sum = 0.0;
     double t = 1.0, density = 0.0;
     int32_t opaque = 0, volumes = 0;
     for (size_t j = 0; j < m; ++j) {
         s.point_t[j] = t;
+        if (filtered_depth)
+            midpoint_sum +=
+                t * s.positions[j] * (s.point_opaque[j] > 0 ? 1.0 : -std::expm1(-s.point_depth[j]));
         if (s.point_opaque[j] > 0)
             t = 0.0;
         else
@@ -142,17 +148,22 @@ void sweep_group(const BandAccess& band, int64_t p, int g, PixelScratch& s)
         double g_term = 0.0;
         if (j + 1 < m && volumes > 0) {
             const double length = s.positions[j + 1] - s.positions[j];
+            const double middle = 0.5 * (s.positions[j] + s.positions[j + 1]);
             if (opaque > 0) {
+                midpoint_sum += t * middle;
                 t = 0.0;
             } else {
                 const double x = density * length;
                 g_term = t * length * escape_ratio(x);
+                midpoint_sum += t * middle * -std::expm1(-x);
                 t *= std::exp(-x);
             }
         }
         s.prefix[j + 1] = s.prefix[j] + g_term;
     }
     s.group_alpha[g] = 1.0 - t;
+    if (filtered_depth)
+        s.filtered_depth = midpoint_sum;
 
     double* w = s.weights.data() + size_t(g) * n;
     for (uint32_t k = 0; k < n; ++k) {
@@ -338,6 +349,10 @@ void write_general_pixel(const BandAccess& band, int64_t p, const PixelScratch& 
                 sum += w[k] * colour[k];
         band.colour_out[c][d] = float(sum);
     }
+    // Filtered z mode: the sweep's composite of the tidy midpoints replaces the extra colour,
+    // which holds the unsplit samples' midpoints.
+    if (band.coverage_alpha && band.z_out)
+        band.z_out[d] = float(s.filtered_depth);
     write_front_values(band, p, front);
 }
 

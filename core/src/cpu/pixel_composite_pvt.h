@@ -15,6 +15,7 @@ struct PixelScratch {
     std::vector<double> weights;     ///< groups * n, in stored sample order
     std::vector<double> sums;        ///< per colour channel
     std::vector<double> group_alpha; ///< per group
+    double filtered_depth = 0.0;     ///< filtered z mode: composited tidy midpoints
     std::vector<double> positions;
     std::vector<uint32_t> start, end;
     std::vector<double> point_depth, density_delta, point_t, interval_t, prefix;
