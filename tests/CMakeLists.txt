@@ -28,16 +28,17 @@ fpc_add_test(flatten_reference_test SOURCES core/flatten_reference_test.cpp)
 fpc_add_test(flatten_test SOURCES core/flatten_test.cpp)
 fpc_add_test(channel_policy_test SOURCES core/channel_policy_test.cpp)
 fpc_add_test(flatten_modes_test SOURCES core/flatten_modes_test.cpp)
-fpc_add_test(tidy_test SOURCES core/tidy_test.cpp LIBS OpenImageIO::OpenImageIO)
 fpc_add_test(deep_merge_test SOURCES core/deep_merge_test.cpp)
 fpc_add_test(deep_stats_test SOURCES core/deep_stats_test.cpp)
 fpc_add_test(flatten_files_test SOURCES core/flatten_files_test.cpp)
 fpc_add_test(band_plan_test SOURCES core/band_plan_test.cpp)
 fpc_add_test(exr_io_test SOURCES core/exr_io_test.cpp)
 fpc_add_test(subpixel_mask_test SOURCES core/subpixel_mask_test.cpp)
-# Filters and resampling against OpenImageIO (its Filter2D and resize, and stock oiiotool run by
-# the test, from openimageio-tools): built with the OpenImageIO parts (FPC_BUILD_OIIO).
+# Tidy, filters and resampling against OpenImageIO (its deep tidy, Filter2D and resize, and
+# stock oiiotool run by the test, from openimageio-tools): built with the OpenImageIO parts
+# (FPC_BUILD_OIIO).
 if(TARGET OpenImageIO::OpenImageIO)
+  fpc_add_test(tidy_test SOURCES core/tidy_test.cpp LIBS OpenImageIO::OpenImageIO)
   fpc_add_test(filter_test SOURCES core/filter_test.cpp LIBS OpenImageIO::OpenImageIO)
   fpc_add_test(resample_test SOURCES core/resample_test.cpp LIBS OpenImageIO::OpenImageIO)
   find_program(FPC_OIIOTOOL oiiotool REQUIRED)
