@@ -42,6 +42,7 @@ add_executable(fpctool
   fpctool/channels_command.cpp
   fpctool/crop_command.cpp
   fpctool/pictures_command.cpp
+  fpctool/deep_commands.cpp
   fpctool/colour_command.cpp
   fpctool/colour.cpp
   fpctool/colour_pvt.h

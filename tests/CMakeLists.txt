@@ -52,7 +52,8 @@ if(TARGET fpctool)
   target_compile_definitions(fpc_cli_test_support PUBLIC FPCTOOL_PATH="$<TARGET_FILE:fpctool>"
     OIIOTOOL_PATH="$<TARGET_FILE:OpenImageIO::oiiotool>")
   fpc_set_warnings(fpc_cli_test_support)
-  foreach(_cli_test fpctool_test fpctool_commands_test fpctool_pictures_test fpctool_colour_test)
+  foreach(_cli_test fpctool_test fpctool_commands_test fpctool_pictures_test fpctool_colour_test
+    fpctool_deep_test)
     fpc_add_test(${_cli_test} SOURCES cli/${_cli_test}.cpp
       LIBS fpc_cli_test_support OpenImageIO::OpenImageIO)
     add_dependencies(${_cli_test} fpctool)

@@ -71,6 +71,13 @@ constexpr CommandSpec k_commands[] = {
      "\"P.*=front,N.*=front\"); :filter=NAME|FILE :width=W :res=WxH|S% composite and filter "
      "to a resolution in one step (OpenImageIO's filter names and widths; a FILE is an "
      "fpc-filter table)"},
+    {CommandId::DeepMerge, "--deepmerge", "", "", "n", Section::Deep,
+     "merge the top two deep images (:n=N the top N) into one holding every sample of each, "
+     "the lowest on the stack first (deep_merge.h: union of windows and channels)"},
+    {CommandId::Tidy, "--tidy", "", "", "transparent,occluded,threshold", Section::Deep,
+     "make the deep image on top tidy: sorted, volumes split where they overlap, coincident "
+     "samples merged (deepImageState tidy); :transparent=1 drops samples of zero alpha and "
+     "colour, :occluded=1 those behind full opacity (:threshold=T: behind alpha T)"},
     {CommandId::Heatmap, "--heatmap", "", "FILE", "max", Section::Deep,
      "write a picture of the samples per pixel of the deep image on top: a colour map on a log "
      "scale with a legend (:max=N fixes the top of the scale)"},
@@ -336,7 +343,7 @@ std::string help_text()
     print_section(os, Section::General, "General");
     print_section(os, Section::Input, "Inputs");
     print_section(os, Section::Deep, "Deep images");
-    print_section(os, Section::Flat, "Deep or flat images");
+    print_section(os, Section::Flat, "Images, deep or flat unless said");
     print_section(os, Section::Colour, "Colour (OpenColorIO 2.1)");
     print_section(os, Section::Output, "Outputs");
     os << "Output formats:\n"

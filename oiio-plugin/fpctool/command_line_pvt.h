@@ -46,6 +46,8 @@ enum class CommandId {
     Output,
     Heatmap,
     Histogram,
+    DeepMerge,
+    Tidy,
     Resize,
     IsColorSpace,
     ToColorSpace,

@@ -11,6 +11,7 @@
 #include <functional>
 #include <iosfwd>
 #include <string>
+#include <vector>
 
 FPC_NAMESPACE_BEGIN
 namespace oiio {
@@ -67,6 +68,16 @@ void write_histogram(StackImage& image, const Command& command, int threads);
 void run_colour_command(StackImage& image, const Command& command, const Settings& settings);
 /// Checks a colour command's names against the config and its modifiers (UsageError).
 void check_colour_command(const Command& command, const Settings& settings);
+
+/// --deepmerge[:n=N]: how many images it merges (2 by default); UsageError below 2.
+int merge_count(const Command& command);
+/// Merges deep images (deep_merge.h), the first one lowest on the stack; the result carries
+/// the first one's header.
+StackImage merge_images(std::vector<StackImage>& inputs, int threads);
+/// --tidy[:transparent=1:occluded=1:threshold=T] (tidy.h).
+void tidy_image(StackImage& image, const Command& command, int threads);
+/// Checks --tidy's modifiers (UsageError).
+void check_tidy(const Command& command);
 
 /// -o: writes the image: a flat one to any format (flat_output_pvt.h), a deep one to a deep
 /// EXR. Logs what it wrote with settings.verbose.

@@ -26,6 +26,10 @@ public:
         default: break;
         }
         report_inputs();
+        if (command.id == CommandId::DeepMerge) {
+            merge(command);
+            return;
+        }
         StackImage& image = top();
         const int threads = m_settings.threads;
         switch (command.id) {
@@ -33,6 +37,7 @@ public:
             flatten_image(image, command, m_settings, m_progress, m_out);
             break;
         case CommandId::Resize: resize_image(image, command, threads); break;
+        case CommandId::Tidy: tidy_image(image, command, threads); break;
         case CommandId::Channels: select_channels(image, command.args[0], threads); break;
         case CommandId::Crop: crop_image(image, command.args[0], threads); break;
         case CommandId::Heatmap: write_heatmap(image, command, threads); break;
@@ -69,6 +74,17 @@ private:
     };
 
     StackImage& top() { return m_stack.back().image; }
+
+    /// --deepmerge: replaces the top N images with their merge.
+    void merge(const Command& command)
+    {
+        const size_t n = size_t(merge_count(command));
+        std::vector<StackImage> inputs;
+        for (size_t i = m_stack.size() - n; i < m_stack.size(); ++i)
+            inputs.push_back(std::move(m_stack[i].image));
+        m_stack.erase(m_stack.end() - std::ptrdiff_t(n), m_stack.end());
+        m_stack.push_back({merge_images(inputs, m_settings.threads), true});
+    }
 
     OutputTypes types_for(const Command& output) const
     {

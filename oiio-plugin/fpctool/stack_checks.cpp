@@ -78,6 +78,18 @@ void check_stack(const Program& program)
         }
         if (command.id == CommandId::DataType)
             continue;
+        if (command.id == CommandId::DeepMerge) {
+            const size_t n = size_t(merge_count(command));
+            if (stack.size() < n)
+                throw UsageError(command.name + " merges " + std::to_string(n) +
+                                 " deep images; the stack holds " + std::to_string(stack.size()));
+            for (size_t i = stack.size() - n; i < stack.size(); ++i)
+                if (stack[i] == Kind::Flat)
+                    throw UsageError(command.name + " merges deep images: put it before --flatten");
+            stack.resize(stack.size() - n + 1, Kind::Deep);
+            stack.back() = Kind::Deep;
+            continue;
+        }
         if (stack.empty())
             throw UsageError(command.name + " needs an image: give an input file before it");
         Kind& top = stack.back();
@@ -95,6 +107,7 @@ void check_stack(const Program& program)
                                  command.args[0]);
             break;
         case CommandId::Output: check_output(command, top, types); break;
+        case CommandId::Tidy: check_tidy(command); [[fallthrough]];
         case CommandId::Heatmap:
         case CommandId::Histogram:
             if (top == Kind::Flat)

@@ -18,8 +18,19 @@ DeepExrReader StackImage::open_reader(int threads) const
     return DeepExrReader(m_path, m_part, threads);
 }
 
+StackImage StackImage::derived(std::string label, ExrHeader header, DeepImage image)
+{
+    StackImage result("");
+    result.m_label = std::move(label);
+    result.set_header(std::move(header));
+    result.set_deep(std::move(image));
+    return result;
+}
+
 std::string StackImage::label() const
 {
+    if (!m_label.empty())
+        return m_label;
     std::string label = "\"" + m_path + "\"";
     if (m_part_given)
         label +=

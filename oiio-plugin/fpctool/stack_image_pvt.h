@@ -24,10 +24,13 @@ public:
 
     /// An input: part 0 of `path` until select_part().
     explicit StackImage(std::string path);
+    /// A deep image made by a command (a merge): `label` names it in messages, `header` is
+    /// carried to EXR outputs.
+    static StackImage derived(std::string label, ExrHeader header, DeepImage image);
 
     Kind kind() const { return m_kind; }
     bool is_deep() const { return m_kind != Kind::Flat; }
-    /// The input file this image came from.
+    /// The input file this image came from (empty for a derived image).
     const std::string& path() const { return m_path; }
     /// "\"in.exr\"" or "\"in.exr\" part 1 (\"right\")", for messages.
     std::string label() const;
@@ -69,6 +72,7 @@ public:
 private:
     Kind m_kind = Kind::DeepFile;
     std::string m_path;
+    std::string m_label; ///< a derived image's name
     int m_part = 0;
     std::string m_part_name;
     bool m_part_given = false;

@@ -1,0 +1,81 @@
+#include "commands_pvt.h"
+
+#include <fpc/deep_merge.h>
+#include <fpc/error.h>
+#include <fpc/tidy.h>
+
+#include <string>
+#include <vector>
+
+FPC_NAMESPACE_BEGIN
+namespace oiio {
+
+namespace {
+
+bool flag_modifier(const Command& command, const std::string& key)
+{
+    const std::string value = command.modifier(key, "0");
+    if (value != "0" && value != "1")
+        throw UsageError(command.name + ":" + key + "=" + value + ": expected 0 or 1");
+    return value == "1";
+}
+
+TidyOptions tidy_options(const Command& command)
+{
+    TidyOptions options;
+    options.prune_transparent = flag_modifier(command, "transparent");
+    options.prune_occluded = flag_modifier(command, "occluded");
+    const std::string threshold = command.modifier("threshold");
+    if (!threshold.empty()) {
+        size_t used = 0;
+        float value = 0;
+        try {
+            value = std::stof(threshold, &used);
+        } catch (const std::exception&) {
+            used = 0;
+        }
+        if (used != threshold.size() || !(value > 0 && value <= 1))
+            throw UsageError(command.name + ":threshold=" + threshold +
+                             ": expected a number in (0, 1]");
+        options.occluded_threshold = value;
+        options.prune_occluded = true;
+    }
+    return options;
+}
+
+} // namespace
+
+int merge_count(const Command& command)
+{
+    const int n = parse_count(command.name + ":n", command.modifier("n", "2"), 4096);
+    if (n < 2)
+        throw UsageError(command.name + ":n=" + std::to_string(n) + ": merging needs 2 or more");
+    return n;
+}
+
+void check_tidy(const Command& command)
+{
+    tidy_options(command);
+}
+
+StackImage merge_images(std::vector<StackImage>& inputs, int threads)
+{
+    std::vector<const DeepImage*> images;
+    MergeOptions options;
+    std::string label = "deep merge of";
+    for (StackImage& input : inputs) {
+        images.push_back(&input.deep(threads));
+        options.names.push_back(input.label());
+        label += (images.size() == 1 ? " " : ", ") + input.label();
+    }
+    DeepImage merged = deep_merge(images, options, Exec{Backend::Cpu, threads});
+    return StackImage::derived(label, inputs.front().header(), std::move(merged));
+}
+
+void tidy_image(StackImage& image, const Command& command, int threads)
+{
+    image.set_deep(tidy(image.deep(threads), tidy_options(command), Exec{Backend::Cpu, threads}));
+}
+
+} // namespace oiio
+FPC_NAMESPACE_END

@@ -1,0 +1,107 @@
+// fpctool's deep commands (--deepmerge, --tidy): the binary's results against the core's
+// deep_merge, tidy and flatten called here on the same files (the core's own tests check those
+// against the reference and OpenImageIO), plus what must hold whatever the core does.
+#include "cli_test_support.h"
+#include "test_support.h"
+
+#include <fpc/deep_image.h>
+#include <fpc/deep_merge.h>
+#include <fpc/exec.h>
+#include <fpc/exr_reader.h>
+#include <fpc/exr_writer.h>
+#include <fpc/flat_image.h>
+#include <fpc/flatten.h>
+#include <fpc/tidy.h>
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace fpc_cli_test;
+
+const fpc::Exec k_cpu{fpc::Backend::Cpu, 0};
+
+fpc::FlatImage flattened(const fpc::DeepImage& image)
+{
+    fpc::FlatImage flat = fpc::make_flat_image(image);
+    fpc::flatten(flat, image, {}, k_cpu);
+    return flat;
+}
+
+void expect_same_samples(const fpc::DeepImage& got, const fpc::DeepImage& want)
+{
+    ASSERT_EQ(got.data_window(), want.data_window());
+    ASSERT_EQ(got.sample_count(), want.sample_count());
+    ASSERT_TRUE(std::equal(want.offsets(), want.offsets() + want.pixel_count() + 1, got.offsets()));
+    for (int c = 0; c < want.channel_count(); ++c) {
+        const fpc::Channel& channel = want.channels()[size_t(c)];
+        const int k = got.find_channel(channel.name);
+        ASSERT_GE(k, 0) << channel.name;
+        if (channel.type == fpc::PixelType::Uint)
+            EXPECT_TRUE(
+                std::equal(want.uints(c), want.uints(c) + want.sample_count(), got.uints(k)))
+                << channel.name;
+        else
+            EXPECT_TRUE(
+                std::equal(want.floats(c), want.floats(c) + want.sample_count(), got.floats(k)))
+                << channel.name;
+    }
+}
+
+TEST(FpctoolDeepMerge, TwoAndThreeInputs)
+{
+    const std::string dir = test_dir();
+    const std::string a = deep("Balls_LowResLeftView.exr");
+    const std::string b = deep("Trunks_LowResLeftView.exr");
+    const std::string c = deep("representativeDeepImage.exr");
+    const fpc::DeepImage ia = fpc::DeepExrReader(a).read_all();
+    const fpc::DeepImage ib = fpc::DeepExrReader(b).read_all();
+    const fpc::DeepImage ic = fpc::DeepExrReader(c).read_all();
+
+    // Two inputs, as oiiotool's --deepmerge: a deep output holds every sample of both.
+    ASSERT_EQ(run_fpctool(dir, {a, b, "--deepmerge", "-d", "float", "-o", dir + "/ab.exr"}).status,
+              0);
+    const fpc::DeepImage ab = fpc::DeepExrReader(dir + "/ab.exr").read_all();
+    EXPECT_EQ(ab.sample_count(), ia.sample_count() + ib.sample_count());
+    expect_same_samples(ab, fpc::deep_merge({&ia, &ib}, {}, k_cpu));
+
+    // Three with :n=3, flattened.
+    const RunResult three =
+        run_fpctool(dir, {a, b, c, "--deepmerge:n=3", "--flatten", "-o", dir + "/abc.exr"});
+    ASSERT_EQ(three.status, 0) << three.err;
+    EXPECT_TRUE(fpc_test::flat_near(fpc::read_flat_exr(dir + "/abc.exr"),
+                                    flattened(fpc::deep_merge({&ia, &ib, &ic}, {}, k_cpu)), {}));
+
+    expect_failure(run_fpctool(dir, {a, "--deepmerge", "--flatten", "-o", dir + "/x.exr"}), 2,
+                   {"--deepmerge", "2"});
+    expect_failure(run_fpctool(dir, {a, b, "--flatten", "--deepmerge", "-o", dir + "/x.exr"}), 2,
+                   {"--deepmerge", "deep"});
+    expect_failure(run_fpctool(dir, {a, b, "--deepmerge:n=1", "-o", dir + "/x.exr"}), 2,
+                   {"--deepmerge:n"});
+    EXPECT_FALSE(fs::exists(dir + "/x.exr"));
+}
+
+TEST(FpctoolTidy, DeepOutputIsTidyAndFlattensTheSame)
+{
+    const std::string dir = test_dir();
+    const std::string input = deep("input-crop.deep.exr"); // volumes and overlaps
+    const RunResult run = run_fpctool(dir, {input, "--tidy", "-d", "float", "-o", dir + "/t.exr"});
+    ASSERT_EQ(run.status, 0) << run.err;
+    const fpc::ExrPartInfo info = fpc::read_exr_parts(dir + "/t.exr").at(0);
+    EXPECT_TRUE(info.has_state);
+    EXPECT_EQ(info.state, fpc::DeepState::Tidy);
+    const fpc::DeepImage in = fpc::DeepExrReader(input).read_all();
+    const fpc::DeepImage got = fpc::DeepExrReader(dir + "/t.exr").read_all();
+    expect_same_samples(got, fpc::tidy(in, {}, k_cpu));
+    // flatten(tidy(x)) == flatten(x) to float rounding.
+    EXPECT_TRUE(fpc_test::flat_near(flattened(got), flattened(in), {1e-5, 1e-5}));
+    expect_failure(run_fpctool(dir, {input, "--tidy:threshold=2", "-o", dir + "/x.exr"}), 2,
+                   {"--tidy:threshold=2"});
+}
+
+} // namespace
