@@ -15,8 +15,8 @@ function(fpc_add_test name)
     DISCOVERY_TIMEOUT 60)
 endfunction()
 
-add_library(fpc_test_support STATIC support/test_support.cpp support/random_deep.cpp
-  support/random_suites.cpp)
+add_library(fpc_test_support STATIC support/test_support.cpp support/run_program.cpp
+  support/random_deep.cpp support/random_suites.cpp)
 target_include_directories(fpc_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(fpc_test_support PUBLIC fpc::core GTest::gtest)
 target_compile_definitions(fpc_test_support PUBLIC FPC_TEST_DATA_DIR="${FPC_TEST_DATA_DIR}")

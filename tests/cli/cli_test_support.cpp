@@ -3,78 +3,13 @@
 #include "test_support.h"
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 
 namespace fpc_cli_test {
 
 namespace fs = std::filesystem;
-
-std::string read_text(const std::string& path)
-{
-    std::ifstream in(path, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
-
-void write_text(const std::string& path, const std::string& text)
-{
-    std::ofstream(path, std::ios::binary) << text;
-}
-
-std::string shell_quote(const std::string& arg)
-{
-    std::string quoted = "'";
-    for (char c : arg)
-        quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
-    return quoted + "'";
-}
-
-std::string test_dir()
-{
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::string name = std::string(info->test_suite_name()) + "." + info->name();
-    std::replace(name.begin(), name.end(), '/', '_');
-    return fpc_test::scratch_dir(name);
-}
-
-namespace {
-
-RunResult run_shell(const std::string& dir, const std::string& command_line)
-{
-    const std::string out = dir + "/.stdout";
-    const std::string err = dir + "/.stderr";
-    const std::string command =
-        command_line + " >" + shell_quote(out) + " 2>" + shell_quote(err) + " </dev/null";
-    const int raw = std::system(command.c_str());
-    RunResult run;
-    run.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
-    run.out = read_text(out);
-    run.err = read_text(err);
-    fs::remove(out);
-    fs::remove(err);
-    return run;
-}
-
-std::string command_line(const std::string& program, const std::vector<std::string>& args)
-{
-    std::string command = shell_quote(program);
-    for (const std::string& a : args)
-        command += " " + shell_quote(a);
-    return command;
-}
-
-} // namespace
-
-RunResult run_program(const std::string& dir, const std::string& program,
-                      const std::vector<std::string>& args)
-{
-    return run_shell(dir, "timeout 60 " + command_line(program, args));
-}
 
 RunResult run_fpctool(const std::string& dir, const std::vector<std::string>& args)
 {
@@ -84,8 +19,9 @@ RunResult run_fpctool(const std::string& dir, const std::vector<std::string>& ar
 RunResult run_fpctool_on_terminal(const std::string& dir, const std::vector<std::string>& args)
 {
     // script(1) runs the command on a new pseudo-terminal and copies what it showed to stdout.
-    return run_shell(dir, "timeout 60 script -qec " +
-                              shell_quote(command_line(FPCTOOL_PATH, args)) + " /dev/null");
+    return fpc_test::run_shell(dir, "timeout 60 script -qec " +
+                                        shell_quote(fpc_test::command_line(FPCTOOL_PATH, args)) +
+                                        " /dev/null");
 }
 
 std::string deep(const std::string& name)

@@ -1,6 +1,9 @@
-// Helpers of the fpctool tests: running the built program (FPCTOOL_PATH) and stock tools
-// (oiiotool, ocioconvert, ...) in a scratch folder, and checking failed runs.
+// Helpers of the fpctool tests: running the built program (FPCTOOL_PATH) in a scratch folder
+// (run_program.h runs the stock tools), and checking failed runs.
 #pragma once
+
+#include "run_program.h"
+#include "test_support.h"
 
 #include <initializer_list>
 #include <set>
@@ -9,23 +12,13 @@
 
 namespace fpc_cli_test {
 
-/// What one run of a program did.
-struct RunResult {
-    int status = -1; ///< exit status; 128 + signal when killed
-    std::string out;
-    std::string err;
-};
+using fpc_test::read_text;
+using fpc_test::run_program;
+using fpc_test::RunResult;
+using fpc_test::shell_quote;
+using fpc_test::test_dir;
+using fpc_test::write_text;
 
-std::string read_text(const std::string& path);
-void write_text(const std::string& path, const std::string& text);
-std::string shell_quote(const std::string& arg);
-
-/// A scratch folder named after the running test.
-std::string test_dir();
-
-/// Runs `program` with `args` under `timeout 60`; stdout and stderr go to files in `dir`.
-RunResult run_program(const std::string& dir, const std::string& program,
-                      const std::vector<std::string>& args);
 /// Runs fpctool.
 RunResult run_fpctool(const std::string& dir, const std::vector<std::string>& args);
 /// Runs fpctool with stderr on a terminal (through `script`), so that it draws its progress

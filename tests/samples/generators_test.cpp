@@ -1,6 +1,7 @@
 // The sample programs (samples/), run as a user runs them: each writes a deep EXR and a beauty it
 // composited itself in painter's order; fpc's flatten of the deep file must give the beauty.
 // Stock tools (exrheader, oiiotool) must read the files.
+#include "run_program.h"
 #include "test_support.h"
 
 #include <fpc/exec.h>
@@ -12,11 +13,9 @@
 
 #include <gtest/gtest.h>
 
-#include <array>
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -25,35 +24,30 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct RunResult {
-    int status = -1;
-    std::string output; ///< stdout and stderr together
-};
-
-RunResult run(const std::string& command)
-{
-    RunResult result;
-    FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-    if (!pipe)
-        return result;
-    std::array<char, 4096> chunk;
-    size_t n;
-    while ((n = fread(chunk.data(), 1, chunk.size(), pipe)) > 0)
-        result.output.append(chunk.data(), n);
-    const int status = pclose(pipe);
-    result.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return result;
-}
+using fpc_test::read_text;
+using fpc_test::run_program;
+using fpc_test::RunResult;
 
 std::string program(const std::string& name)
 {
     return std::string(FPC_SAMPLES_DIR) + "/" + name;
 }
 
-std::string file_bytes(const std::string& path)
+/// The words of an option string (the cases below have no quoting).
+std::vector<std::string> words(const std::string& text)
 {
-    std::ifstream in(path, std::ios::binary);
-    return std::string(std::istreambuf_iterator<char>(in), {});
+    std::istringstream in(text);
+    std::vector<std::string> result;
+    for (std::string word; in >> word;)
+        result.push_back(word);
+    return result;
+}
+
+/// Runs sample program `name` with `args`, in `dir`.
+RunResult run_sample(const std::string& dir, const std::string& name,
+                     const std::vector<std::string>& args)
+{
+    return run_program(dir, program(name), args);
 }
 
 /// One generator at a small size; `args` are its options besides -o and --beauty.
@@ -103,11 +97,13 @@ protected:
     std::string generate(uint64_t seed, const std::string& tag = "a")
     {
         const Case& c = GetParam();
-        m_dir = m_dir.empty() ? fpc_test::scratch_dir(std::string("samples_") + c.label) : m_dir;
+        m_dir = m_dir.empty() ? fpc_test::test_dir() : m_dir;
         const std::string deep = m_dir + "/" + tag + "_deep.exr";
-        const RunResult r = run(program(c.program) + " " + c.args + " --seed " +
-                                std::to_string(seed) + " -o " + deep + " --beauty " + beauty(tag));
-        EXPECT_EQ(r.status, 0) << r.output;
+        std::vector<std::string> args = words(c.args);
+        args.insert(args.end(),
+                    {"--seed", std::to_string(seed), "-o", deep, "--beauty", beauty(tag)});
+        const RunResult r = run_sample(m_dir, c.program, args);
+        EXPECT_EQ(r.status, 0) << r.err;
         return deep;
     }
     std::string beauty(const std::string& tag = "a") const
@@ -161,37 +157,37 @@ TEST_P(Generator, StockToolsReadTheDeepFile)
     const std::string deep = generate(7);
     const Case& c = GetParam();
 
-    const RunResult header = run("exrheader " + deep);
-    ASSERT_EQ(header.status, 0) << header.output;
-    EXPECT_NE(header.output.find("type (type string): \"deepscanline\""), std::string::npos)
-        << header.output;
-    EXPECT_NE(header.output.find("compression (type compression): zip, individual scanlines"),
+    const RunResult header = run_program(m_dir, "exrheader", {deep});
+    ASSERT_EQ(header.status, 0) << header.err;
+    EXPECT_NE(header.out.find("type (type string): \"deepscanline\""), std::string::npos)
+        << header.out;
+    EXPECT_NE(header.out.find("compression (type compression): zip, individual scanlines"),
               std::string::npos)
-        << header.output;
+        << header.out;
     for (const char* name : {"R", "G", "B", "A", "Z"})
-        EXPECT_NE(header.output.find(std::string("    ") + name + ", 32-bit floating-point"),
+        EXPECT_NE(header.out.find(std::string("    ") + name + ", 32-bit floating-point"),
                   std::string::npos)
             << name << "\n"
-            << header.output;
-    EXPECT_EQ(header.output.find("ZBack, 32-bit") != std::string::npos, c.volumes) << header.output;
+            << header.out;
+    EXPECT_EQ(header.out.find("ZBack, 32-bit") != std::string::npos, c.volumes) << header.out;
 
-    const RunResult info = run("oiiotool --info -v " + deep);
-    ASSERT_EQ(info.status, 0) << info.output;
-    EXPECT_NE(info.output.find("deep float openexr"), std::string::npos) << info.output;
-    EXPECT_NE(info.output.find(c.volumes ? "channel list: R, G, B, A, Z, ZBack"
-                                         : "channel list: R, G, B, A, Z\n"),
+    const RunResult info = run_program(m_dir, "oiiotool", {"--info", "-v", deep});
+    ASSERT_EQ(info.status, 0) << info.err;
+    EXPECT_NE(info.out.find("deep float openexr"), std::string::npos) << info.out;
+    EXPECT_NE(info.out.find(c.volumes ? "channel list: R, G, B, A, Z, ZBack"
+                                      : "channel list: R, G, B, A, Z\n"),
               std::string::npos)
-        << info.output;
-    EXPECT_NE(info.output.find("compression: \"zips\""), std::string::npos) << info.output;
+        << info.out;
+    EXPECT_NE(info.out.find("compression: \"zips\""), std::string::npos) << info.out;
 }
 
 TEST_P(Generator, StockToolsReadTheBeauty)
 {
     generate(7);
-    const RunResult info = run("oiiotool --info -v " + beauty());
-    ASSERT_EQ(info.status, 0) << info.output;
-    EXPECT_NE(info.output.find("channel list: R, G, B, A, Z"), std::string::npos) << info.output;
-    EXPECT_NE(info.output.find(", float openexr"), std::string::npos) << info.output;
+    const RunResult info = run_program(m_dir, "oiiotool", {"--info", "-v", beauty()});
+    ASSERT_EQ(info.status, 0) << info.err;
+    EXPECT_NE(info.out.find("channel list: R, G, B, A, Z"), std::string::npos) << info.out;
+    EXPECT_NE(info.out.find(", float openexr"), std::string::npos) << info.out;
 }
 
 TEST_P(Generator, SameSeedSameFilesOtherSeedOtherFiles)
@@ -199,10 +195,10 @@ TEST_P(Generator, SameSeedSameFilesOtherSeedOtherFiles)
     const std::string a = generate(11, "a");
     const std::string b = generate(11, "b");
     const std::string c = generate(12, "c");
-    EXPECT_EQ(file_bytes(a), file_bytes(b));
-    EXPECT_EQ(file_bytes(beauty("a")), file_bytes(beauty("b")));
-    EXPECT_NE(file_bytes(a), file_bytes(c));
-    EXPECT_NE(file_bytes(beauty("a")), file_bytes(beauty("c")));
+    EXPECT_EQ(read_text(a), read_text(b));
+    EXPECT_EQ(read_text(beauty("a")), read_text(beauty("b")));
+    EXPECT_NE(read_text(a), read_text(c));
+    EXPECT_NE(read_text(beauty("a")), read_text(beauty("c")));
 }
 
 INSTANTIATE_TEST_SUITE_P(Samples, Generator, ::testing::ValuesIn(kCases), case_name);
@@ -213,18 +209,18 @@ class BadOptions : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(BadOptions, OneLineErrorAndNoFile)
 {
-    const std::string dir = fpc_test::scratch_dir("samples_bad_options");
+    const std::string dir = fpc_test::test_dir();
     const std::string out = dir + "/out.exr";
-    std::string args = GetParam();
-    if (const size_t at = args.find("OUT"); at != std::string::npos)
-        args.replace(at, 3, out);
+    std::vector<std::string> args = words(GetParam());
+    std::replace(args.begin(), args.end(), std::string("OUT"), out);
     for (const char* name : kPrograms) {
         SCOPED_TRACE(name);
-        const RunResult r = run(program(name) + " " + args);
-        EXPECT_EQ(r.status, 1) << r.output;
-        ASSERT_FALSE(r.output.empty());
-        EXPECT_EQ(r.output.find('\n'), r.output.size() - 1) << r.output;
-        EXPECT_EQ(r.output.rfind(std::string(name) + ": ", 0), 0u) << r.output;
+        const RunResult r = run_sample(dir, name, args);
+        EXPECT_EQ(r.status, 1) << r.err;
+        EXPECT_EQ(r.out, "");
+        ASSERT_FALSE(r.err.empty());
+        EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;
+        EXPECT_EQ(r.err.rfind(std::string(name) + ": ", 0), 0u) << r.err;
         EXPECT_FALSE(fs::exists(out));
     }
 }
@@ -239,11 +235,12 @@ INSTANTIATE_TEST_SUITE_P(Samples, BadOptions,
 
 TEST(Samples, HelpPrintsUsageAndSucceeds)
 {
+    const std::string dir = fpc_test::test_dir();
     for (const char* name : kPrograms) {
-        const RunResult r = run(program(name) + " --help");
-        EXPECT_EQ(r.status, 0) << r.output;
-        EXPECT_EQ(r.output.rfind(std::string("usage: ") + name, 0), 0u) << r.output;
-        EXPECT_NE(r.output.find("--seed"), std::string::npos) << r.output;
+        const RunResult r = run_sample(dir, name, {"--help"});
+        EXPECT_EQ(r.status, 0) << r.err;
+        EXPECT_EQ(r.out.rfind(std::string("usage: ") + name, 0), 0u) << r.out;
+        EXPECT_NE(r.out.find("--seed"), std::string::npos) << r.out;
     }
 }
 
@@ -252,13 +249,14 @@ TEST(Samples, ReyesFilteredBeautyEqualsFpcsFilteredFlatten)
     // A 48 x 32 frame at 4 x 4 subpixels: the deep image is 192 x 128, and a box of one output
     // pixel at a quarter of the resolution takes the mean of each 4 x 4 block (the paper's
     // filter step), which is what the generator's --filtered-beauty holds.
-    const std::string dir = fpc_test::scratch_dir("samples_reyes_filtered");
+    const std::string dir = fpc_test::test_dir();
     const std::string deep_path = dir + "/reyes.exr";
     const std::string filtered_path = dir + "/filtered.exr";
     const RunResult r =
-        run(program("fpc-reyes") + " --width 48 --height 32 --blades 400 --supersample 4 -o " +
-            deep_path + " --filtered-beauty " + filtered_path);
-    ASSERT_EQ(r.status, 0) << r.output;
+        run_sample(dir, "fpc-reyes",
+                   {"--width", "48", "--height", "32", "--blades", "400", "--supersample", "4",
+                    "-o", deep_path, "--filtered-beauty", filtered_path});
+    ASSERT_EQ(r.status, 0) << r.err;
     const fpc::DeepImage deep = fpc::DeepExrReader(deep_path).read_all();
     ASSERT_EQ(deep.data_window(), (fpc::Box2i{0, 0, 191, 127}));
     const fpc::FlatImage painted = fpc::read_flat_exr(filtered_path);
@@ -279,41 +277,43 @@ TEST(Samples, ReyesFilteredBeautyEqualsFpcsFilteredFlatten)
 #ifdef FPC_TABLE1_PATH
 TEST(Table1, SmallRunPrintsEveryRowAndTheCommandsThatRebuildItsInputs)
 {
-    const RunResult r = run(std::string(FPC_TABLE1_PATH) + " --size small --reps 1");
-    ASSERT_EQ(r.status, 0) << r.output;
+    const std::string dir = fpc_test::test_dir();
+    const RunResult r = run_program(dir, FPC_TABLE1_PATH, {"--size", "small", "--reps", "1"});
+    ASSERT_EQ(r.status, 0) << r.err;
     for (const char* application : {"Particles ", "Volume ", "Reyes (grass) ", "Polygon "})
-        EXPECT_NE(r.output.find(std::string("\n") + application), std::string::npos)
+        EXPECT_NE(r.out.find(std::string("\n") + application), std::string::npos)
             << application << "\n"
-            << r.output;
+            << r.out;
     if (!fpc::cuda_available()) {
-        EXPECT_NE(r.output.find("GPU columns skipped"), std::string::npos) << r.output;
+        EXPECT_NE(r.out.find("GPU columns skipped"), std::string::npos) << r.out;
     }
     // The polygon row's fragment count is that of the file its printed command writes.
-    const std::string row = r.output.substr(r.output.find("\nPolygon ") + 1);
+    const std::string row = r.out.substr(r.out.find("\nPolygon ") + 1);
     std::istringstream fields(row.substr(row.find(' ')));
     std::string fragments;
     fields >> fragments;
-    const std::string dir = fpc_test::scratch_dir("samples_table1");
-    const size_t at = r.output.find("  fpc-polygon ");
-    ASSERT_NE(at, std::string::npos) << r.output;
-    const std::string command = r.output.substr(at + 2, r.output.find('\n', at) - at - 2);
-    const std::string args =
-        command.substr(std::string("fpc-polygon").size(),
-                       command.find(" -o ") - std::string("fpc-polygon").size());
-    const RunResult polygon = run(program("fpc-polygon") + args + " -o " + dir + "/polygon.exr");
-    ASSERT_EQ(polygon.status, 0) << polygon.output;
+    const size_t at = r.out.find("  fpc-polygon ");
+    ASSERT_NE(at, std::string::npos) << r.out;
+    const std::string command = r.out.substr(at + 2, r.out.find('\n', at) - at - 2);
+    std::vector<std::string> args = words(command.substr(0, command.find(" -o ")));
+    args.erase(args.begin()); // the program's name
+    args.insert(args.end(), {"-o", dir + "/polygon.exr"});
+    const RunResult polygon = run_sample(dir, "fpc-polygon", args);
+    ASSERT_EQ(polygon.status, 0) << polygon.err;
     const fpc::DeepImage deep = fpc::DeepExrReader(dir + "/polygon.exr").read_all();
     char expected[32];
     std::snprintf(expected, sizeof expected, "%.3fM", double(deep.sample_count()) / 1e6);
-    EXPECT_EQ(fragments, expected) << r.output;
+    EXPECT_EQ(fragments, expected) << r.out;
 }
 
 TEST(Table1, BadOptionIsOneLineAndExitOne)
 {
+    const std::string dir = fpc_test::test_dir();
     for (const char* args : {"--reps 0", "--rows particles,comets", "--size huge", "--frob"}) {
-        const RunResult r = run(std::string(FPC_TABLE1_PATH) + " " + args);
-        EXPECT_EQ(r.status, 1) << args << ": " << r.output;
-        EXPECT_EQ(r.output.find('\n'), r.output.size() - 1) << args << ": " << r.output;
+        const RunResult r = run_program(dir, FPC_TABLE1_PATH, words(args));
+        EXPECT_EQ(r.status, 1) << args << ": " << r.err;
+        EXPECT_EQ(r.out, "") << args;
+        EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << args << ": " << r.err;
     }
 }
 #endif
@@ -322,11 +322,12 @@ TEST(Samples, SweepScattersExactlyItsFragmentsOverTheRegion)
 {
     // 6000 fragments at depth 15 cover a centred region of 6000 / 15 = 400 pixels: 20 x 20 in
     // a 64 x 48 frame, columns 22..41 and rows 14..33.
-    const std::string dir = fpc_test::scratch_dir("samples_sweep_region");
+    const std::string dir = fpc_test::test_dir();
     const std::string deep_path = dir + "/sweep.exr";
-    const RunResult r = run(program("fpc-sweep") +
-                            " --width 64 --height 48 --fragments 6000 --depth 15 -o " + deep_path);
-    ASSERT_EQ(r.status, 0) << r.output;
+    const RunResult r =
+        run_sample(dir, "fpc-sweep",
+                   words("--width 64 --height 48 --fragments 6000 --depth 15 -o " + deep_path));
+    ASSERT_EQ(r.status, 0) << r.err;
     const fpc::DeepImage deep = fpc::DeepExrReader(deep_path).read_all();
     EXPECT_EQ(deep.sample_count(), 6000u);
     for (int y = 0; y < 48; ++y)
@@ -341,14 +342,15 @@ TEST(Samples, SweepScattersExactlyItsFragmentsOverTheRegion)
 TEST(Samples, ParticlesHeadOnAreDeeperThanFromTheSide)
 {
     // The paper's Figure 2: the same particles, deeper pixels when the jet is seen head-on.
-    const std::string dir = fpc_test::scratch_dir("samples_particle_views");
+    const std::string dir = fpc_test::test_dir();
     uint32_t deepest[2] = {0, 0};
     const char* views[2] = {"front", "side"};
     for (int v = 0; v < 2; ++v) {
         const std::string path = dir + "/" + views[v] + ".exr";
-        const RunResult r = run(program("fpc-particles") + " --width 128 --height 128 --view " +
-                                views[v] + " -o " + path);
-        ASSERT_EQ(r.status, 0) << r.output;
+        const RunResult r =
+            run_sample(dir, "fpc-particles",
+                       {"--width", "128", "--height", "128", "--view", views[v], "-o", path});
+        ASSERT_EQ(r.status, 0) << r.err;
         const fpc::DeepImage deep = fpc::DeepExrReader(path).read_all();
         for (int64_t p = 0; p < deep.pixel_count(); ++p)
             deepest[v] = std::max(deepest[v], deep.samples_in_pixel(p));

@@ -26,6 +26,14 @@ std::string scratch_dir(const std::string& name)
     return dir.string();
 }
 
+std::string test_dir()
+{
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    std::string name = std::string(info->test_suite_name()) + "." + info->name();
+    std::replace(name.begin(), name.end(), '/', '_');
+    return scratch_dir(name);
+}
+
 namespace {
 
 bool values_match(double got, double ref, Tolerance tol)

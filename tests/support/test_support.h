@@ -16,6 +16,9 @@ std::string data_path(const std::string& relative);
 
 /// A fresh empty folder for one test's outputs, under the test's working directory.
 std::string scratch_dir(const std::string& name);
+/// A fresh scratch folder named after the running test ("Suite.Name", '/' as '_'), so that tests
+/// running at once (ctest -j) never share one.
+std::string test_dir();
 
 /// Tolerance of a comparison: |got - ref| <= abs + rel * |ref|. NaN and Inf must match exactly.
 struct Tolerance {
