@@ -14,6 +14,7 @@
 
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <random>
 
 namespace {
@@ -165,6 +166,52 @@ TEST(FlattenFiltered, BoxAtInputResolutionEqualsPlainFlattenExactly)
         FlatImage plain = fpc::make_flat_image(deep);
         fpc::flatten(plain, deep);
         EXPECT_TRUE(fpc_test::flat_near(got, plain, {0.0, 0.0}));
+    }
+}
+
+TEST(FlattenFiltered, DepthModesFillAndInverseApplyAfterTheFilter)
+{
+    // Six pixels in a row, box to three: each output pixel takes two. Pixel 0 is a volume
+    // 200..300 at alpha 0.5, pixel 3 one from 4 to 6, the others are empty. The fill (100) lies
+    // in front of the real depths and 1/z reverses their order, so filtering after either would
+    // pick the wrong one: the filter must see +inf for "no depth" and plain z.
+    constexpr float inf = std::numeric_limits<float>::infinity();
+    const DeepImage deep = fpc_test::make_deep(
+        {{"A"}, {"Z"}, {"ZBack"}}, {{{0.5, 200.0, 300.0}}, {}, {}, {{1.0, 4.0, 6.0}}, {}, {}});
+    fpc::ResampleOptions options;
+    options.filter = fpc::make_filter("box");
+    options.display_window = box(0, 0, 3, 1);
+    struct Case {
+        bool inverse;
+        float fill;
+        float z[3], zback[3];
+    };
+    const Case cases[] = {
+        {false, inf, {200.0f, 4.0f, inf}, {300.0f, 6.0f, inf}},
+        {false, 100.0f, {200.0f, 4.0f, 100.0f}, {300.0f, 6.0f, 100.0f}},
+        {true, inf, {1.0f / 200.0f, 1.0f / 4.0f, 0.0f}, {1.0f / 300.0f, 1.0f / 6.0f, 0.0f}},
+        {true, 100.0f, {1.0f / 200.0f, 1.0f / 4.0f, 0.01f}, {1.0f / 300.0f, 1.0f / 6.0f, 0.01f}},
+    };
+    for (const Case& c : cases) {
+        SCOPED_TRACE(std::string("inverse ") + (c.inverse ? "on" : "off") + ", fill " +
+                     std::to_string(c.fill));
+        fpc::FlattenOptions flatten_options;
+        flatten_options.z_mode = fpc::ZMode::Range;
+        flatten_options.inverse_depth = c.inverse;
+        flatten_options.empty_depth = c.fill;
+        const FlatImage got = fpc::flatten_filtered(deep, options, flatten_options);
+        ASSERT_EQ(got.data_window(), box(0, 0, 3, 1));
+        const int a = got.find_channel("A"), z = got.find_channel("Z");
+        const int zback = got.find_channel("ZBack");
+        ASSERT_GE(zback, 0);
+        // Alpha is the mean of the pair: (0.5 + 0) / 2, (0 + 1) / 2, 0.
+        EXPECT_FLOAT_EQ(got.floats(a)[0], 0.25f);
+        EXPECT_FLOAT_EQ(got.floats(a)[1], 0.5f);
+        EXPECT_EQ(got.floats(a)[2], 0.0f);
+        for (int x = 0; x < 3; ++x) {
+            EXPECT_FLOAT_EQ(got.floats(z)[x], c.z[x]) << x;
+            EXPECT_FLOAT_EQ(got.floats(zback)[x], c.zback[x]) << x;
+        }
     }
 }
 

@@ -286,6 +286,32 @@ TEST(Resample, ZTakesTheFrontTapAndIdsFollowIt)
     EXPECT_EQ(got_no_z.uints(1)[2], 0u);
 }
 
+TEST(Resample, ZBackTakesTheBackOfTheTapsThatHaveADepth)
+{
+    // 6 x 2 pixels to 3 x 1 with a box: each output pixel is a 2 x 2 block (rows, then columns).
+    // +inf marks an empty pixel (the flatten's fill); it has no depth and must not win ZBack.
+    constexpr float inf = std::numeric_limits<float>::infinity();
+    FlatImage src(box(0, 0, 6, 2), box(0, 0, 6, 2),
+                  fpc::make_channel_table({{"A"}, {"Z"}, {"ZBack"}}));
+    const float z[] = {5.0f, 2.0f, inf, 7.0f, inf, inf, inf, 4.0f, inf, inf, inf, inf};
+    const float zback[] = {6.0f, 3.0f, inf, 9.0f, inf, inf, inf, 10.0f, inf, inf, inf, inf};
+    std::copy(std::begin(z), std::end(z), src.floats(1));
+    std::copy(std::begin(zback), std::end(zback), src.floats(2));
+    fpc::ResampleOptions options;
+    options.filter = fpc::make_filter("box");
+    options.display_window = box(0, 0, 3, 1);
+    const FlatImage got = fpc::resample(src, options);
+    // Block 0: (5, 6), (2, 3), (inf), (4, 10): Z = min 2, ZBack = max 10.
+    EXPECT_EQ(got.floats(1)[0], 2.0f);
+    EXPECT_EQ(got.floats(2)[0], 10.0f);
+    // Block 1: (inf), (7, 9), (inf), (inf): the one pixel with a depth gives both.
+    EXPECT_EQ(got.floats(1)[1], 7.0f);
+    EXPECT_EQ(got.floats(2)[1], 9.0f);
+    // Block 2: all empty, so empty.
+    EXPECT_EQ(got.floats(1)[2], inf);
+    EXPECT_EQ(got.floats(2)[2], inf);
+}
+
 TEST(Resample, ThreadCountDoesNotChangeTheResult)
 {
     const FlatImage src = random_rgba(box(0, 0, 61, 47), box(0, 0, 61, 47), 11);

@@ -22,9 +22,10 @@
 //   alpha with the colour. Negative lobes are kept: values may leave [0, 1] unless `clamp`.
 // - Z is not a colour: it takes the smallest Z of the taps that have a non-zero weight (the
 //   front surface under the kernel), +inf when there is none; ZBack (written by some Z modes)
-//   the largest. UINT ids take the value of the tap that gave Z (or, without a Z channel, of
-//   the tap with the largest weight). oiiotool blends Z and ids like colours; compare them only
-//   where it does not matter.
+//   the largest of those taps' ZBacks below +inf (+inf, the flatten's default fill, marks a
+//   pixel without depth), +inf when there is none. UINT ids take the value of the tap that gave Z
+//   (or, without a Z channel, of the tap with the largest weight). oiiotool blends Z and ids like
+//   colours; compare them only where it does not matter.
 // - The tap window is sized from the kernel's width on both axes, as OpenImageIO 2.4 sizes it:
 //   a kernel taller than wide (a default-width kernel where y enlarges more than x) can lose
 //   its outer rows, in both. For non-separable kernels with different ratios on the two axes
@@ -94,7 +95,10 @@ FlatImage resample(const FlatImage& src, const ResampleOptions& options, const E
 /// integer shrink ratio: a render at k times the final resolution flattened to the final size),
 /// it uses the paper's merged form instead: the filter weight is folded into every fragment's
 /// composite weight and each output pixel is one sum over the fragments of all its input
-/// pixels, without a full-resolution flat image. Z and ids follow resample's rules.
+/// pixels, without a full-resolution flat image. Z and ids follow resample's rules. Depths
+/// are filtered as plain z with +inf where a pixel has none; FlattenOptions::empty_depth and
+/// inverse_depth then apply to the filtered Z and ZBack (a pixel all of whose taps lack a depth
+/// gets the fill).
 FlatImage flatten_filtered(const DeepImage& src, const ResampleOptions& options,
                            const FlattenOptions& flatten_options = {}, const Exec& exec = {});
 

@@ -132,6 +132,22 @@ FlatImage flatten_merged(const DeepImage& src, const detail::ResamplePlan& plan)
     return dst;
 }
 
+/// The fill and 1/z of `options` (flatten.h) on the filtered Z and ZBack outputs.
+void finish_depths(FlatImage& image, const FlattenOptions& options)
+{
+    for (int c = 0; c < image.channel_count(); ++c) {
+        const Channel& channel = image.channels()[size_t(c)];
+        if (channel.role != ChannelRole::Z && channel.role != ChannelRole::ZBack)
+            continue;
+        float* depth = image.floats(c);
+        for (int64_t p = 0; p < image.pixel_count(); ++p) {
+            const bool none = depth[p] == std::numeric_limits<float>::infinity();
+            const float z = none ? options.empty_depth : depth[p];
+            depth[p] = options.inverse_depth ? 1.0f / z : z;
+        }
+    }
+}
+
 } // namespace
 
 bool flatten_filtered_is_merged(const Box2i& input_data, const Box2i& input_display,
@@ -157,9 +173,16 @@ FlatImage flatten_filtered(const DeepImage& src, const ResampleOptions& options,
     // The merged form has the default channel policies and z mode only.
     if (flatten_options.has_semantic_options() ||
         !plan_merges(plan, src.data_window(), options, exec)) {
-        FlatImage flat = make_flat_image(src, flatten_options);
-        flatten(flat, src, flatten_options, exec);
-        return resample(flat, options, exec);
+        // The front and back folds of resample need plain z and +inf for "no depth": a finite
+        // fill would beat real depths, and the least 1/z is the farthest surface.
+        FlattenOptions plain_depths = flatten_options;
+        plain_depths.inverse_depth = false;
+        plain_depths.empty_depth = std::numeric_limits<float>::infinity();
+        FlatImage flat = make_flat_image(src, plain_depths);
+        flatten(flat, src, plain_depths, exec);
+        FlatImage dst = resample(flat, options, exec);
+        finish_depths(dst, flatten_options);
+        return dst;
     }
     tbb::task_arena arena(exec.threads > 0 ? exec.threads : tbb::task_arena::automatic);
     FlatImage dst;

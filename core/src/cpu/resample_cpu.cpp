@@ -21,7 +21,7 @@ constexpr float k_inf = std::numeric_limits<float>::infinity();
 struct ChannelKinds {
     std::vector<int> linear; ///< colour and alpha: weighted sums
     int z = -1;              ///< smallest Z of the taps
-    int zback = -1;          ///< largest ZBack of the taps
+    int zback = -1;          ///< largest ZBack of the taps that have one
     std::vector<int> ids;    ///< UINT: the value of the front (or heaviest) tap
 };
 
@@ -139,7 +139,8 @@ public:
             m_heaviest = std::fabs(w);
             m_id_from = i;
         }
-        if (m_in.zback && i >= 0)
+        // +inf is the flatten's mark of a pixel without depth: it never wins the back.
+        if (m_in.zback && i >= 0 && m_in.zback[i] < k_inf)
             m_zback = std::max(m_zback, m_in.zback[i]);
     }
 
