@@ -3,6 +3,7 @@
 
 #include <fpc/error.h>
 #include <fpc/flatten.h>
+#include <fpc/subpixel_mask.h>
 
 #include <tbb/task_arena.h>
 
@@ -49,6 +50,8 @@ namespace {
 /// Whether a deep channel has an output under `options` (flatten_channels' rule).
 bool is_written(const Channel& channel, const FlattenOptions& options)
 {
+    if (is_subpixel_mask_channel(channel.name))
+        return false; // bit patterns, not values (flatten_subpixel_masks reads them)
     const ChannelPolicy policy = channel_policy(channel, options.channel_rules);
     if (channel.role != ChannelRole::ZBack)
         return true;
@@ -119,7 +122,13 @@ Schedule choose_schedule(const DeepImage& src, const SchedulePolicy& policy)
 void flatten(FlatImage& dst, const DeepImage& src, const FlattenOptions& options, const Exec& exec)
 {
     const detail::FlattenLayout layout = detail::make_flatten_layout(src, dst, options);
-    [[maybe_unused]] const Backend backend = flatten_backend(options, exec.backend);
+    // The CUDA backend's channel plan does not leave the OpenDCX mask channels out yet: images
+    // that have them are flattened on the CPU.
+    const bool has_masks =
+        std::any_of(src.channels().begin(), src.channels().end(),
+                    [](const Channel& c) { return is_subpixel_mask_channel(c.name); });
+    [[maybe_unused]] const Backend backend =
+        has_masks ? Backend::Cpu : flatten_backend(options, exec.backend);
 #if FPC_HAVE_CUDA
     if (backend == Backend::Cuda) {
         cuda::flatten(dst, src, options);

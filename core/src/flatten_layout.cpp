@@ -1,6 +1,7 @@
 #include "flatten_layout_pvt.h"
 
 #include <fpc/error.h>
+#include <fpc/subpixel_mask.h>
 
 #include <string>
 
@@ -45,6 +46,8 @@ FlattenLayout make_flatten_layout(const DeepImage& src, const FlatImage& dst,
     std::vector<int> group_of_alpha(channels.size(), -1);
     for (size_t c = 0; c < channels.size(); ++c) {
         const Channel& ch = channels[c];
+        if (is_subpixel_mask_channel(ch.name))
+            continue; // not written (flatten_channels)
         const ChannelPolicy policy = channel_policy(ch, options.channel_rules);
         if (ch.role == ChannelRole::Z)
             layout.z = int(c);
@@ -74,7 +77,7 @@ FlattenLayout make_flatten_layout(const DeepImage& src, const FlatImage& dst,
     }
     for (size_t c = 0; c < channels.size(); ++c) {
         const Channel& ch = channels[c];
-        if (ch.role != ChannelRole::Color)
+        if (ch.role != ChannelRole::Color || is_subpixel_mask_channel(ch.name))
             continue;
         if (ch.alpha < 0)
             throw Error(ErrorCode::MissingChannel,

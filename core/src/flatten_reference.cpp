@@ -7,6 +7,7 @@
 #include <fpc/error.h>
 #include <fpc/flatten.h>
 #include <fpc/flatten_reference.h>
+#include <fpc/subpixel_mask.h>
 
 #include <algorithm>
 #include <cstdint>
@@ -122,6 +123,8 @@ Layout make_layout(const FlatImage& dst, const DeepImage& src, const FlattenOpti
     layout.values = int(channels.size());
     for (int c = 0; c < int(channels.size()); ++c) {
         const Channel& channel = channels[c];
+        if (is_subpixel_mask_channel(channel.name))
+            continue; // OpenDCX mask bits: no output (flatten.h)
         const bool depth = channel.role == ChannelRole::Z || channel.role == ChannelRole::ZBack;
         if (depth && channel.type == PixelType::Uint)
             throw Error(ErrorCode::InvalidArgument, "flatten_reference: depth channel \"" +

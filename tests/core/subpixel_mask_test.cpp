@@ -10,6 +10,8 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <string>
+#include <vector>
 
 namespace {
 
@@ -158,6 +160,42 @@ TEST(SubpixelMask, HalfMaskChannelsAndMissingMasksAreRejected)
         FAIL() << "no error";
     } catch (const fpc::Error& e) {
         EXPECT_EQ(e.code(), fpc::ErrorCode::MissingChannel);
+    }
+}
+
+TEST(SubpixelMask, PlainFlattenLeavesTheMaskChannelsOut)
+{
+    // A mask whose halves read as NaN (0x7fc00000) and +inf (0x7f800000), and a half mask. The
+    // plain flatten neither reads nor writes the mask channels: each sample covers its pixel.
+    const uint64_t nan_inf = uint64_t(0x7f800000u) << 32 | 0x7fc00000u;
+    const DeepImage image = masked_image(
+        {{{0.25f, 0.0f, 0.0f, 0.5f, 3.0f, nan_inf}, {0.0f, 0.0f, 0.5f, 1.0f, 4.0f, k_left_half}}});
+    std::vector<std::string> names;
+    for (const fpc::Channel& c : fpc::flatten_channels(image.channels()))
+        names.push_back(c.name);
+    EXPECT_EQ(names, (std::vector<std::string>{"R", "G", "B", "A", "Z"}));
+    // Front to back: R = 0.25, B = (1 - 0.5) * 0.5 = 0.25, A = 0.5 + (1 - 0.5) * 1 = 1, Z = 3.
+    const auto check = [](const FlatImage& flat) {
+        ASSERT_EQ(flat.channel_count(), 5);
+        EXPECT_FLOAT_EQ(flat.floats(flat.find_channel("R"))[0], 0.25f);
+        EXPECT_EQ(flat.floats(flat.find_channel("G"))[0], 0.0f);
+        EXPECT_FLOAT_EQ(flat.floats(flat.find_channel("B"))[0], 0.25f);
+        EXPECT_FLOAT_EQ(flat.floats(flat.find_channel("A"))[0], 1.0f);
+        EXPECT_EQ(flat.floats(flat.find_channel("Z"))[0], 3.0f);
+    };
+    FlatImage ref = fpc::make_flat_image(image);
+    fpc::flatten_reference(ref, image);
+    {
+        SCOPED_TRACE("reference");
+        check(ref);
+    }
+    for (fpc::Schedule schedule : {fpc::Schedule::Pixel, fpc::Schedule::Fragment}) {
+        SCOPED_TRACE(fpc::to_string(schedule));
+        FlatImage flat = fpc::make_flat_image(image);
+        fpc::FlattenOptions options;
+        options.schedule = schedule;
+        fpc::flatten(flat, image, options, {fpc::Backend::Cpu});
+        check(flat);
     }
 }
 

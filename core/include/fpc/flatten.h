@@ -21,6 +21,10 @@
 //   their samples carry (SPEC.md section 4).
 // - FlattenOptions::inverse_depth writes 1/z in every Z and ZBack output (Nuke's convention),
 //   after the mode and the fill: +inf becomes 0, 0 becomes +inf.
+// - OpenDCX mask and flag channels (is_subpixel_mask_channel in subpixel_mask.h: deepabuf.sp1,
+//   deepabuf.sp2, deepmeta.flags, ...) hold bit patterns, not values: they are neither read nor
+//   written (flatten_channels leaves them out), so the masks are ignored and every sample
+//   covers its whole pixel. flatten_subpixel_masks composites per subpixel instead.
 // - Throws Error(MissingChannel) when a colour channel has no associated alpha, and
 //   Error(InvalidArgument) for a rule that cannot apply to its channel (channel_policy()).
 // - Input values are not checked here; see validate.h.
@@ -89,7 +93,8 @@ struct FlattenOptions {
 };
 
 /// The channels a flatten of an image with `channels` writes under `options`, in input order,
-/// with the same names, types and roles: every channel except ZBack; ZBack too when the z mode
+/// with the same names, types and roles: every channel except ZBack and the OpenDCX mask
+/// channels; ZBack too when the z mode
 /// is range or a rule gives it front, min or max (a float "ZBack" is added after Z in range mode
 /// when the input has Z and no ZBack). Throws Error(InvalidArgument) for a rule that cannot
 /// apply to its channel.
