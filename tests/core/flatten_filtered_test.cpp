@@ -166,6 +166,8 @@ TEST(FlattenFiltered, BoxAtInputResolutionEqualsPlainFlattenExactly)
         FlatImage plain = fpc::make_flat_image(deep);
         fpc::flatten(plain, deep);
         EXPECT_TRUE(fpc_test::flat_near(got, plain, {0.0, 0.0}));
+        // And so the reference flatten, to float rounding.
+        EXPECT_TRUE(fpc_test::flat_near(got, fpc_test::reference_of(deep), {2e-6, 1e-6}));
     }
 }
 

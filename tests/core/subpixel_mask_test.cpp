@@ -254,22 +254,35 @@ TEST(SubpixelMask, BoxFlattenEqualsPerSubpixelReference)
 
 TEST(SubpixelMask, OtherFiltersReconstructFromTheSubpixels)
 {
-    // A sample over the 2x2 subpixels at the pixel's centre: the box gives it 4/64 of the pixel,
-    // a gaussian one pixel wide (heavier at the centre)
-    // more. It equals flatten_filtered of the expanded image
-    // with the same options.
+    // Pixel 0: a red sample over its 2x2 centre subpixels (columns and rows 3 and 4); pixel 1:
+    // a legacy (full) green one. A gaussian one output pixel wide spans the 8 subpixels of its
+    // pixel on each axis: subpixel i, centred at i + 0.5, is (i + 0.5 - 4) / 8 output pixels
+    // from the pixel's centre, t = that / 0.5 of the half-width, weight exp(-2 t^2)
+    // (OpenImageIO's gaussian). Per axis the weights are divided by their sum, so red and
+    // alpha in pixel 0 are ((w3 + w4) / sum)^2; pixel 1 is fully covered, so 1.
     const uint64_t centre = (1ull << 27) | (1ull << 28) | (1ull << 35) | (1ull << 36);
     const DeepImage image = masked_image(
         {{{1.0f, 0.0f, 0.0f, 1.0f, 1.0f, centre}}, {{0.0f, 1.0f, 0.0f, 1.0f, 1.0f, 0}}});
     fpc::ResampleOptions options;
     options.filter = fpc::make_filter("gaussian", 1.0f); // one output pixel wide
     const FlatImage got = fpc::flatten_subpixel_masks(image, options);
-    options.display_window = image.display_window();
-    const FlatImage expected = fpc::flatten_filtered(fpc::expand_subpixel_masks(image), options);
-    EXPECT_TRUE(fpc_test::flat_near(got, expected, {0.0, 0.0}));
+    double w[8], sum = 0.0;
+    for (int i = 0; i < 8; ++i) {
+        const double t = (i + 0.5 - 4.0) / 8.0 / 0.5;
+        w[i] = std::exp(-2.0 * t * t);
+        sum += w[i];
+    }
+    const double axis = (w[3] + w[4]) / sum; // about 0.404
+    const int r = got.find_channel("R"), g = got.find_channel("G"), a = got.find_channel("A");
+    // 1e-5: OpenImageIO's (and fpc's) gaussian uses a fast exp, about 1e-5 relative off std::exp.
+    EXPECT_NEAR(got.floats(r)[0], axis * axis, 1e-5);
+    EXPECT_NEAR(got.floats(a)[0], axis * axis, 1e-5);
+    EXPECT_EQ(got.floats(g)[0], 0.0f);
+    EXPECT_NEAR(got.floats(g)[1], 1.0, 1e-6);
+    EXPECT_NEAR(got.floats(a)[1], 1.0, 1e-6);
+    // The box gives the centre sample 4/64 of the pixel; the gaussian, heavier there, more.
     const FlatImage box = fpc::flatten_subpixel_masks(image);
-    EXPECT_FLOAT_EQ(box.floats(0)[0], 4.0f / 64.0f);
-    EXPECT_GT(got.floats(0)[0], box.floats(0)[0] + 1e-3f);
+    EXPECT_FLOAT_EQ(box.floats(r)[0], 4.0f / 64.0f);
 }
 
 } // namespace
