@@ -10,9 +10,8 @@
 #
 # Writes particles_side.exr and particles_front.exr (fpc-particles at its defaults: 3000
 # particles, 512 x 512, seed 1), figure2_side.tsv and figure2_front.tsv ("samples<TAB>pixels"
-# for every sample count present, the histogram the paper plots on a log y axis), and, when
-# fpctool has the --histogram command, figure2_side.png and figure2_front.png from
-# `fpctool IN --histogram OUT.png`. Without it the script says so and leaves the data.
+# for every sample count present, the histogram the paper plots on a log y axis), and
+# figure2_side.png and figure2_front.png from `fpctool IN --histogram OUT.png`.
 
 set -euo pipefail
 
@@ -33,29 +32,16 @@ done
 particles=$build/samples/fpc-particles
 histogram=$build/bench/fpc_spp_histogram
 fpctool=$build/oiio-plugin/fpctool
-for program in "$particles" "$histogram"; do
+for program in "$particles" "$histogram" "$fpctool"; do
   [[ -x $program ]] || { echo "figure2.sh: \"$program\" is not built" >&2; exit 1; }
 done
 mkdir -p "$out"
-
-plots=no
-# The help text is read whole first: grep -q would stop reading early, and the broken pipe
-# would fail the test under pipefail.
-if [[ -x $fpctool ]] && [[ $("$fpctool" --help 2>&1) == *--histogram* ]]; then
-  plots=yes
-fi
 
 for view in side front; do
   deep=$out/particles_$view.exr
   "$particles" --view "$view" -o "$deep"
   "$histogram" "$deep" > "$out/figure2_$view.tsv"
   echo "$(head -1 "$out/figure2_$view.tsv" | sed 's/^# //') -> $out/figure2_$view.tsv"
-  if [[ $plots == yes ]]; then
-    "$fpctool" "$deep" --histogram "$out/figure2_$view.png"
-    echo "  plot: $out/figure2_$view.png"
-  fi
+  "$fpctool" "$deep" --histogram "$out/figure2_$view.png"
+  echo "  plot: $out/figure2_$view.png"
 done
-if [[ $plots == no ]]; then
-  echo "fpctool has no --histogram command in this build: plots not made; the data is in" \
-       "$out/figure2_*.tsv (run this script again once fpctool has it)"
-fi
