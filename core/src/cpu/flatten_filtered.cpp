@@ -73,15 +73,8 @@ void add_input_pixel(const cpu::BandAccess& band, int64_t p, float kappa, Merged
     cpu::general_weights(band, p, scratch);
     for (int g = 0; g < band.groups(); ++g)
         out.alpha[size_t(g)] += double(kappa) * scratch.group_alpha[size_t(g)];
-    for (size_t c = 0; c < band.colour.size(); ++c) {
-        const double* w = scratch.weights.data() + size_t(band.colour_group[c]) * n;
-        const float* colour = band.colour[c] + first;
-        double sum = 0.0;
-        for (uint32_t k = 0; k < n; ++k)
-            if (w[k] != 0.0)
-                sum += (double(kappa) * w[k]) * double(colour[k]);
-        out.colour[c] += sum;
-    }
+    for (size_t c = 0; c < band.colour.size(); ++c)
+        out.colour[c] += double(kappa) * cpu::weighted_colour(band, p, c, scratch);
 }
 
 FlatImage flatten_merged(const DeepImage& src, const detail::ResamplePlan& plan)

@@ -330,25 +330,28 @@ void finish_filtered_depth(const BandAccess& band, int64_t p)
     band.z_out[d] = band.depth_out(alpha > 0.0f ? band.z_out[d] / alpha : band.empty_depth);
 }
 
+double weighted_colour(const BandAccess& band, int64_t p, size_t c, const PixelScratch& scratch)
+{
+    const uint32_t n = band.samples(p);
+    const double* w = scratch.weights.data() + size_t(band.colour_group[c]) * n;
+    const float* colour = band.colour[c] + band.offsets[p];
+    double sum = 0.0;
+    for (uint32_t k = 0; k < n; ++k)
+        if (w[k] != 0.0)
+            sum += w[k] * double(colour[k]);
+    return sum;
+}
+
 namespace {
 
 /// Writes the outputs of a pixel whose weights general_weights computed.
 void write_general_pixel(const BandAccess& band, int64_t p, const PixelScratch& s, int64_t front)
 {
-    const uint64_t first = band.offsets[p];
-    const uint32_t n = band.samples(p);
     const int64_t d = band.dst_index(p);
     for (int g = 0; g < band.groups(); ++g)
         write_group_alpha(band, g, p, s.group_alpha[size_t(g)]);
-    for (size_t c = 0; c < band.colour.size(); ++c) {
-        const double* w = s.weights.data() + size_t(band.colour_group[c]) * n;
-        const float* colour = band.colour[c] + first;
-        double sum = 0.0;
-        for (uint32_t k = 0; k < n; ++k)
-            if (w[k] != 0.0)
-                sum += w[k] * colour[k];
-        band.colour_out[c][d] = float(sum);
-    }
+    for (size_t c = 0; c < band.colour.size(); ++c)
+        band.colour_out[c][d] = float(weighted_colour(band, p, c, s));
     // Filtered z mode: the sweep's composite of the tidy midpoints replaces the extra colour,
     // which holds the unsplit samples' midpoints.
     if (band.coverage_alpha && band.z_out)

@@ -37,6 +37,11 @@ void general_weights(const BandAccess& band, int64_t p, PixelScratch& scratch);
 /// any group, or -1. `sorted` says the samples are known to be in order.
 int64_t front_sample(const BandAccess& band, int64_t p, bool sorted);
 
+/// Colour channel c of pixel p composited with the weights general_weights left in `scratch`:
+/// the sum over the pixel's samples of weight * colour (samples of weight 0 are skipped, so a
+/// colour they carry, even Inf or NaN, does not reach the sum).
+double weighted_colour(const BandAccess& band, int64_t p, size_t c, const PixelScratch& scratch);
+
 /// Flattens any non-empty pixel by the continuous formulation (general_weights), writing every
 /// output of the pixel.
 void flatten_general_pixel(const BandAccess& band, int64_t p, PixelScratch& scratch);
