@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 FPC_NAMESPACE_BEGIN
 namespace {
@@ -42,27 +43,24 @@ ChannelKinds kinds_of(const std::vector<Channel>& channels)
     return k;
 }
 
-/// Read-only planes of an image, in ChannelKinds order. lo/hi, when set, hold the range of the
-/// input values behind each linear value (a first pass's output); otherwise the value itself is
-/// its range.
-struct InPlanes {
-    std::vector<const float*> linear, lo, hi;
-    const float* z = nullptr;
-    const float* zback = nullptr;
-    std::vector<const uint32_t*> ids;
+/// The planes of an image, in ChannelKinds order: read-only (Float = const float) or writable.
+/// lo/hi, when set, hold the range of the input values behind each linear value (a first
+/// pass's output); otherwise the value itself is its range.
+template <class Float, class Uint> struct Planes {
+    std::vector<Float*> linear, lo, hi;
+    Float* z = nullptr;
+    Float* zback = nullptr;
+    std::vector<Uint*> ids;
 };
+using InPlanes = Planes<const float, const uint32_t>;
+using OutPlanes = Planes<float, uint32_t>;
 
-struct OutPlanes {
-    std::vector<float*> linear, lo, hi;
-    float* z = nullptr;
-    float* zback = nullptr;
-    std::vector<uint32_t*> ids;
-};
-
-InPlanes in_planes(const FlatImage& image, const ChannelKinds& k, const FlatImage* lo,
-                   const FlatImage* hi)
+/// Image is FlatImage (writable planes) or const FlatImage (read-only ones).
+template <class Image> auto planes_of(Image& image, const ChannelKinds& k, Image* lo, Image* hi)
 {
-    InPlanes p;
+    Planes<std::remove_pointer_t<decltype(image.floats(0))>,
+           std::remove_pointer_t<decltype(image.uints(0))>>
+        p;
     for (int c : k.linear) {
         p.linear.push_back(image.floats(c));
         if (lo && hi) {
@@ -77,21 +75,15 @@ InPlanes in_planes(const FlatImage& image, const ChannelKinds& k, const FlatImag
     return p;
 }
 
+InPlanes in_planes(const FlatImage& image, const ChannelKinds& k, const FlatImage* lo,
+                   const FlatImage* hi)
+{
+    return planes_of<const FlatImage>(image, k, lo, hi);
+}
+
 OutPlanes out_planes(FlatImage& image, const ChannelKinds& k, FlatImage* lo, FlatImage* hi)
 {
-    OutPlanes p;
-    for (int c : k.linear) {
-        p.linear.push_back(image.floats(c));
-        if (lo && hi) {
-            p.lo.push_back(lo->floats(c));
-            p.hi.push_back(hi->floats(c));
-        }
-    }
-    p.z = k.z >= 0 ? image.floats(k.z) : nullptr;
-    p.zback = k.zback >= 0 ? image.floats(k.zback) : nullptr;
-    for (int c : k.ids)
-        p.ids.push_back(image.uints(c));
-    return p;
+    return planes_of<FlatImage>(image, k, lo, hi);
 }
 
 /// Accumulates one output pixel from weighted taps; a tap index < 0 reads an empty pixel
