@@ -41,9 +41,9 @@ if(TARGET OpenImageIO::OpenImageIO)
   fpc_add_test(tidy_test SOURCES core/tidy_test.cpp LIBS OpenImageIO::OpenImageIO)
   fpc_add_test(filter_test SOURCES core/filter_test.cpp LIBS OpenImageIO::OpenImageIO)
   fpc_add_test(resample_test SOURCES core/resample_test.cpp LIBS OpenImageIO::OpenImageIO)
-  find_program(FPC_OIIOTOOL oiiotool REQUIRED)
   fpc_add_test(flatten_filtered_test SOURCES core/flatten_filtered_test.cpp)
-  target_compile_definitions(flatten_filtered_test PRIVATE OIIOTOOL_PATH="${FPC_OIIOTOOL}")
+  target_compile_definitions(flatten_filtered_test PRIVATE
+    OIIOTOOL_PATH="$<TARGET_FILE:OpenImageIO::oiiotool>")
 endif()
 if(TARGET fpctool)
   # The CLI tests drive the built fpctool and compare with stock tools (oiiotool, ocioconvert).

@@ -2,6 +2,7 @@
 // on tidy inputs, against the reference flatten then resample on any input, and the plain
 // flatten for a box at the input resolution.
 #include "random_deep.h"
+#include "run_program.h"
 #include "test_support.h"
 
 #include <fpc/exr_reader.h>
@@ -10,9 +11,6 @@
 #include <fpc/flatten_reference.h>
 #include <fpc/resample.h>
 
-#include <sys/wait.h>
-
-#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <random>
@@ -87,14 +85,6 @@ DeepImage messy_deep(int width, int height, uint64_t seed, fpc_test::Alphas alph
     return fpc_test::random_deep(o);
 }
 
-std::string shell_quote(const std::string& s)
-{
-    std::string out = "'";
-    for (char c : s)
-        out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-    return out + "'";
-}
-
 /// Writes `deep` to dir/in.exr and runs
 /// `oiiotool in.exr --flatten --resize:filter=F size -d float -o out.exr`; returns out.exr.
 /// `deep` becomes what the file holds (half channels rounded), which both sides then read.
@@ -104,11 +94,10 @@ FlatImage oiiotool_flatten_resize(const std::string& dir, DeepImage& deep,
     const std::string in = dir + "/in.exr", out = dir + "/out.exr";
     fpc::write_deep_exr(in, deep);
     deep = fpc::DeepExrReader(in).read_all();
-    const std::string command = "timeout 60 " + shell_quote(OIIOTOOL_PATH) + " " + shell_quote(in) +
-                                " --flatten --resize:filter=" + filter + " " + size +
-                                " -d float -o " + shell_quote(out) + " 2>&1";
-    const int status = std::system(command.c_str());
-    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << command;
+    const fpc_test::RunResult run = fpc_test::run_program(
+        dir, OIIOTOOL_PATH,
+        {in, "--flatten", "--resize:filter=" + filter, size, "-d", "float", "-o", out});
+    EXPECT_EQ(run.status, 0) << run.err;
     return fpc::read_flat_exr(out);
 }
 
