@@ -20,6 +20,7 @@
 /// were device-resident). Printed in the paper's layout, with the paper's numbers beside ours.
 /// --size small renders every source at about a sixteenth of its size (a quick check).
 /// Links only fpc::core (and the generators' fpc_samples): no OpenImageIO.
+#include "options.h"
 #include "particles.h"
 #include "polygon.h"
 #include "reyes.h"
@@ -36,7 +37,6 @@
 #include <cctype>
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
 #include <exception>
 #include <memory>
 #include <sstream>
@@ -91,47 +91,29 @@ struct Settings {
     throw fpc::Error(fpc::ErrorCode::InvalidArgument, message);
 }
 
-int parse_int(const std::string& option, const std::string& text, int lo, int hi)
+/// Reads the command line into `s`; false after printing the help for --help.
+bool parse_settings(int argc, char** argv, Settings& s)
 {
-    char* end = nullptr;
-    const long value = std::strtol(text.c_str(), &end, 10);
-    if (text.empty() || *end != '\0' || value < lo || value > hi)
-        bad_argument("option \"" + option + "\": \"" + text + "\" is not an integer in [" +
-                     std::to_string(lo) + ", " + std::to_string(hi) + "]");
-    return int(value);
-}
-
-Settings parse_settings(int argc, char** argv)
-{
-    Settings s;
-    for (int i = 1; i < argc; ++i) {
-        const std::string arg = argv[i];
-        const auto value = [&]() -> std::string {
-            if (i + 1 >= argc)
-                bad_argument("option \"" + arg + "\" needs a value");
-            return argv[++i];
-        };
-        if (arg == "--size") {
-            const std::string size = value();
-            if (size != "paper" && size != "small")
-                bad_argument("option \"--size\": \"" + size + "\" is not paper or small");
-            s.small = size == "small";
-        } else if (arg == "--reps") {
-            s.reps = parse_int(arg, value(), 1, 1000);
-        } else if (arg == "--threads") {
-            s.threads = parse_int(arg, value(), 0, 4096);
-        } else if (arg == "--sorted") {
-            s.sorted = true;
-        } else if (arg == "--rows") {
-            std::stringstream list(value());
-            std::string name;
-            while (std::getline(list, name, ','))
-                s.rows.push_back(name);
-        } else {
-            bad_argument("unknown argument \"" + arg + "\"");
-        }
+    std::string size = "paper", rows;
+    fpc_samples::OptionParser parser(
+        "fpc_table1", "The paper's Table 1: composite times of its four fragment sources "
+                      "(bench/table1.cpp tells how).");
+    parser.add_choice("--size", &size, {"paper", "small"},
+                      "the paper's sizes, or about a sixteenth of them (a quick check)");
+    parser.add_int("--reps", "N", &s.reps, 1, 1000, "timed runs per cell; the median is printed");
+    parser.add_int("--threads", "N", &s.threads, 0, 4096, "CPU threads (0: every core)");
+    parser.add_flag("--sorted", &s.sorted, "tidy inputs (the sort is not timed)");
+    parser.add_string("--rows", "A,B,...", &rows,
+                      "the applications to run, by first word (default: all)");
+    if (!parser.parse(argc, argv)) {
+        std::fputs(parser.help().c_str(), stdout);
+        return false;
     }
-    return s;
+    s.small = size == "small";
+    std::stringstream list(rows);
+    for (std::string name; std::getline(list, name, ',');)
+        s.rows.push_back(name);
+    return true;
 }
 
 std::vector<std::string> split_words(const std::string& text)
@@ -283,7 +265,9 @@ void run(const Settings& settings)
 int main(int argc, char** argv)
 {
     try {
-        run(parse_settings(argc, argv));
+        Settings settings;
+        if (parse_settings(argc, argv, settings))
+            run(settings);
         return 0;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "fpc_table1: %s\n", e.what());

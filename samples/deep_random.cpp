@@ -27,6 +27,7 @@
 /// the seed and the row, so the file does not depend on the thread count. The program prints the
 /// sample count and the time spent generating and writing.
 
+#include "options.h"
 #include "rng.h"
 
 #include <fpc/channel.h>
@@ -51,10 +52,6 @@
 namespace {
 
 constexpr const char* kProgram = "fpc-deep-random";
-
-constexpr const char* kUsage =
-    "usage: fpc-deep-random [--width W] [--height H] [--mean-spp M] [--max-spp N] [--seed S]\n"
-    "                       [--volumes FRACTION] [--unsorted FRACTION] -o OUT.exr\n";
 
 /// Shape of the samples-per-pixel distribution.
 constexpr double kEmptyFraction = 0.05; ///< pixels with no samples
@@ -134,79 +131,37 @@ private:
     double m_body_mu = 0.0;
 };
 
-/// A number as the user would write it ("0.5", "1e+06").
-std::string to_text(double value)
+/// Reads the command line into `o` (the usage at the top of this file); false after printing
+/// the help for --help.
+bool parse_options(int argc, char** argv, Options& o)
 {
-    char text[32];
-    std::snprintf(text, sizeof text, "%g", value);
-    return text;
-}
-
-[[noreturn]] void bad_argument(const std::string& message)
-{
-    throw fpc::Error(fpc::ErrorCode::InvalidArgument, message);
-}
-
-/// The value after option `argv[i]`; advances i.
-const char* option_value(int argc, char** argv, int& i)
-{
-    if (i + 1 >= argc)
-        bad_argument(std::string("option \"") + argv[i] + "\" needs a value");
-    return argv[++i];
-}
-
-double parse_number(const char* option, const char* text, double lo, double hi)
-{
-    char* end = nullptr;
-    const double value = std::strtod(text, &end);
-    if (end == text || *end != '\0' || !(value >= lo && value <= hi))
-        bad_argument(std::string("option \"") + option + "\": \"" + text +
-                     "\" is not a number in [" + to_text(lo) + ", " + to_text(hi) + "]");
-    return value;
-}
-
-uint64_t parse_unsigned(const char* option, const char* text, uint64_t lo, uint64_t hi)
-{
-    char* end = nullptr;
-    const unsigned long long value = std::strtoull(text, &end, 10);
-    if (end == text || *end != '\0' || text[0] == '-' || value < lo || value > hi)
-        bad_argument(std::string("option \"") + option + "\": \"" + text +
-                     "\" is not an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-                     "]");
-    return value;
-}
-
-Options parse_options(int argc, char** argv)
-{
-    Options o;
-    for (int i = 1; i < argc; ++i) {
-        const std::string arg = argv[i];
-        const char* name = argv[i];
-        if (arg == "--width")
-            o.width = int(parse_unsigned(name, option_value(argc, argv, i), 1, 1u << 20));
-        else if (arg == "--height")
-            o.height = int(parse_unsigned(name, option_value(argc, argv, i), 1, 1u << 20));
-        else if (arg == "--mean-spp")
-            o.mean_spp = parse_number(name, option_value(argc, argv, i), 0.0, 1e6);
-        else if (arg == "--max-spp")
-            o.max_spp = uint32_t(parse_unsigned(name, option_value(argc, argv, i), 1, 1u << 24));
-        else if (arg == "--seed")
-            o.seed = parse_unsigned(name, option_value(argc, argv, i), 0, UINT64_MAX);
-        else if (arg == "--volumes")
-            o.volumes = parse_number(name, option_value(argc, argv, i), 0.0, 1.0);
-        else if (arg == "--unsorted")
-            o.unsorted = parse_number(name, option_value(argc, argv, i), 0.0, 1.0);
-        else if (arg == "-o")
-            o.output = option_value(argc, argv, i);
-        else
-            bad_argument("unknown argument \"" + arg + "\"");
+    int max_spp = int(o.max_spp);
+    fpc_samples::OptionParser parser(kProgram, "Writes a synthetic deep EXR for benchmarks "
+                                               "(samples/deep_random.cpp tells how).");
+    parser.add_int("--width", "W", &o.width, 1, 1 << 20, "data and display window width");
+    parser.add_int("--height", "H", &o.height, 1, 1 << 20, "data and display window height");
+    parser.add_double("--mean-spp", "M", &o.mean_spp, 0.0, 1e6,
+                      "mean samples per pixel over all pixels, empty ones included");
+    parser.add_int("--max-spp", "N", &max_spp, 1, 1 << 24, "the most samples any pixel gets");
+    parser.add_uint64("--seed", "S", &o.seed, 0, UINT64_MAX,
+                      "random seed; the same options and seed give the same file");
+    parser.add_double("--volumes", "FRACTION", &o.volumes, 0.0, 1.0,
+                      "fraction of samples that are volume samples, ZBack > Z");
+    parser.add_double("--unsorted", "FRACTION", &o.unsorted, 0.0, 1.0,
+                      "fraction of non-empty pixels whose samples are stored in random order");
+    parser.add_string("-o", "OUT.exr", &o.output, "the output file (required)");
+    if (!parser.parse(argc, argv)) {
+        std::fputs(parser.help().c_str(), stdout);
+        return false;
     }
+    o.max_spp = uint32_t(max_spp);
     if (o.output.empty())
-        bad_argument("no output file (-o OUT.exr)");
+        throw fpc::Error(fpc::ErrorCode::InvalidArgument, "no output file (-o OUT.exr)");
     if (o.mean_spp > double(o.max_spp))
-        bad_argument("--mean-spp " + to_text(o.mean_spp) + " exceeds --max-spp " +
-                     std::to_string(o.max_spp));
-    return o;
+        throw fpc::Error(fpc::ErrorCode::InvalidArgument,
+                         "--mean-spp " + fpc_samples::number_text(o.mean_spp) +
+                             " exceeds --max-spp " + std::to_string(o.max_spp));
+    return true;
 }
 
 /// Fills the samples of one pixel, [begin, end) of every channel array.
@@ -328,12 +283,10 @@ void run(const Options& o)
 int main(int argc, char** argv)
 {
     try {
-        run(parse_options(argc, argv));
+        Options options;
+        if (parse_options(argc, argv, options))
+            run(options);
         return 0;
-    } catch (const fpc::Error& e) {
-        std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
-        if (e.code() == fpc::ErrorCode::InvalidArgument)
-            std::fputs(kUsage, stderr);
     } catch (const std::exception& e) {
         std::fprintf(stderr, "%s: %s\n", kProgram, e.what());
     }
