@@ -113,6 +113,7 @@ SortTimes time_sorts(const fpc::DeepImage& image, int reps)
     SortPlan plan;
     std::vector<uint32_t> lists[kSortBins];
     std::vector<uint32_t> seg_begin, seg_end;
+    uint64_t segment_pixels = 0, segment_samples = 0;
     for (int p = 0; p < npix; ++p) {
         const uint32_t c = off[size_t(p) + 1] - off[size_t(p)];
         if (c < 2)
@@ -123,6 +124,10 @@ SortTimes time_sorts(const fpc::DeepImage& image, int reps)
         if (c <= kSmallSort) {
             ++plan.small_pixels;
             plan.rank_pixels += c <= kRankSort;
+            if (c > kRankSort && c <= kSegmentSort) {
+                ++segment_pixels;
+                segment_samples += c;
+            }
         } else {
             const int bin = sort_bin(c);
             lists[bin].push_back(uint32_t(p));
@@ -130,6 +135,10 @@ SortTimes time_sorts(const fpc::DeepImage& image, int reps)
                 plan.big_samples += c;
         }
     }
+    if (segment_samples * 8 >= n) // as the backend decides (flatten_cuda.cu)
+        plan.segment_pixels = segment_pixels;
+    plan.npix = npix;
+    plan.nsamp = n;
     cudaStream_t s;
     FPC_CUDA_CHECK(cudaStreamCreate(&s));
     uint32_t* d_off = dalloc<uint32_t>(off.size());

@@ -340,6 +340,30 @@ void check_wide_depth_range(bool unsorted)
         EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
 }
 
+/// Unsorted pixels in every sort class, mostly of 33 to 128 samples (the class CUB's segmented
+/// sort takes when it holds a good share of the band), at the class edges too, with repeated
+/// depths (stable ties) in some pixels.
+TEST(CudaFlatten, UnsortedPixelsOfEverySortClassEqualReference)
+{
+    FPC_REQUIRE_CUDA();
+    const int width = 64, height = 16;
+    std::mt19937_64 rng(405);
+    std::vector<uint32_t> counts(size_t(width * height));
+    const uint32_t edges[] = {0, 1, 2, 32, 33, 128, 129, 1024, 1025};
+    for (size_t p = 0; p < counts.size(); ++p)
+        counts[p] = p < 9         ? edges[p]
+                    : p % 7 == 0  ? uint32_t(2 + rng() % 31)
+                    : p % 11 == 0 ? uint32_t(129 + rng() % 400)
+                                  : uint32_t(33 + rng() % 96);
+    DeepImage deep = points_image(width, height, counts, 406, true, 0.05f);
+    for (int64_t p = 0; p < deep.pixel_count(); p += 13) // ties: equal Z, stored order decides
+        for (uint64_t i = deep.offsets()[p] + 1; i < deep.offsets()[p + 1]; i += 2)
+            deep.floats(4)[i] = deep.floats(4)[i - 1];
+    const FlatImage ref = fpc_test::reference_of(deep);
+    for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment})
+        EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
+}
+
 TEST(CudaFlattenLarge, PixelsOf1To100000SamplesUnsorted)
 {
     FPC_REQUIRE_CUDA();

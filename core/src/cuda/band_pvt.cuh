@@ -30,10 +30,13 @@ __host__ __device__ inline bool is_general(uint32_t flags)
 constexpr int kPassColours = 4;
 
 /// Sort classes of unsorted pixels: <= kRankSort samples are ranked in place (every sample
-/// counts the keys before it, a memory-speed sort for shallow pixels); <= kSmallSort samples are
+/// counts the keys before it, a memory-speed sort for shallow pixels); without ZBack, pixels of
+/// up to kSegmentSort samples go to CUB's segmented sort on 32-bit keys when they hold a good
+/// share of the band (CUB sorts such short segments in registers); <= kSmallSort samples are
 /// packed into tiles of that many samples and merge-sorted per tile; then one block per pixel up
-/// to the bin limits below; above the last, CUB's segmented sort.
+/// to the bin limits below; above the last, CUB's segmented sort on 64-bit keys.
 constexpr uint32_t kRankSort = 32;
+constexpr uint32_t kSegmentSort = 128;
 constexpr uint32_t kSmallSort = 1024;
 constexpr int kSortBins = 4; ///< (1024, 2048], (2048, 4096], (4096, 8192], above 8192
 
@@ -65,6 +68,8 @@ struct DevStats {
     unsigned long long unsorted_samples;
     unsigned long long small_unsorted;       ///< unsorted pixels of <= kSmallSort samples
     unsigned long long rank_unsorted;        ///< of those, pixels of <= kRankSort samples
+    unsigned long long segment_unsorted;     ///< and of kRankSort+1..kSegmentSort samples
+    unsigned long long segment_samples;      ///< the samples of those
     unsigned long long bin_count[kSortBins]; ///< larger unsorted pixels, per bin
     unsigned long long big_samples;          ///< samples of the last bin's pixels
     unsigned long long general_pixels;

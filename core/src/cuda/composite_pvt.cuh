@@ -143,13 +143,13 @@ __device__ __forceinline__ unsigned long long warp_max(unsigned long long v)
 /// would serialise: 2M of them for 64M pixels). mode 0 also clears kTie of unsorted pixels
 /// (their stored order says nothing about ties).
 constexpr int kStatsThreads = 256;
-constexpr int kStatsFields = 8;
+constexpr int kStatsFields = 10;
 
 __global__ void __launch_bounds__(kStatsThreads)
     stats_kernel(BandView b, DevStats* st, BinLists lists, int mode)
 {
     // nonempty, max depth, unsorted pixels, unsorted samples, small unsorted, general, general
-    // samples, rank unsorted
+    // samples, rank unsorted, segment unsorted, segment samples
     unsigned long long v[kStatsFields] = {};
     for (uint32_t p = global_thread(); p < uint32_t(b.npix); p += gridDim.x * blockDim.x) {
         const uint32_t n = b.off[p + 1] - b.off[p];
@@ -167,6 +167,9 @@ __global__ void __launch_bounds__(kStatsThreads)
                 if (n <= kSmallSort) {
                     v[4] += 1;
                     v[7] += n <= kRankSort;
+                    const bool segment = n > kRankSort && n <= kSegmentSort;
+                    v[8] += segment;
+                    v[9] += segment ? n : 0u;
                 } else {
                     const int bin = sort_bin(n);
                     const unsigned long long slot = atomicAdd(&st->bin_count[bin], 1ull);
@@ -196,10 +199,11 @@ __global__ void __launch_bounds__(kStatsThreads)
         for (int w = 0; w < kStatsThreads / 32; ++w)
             t = k == 1 ? (t > s_v[w][k] ? t : s_v[w][k]) : t + s_v[w][k];
         if (t) {
-            unsigned long long* field[kStatsFields] = {&st->nonempty,        &st->max_depth,
-                                                       &st->unsorted_pixels, &st->unsorted_samples,
-                                                       &st->small_unsorted,  &st->general_pixels,
-                                                       &st->general_samples, &st->rank_unsorted};
+            unsigned long long* field[kStatsFields] = {&st->nonempty,         &st->max_depth,
+                                                       &st->unsorted_pixels,  &st->unsorted_samples,
+                                                       &st->small_unsorted,   &st->general_pixels,
+                                                       &st->general_samples,  &st->rank_unsorted,
+                                                       &st->segment_unsorted, &st->segment_samples};
             if (k == 1)
                 atomicMax(field[k], t);
             else

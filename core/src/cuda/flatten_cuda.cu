@@ -603,6 +603,11 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             SortPlan sp;
             sp.small_pixels = h.small_unsorted;
             sp.rank_pixels = h.rank_unsorted;
+            // CUB's segmented sort pays a pass over every pixel: only for a good share.
+            if (!b.zback && h.segment_samples * 8 >= m.nsamp)
+                sp.segment_pixels = h.segment_unsorted;
+            sp.npix = m.npix;
+            sp.nsamp = m.nsamp;
             for (int bin = 0; bin < kSortBins; ++bin) {
                 sp.bin_count[bin] = h.bin_count[bin];
                 sp.bin_list[bin] = m.buf.lists.list[bin];

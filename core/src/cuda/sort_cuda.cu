@@ -167,11 +167,12 @@ struct WideTileKeys {
     __device__ static uint32_t index(const Key& k, uint32_t) { return k.idx; }
 };
 
-/// Tile t owns the unsorted pixels of kRankSort+1..kSmallSort samples that start in samples
+/// Tile t owns the unsorted pixels of lo+1..kSmallSort samples that start in samples
 /// [t*kSmallSort, (t+1)*kSmallSort). They span less than 2*kSmallSort samples, and only whole
 /// small pixels lie between them, so one block sorts them all at once by (pixel, Z, ZBack,
 /// index). The other pixels in that span keep their order (their key is (pixel, 0, index)).
-template <class Keys> __global__ void __launch_bounds__(kTileThreads) tile_sort_kernel(BandView b)
+template <class Keys>
+__global__ void __launch_bounds__(kTileThreads) tile_sort_kernel(BandView b, uint32_t lo)
 {
     using Key = typename Keys::Key;
     using Sort = cub::BlockMergeSort<Key, kTileThreads, kTileItems>;
@@ -191,7 +192,7 @@ template <class Keys> __global__ void __launch_bounds__(kTileThreads) tile_sort_
     const int pa = s_pa, pb = s_pb;
     for (int p = pa + int(threadIdx.x); p <= pb; p += kTileThreads) {
         const uint32_t s = b.off[p], e = b.off[p + 1];
-        if (in_class(b, p, s, e, kRankSort, kSmallSort)) {
+        if (in_class(b, p, s, e, lo, kSmallSort)) {
             atomicMin(&s_r0, s);
             atomicMax(&s_r1, e);
         }
@@ -216,7 +217,7 @@ template <class Keys> __global__ void __launch_bounds__(kTileThreads) tile_sort_
         if (b.off[p + 1] <= i)
             p = find_pixel(b.off, p + 1, pb, i);
         const uint32_t s = b.off[p], e = b.off[p + 1];
-        mine[k] = in_class(b, p, s, e, kRankSort, kSmallSort);
+        mine[k] = in_class(b, p, s, e, lo, kSmallSort);
         keys[k] = Keys::make(b, r0, s, i, mine[k]);
     }
     Sort(temp).Sort(keys, typename Keys::Less());
@@ -272,6 +273,30 @@ void launch_pixel_sort(const BandView& b, const uint32_t* list, uint64_t count, 
     FPC_CUDA_CHECK_LAUNCH(pixel_sort_kernel);
 }
 
+// ---- short pixels without ZBack: CUB's segmented sort on 32-bit keys ----------------------
+
+/// Segment bounds for every pixel: its samples for the pixels of kRankSort+1..kSegmentSort
+/// samples, empty for the others (which the segmented sort then leaves alone).
+__global__ void segment_bounds_kernel(BandView b, uint32_t* begin, uint32_t* end)
+{
+    const int p = int(blockIdx.x * blockDim.x + threadIdx.x);
+    if (p >= b.npix)
+        return;
+    const uint32_t s = b.off[p], e = b.off[p + 1];
+    begin[p] = s;
+    end[p] = in_class(b, p, s, e, kRankSort, kSegmentSort) ? e : s;
+}
+
+/// Keys (Z) and stored indices of every sample, coalesced (the sort reads only its segments').
+__global__ void segment_keys_kernel(BandView b, uint32_t* keys, uint32_t* vals)
+{
+    const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i >= b.nsamp)
+        return;
+    keys[i] = order_key(b.z[i]);
+    vals[i] = i;
+}
+
 // ---- large pixels: CUB segmented sort on a compacted copy ----------------------------------
 
 __global__ void big_count_kernel(BandView b, const uint32_t* list, uint32_t count, uint32_t* sizes)
@@ -303,8 +328,17 @@ __global__ void big_scatter_kernel(BandView b, const uint32_t* list, const uint3
         b.order[base + j] = vals[from + j];
 }
 
-/// Buffers of the large-pixel sort. The one routine both sizes and carves the workspace.
-struct BigSortBuffers {
+/// Buffers of the segmented sort of short pixels and of the large-pixel sort. The one routine
+/// both sizes and carves the workspace.
+struct SortBuffers {
+    uint32_t* seg_keys = nullptr;
+    uint32_t* seg_keys_out = nullptr;
+    uint32_t* seg_vals = nullptr;
+    uint32_t* seg_begin = nullptr;
+    uint32_t* seg_end = nullptr;
+    void* seg_temp = nullptr;
+    size_t seg_temp_bytes = 0;
+
     uint32_t* sizes = nullptr;
     uint32_t* boff = nullptr;
     uint64_t* keys_in = nullptr;
@@ -315,10 +349,22 @@ struct BigSortBuffers {
     size_t temp_bytes = 0;
 };
 
-BigSortBuffers sort_layout(const SortPlan& plan, void* base, size_t* total)
+SortBuffers sort_layout(const SortPlan& plan, void* base, size_t* total)
 {
     Layout layout(base);
-    BigSortBuffers buf;
+    SortBuffers buf;
+    if (plan.segment_pixels > 0) {
+        buf.seg_keys = layout.take<uint32_t>(plan.nsamp);
+        buf.seg_keys_out = layout.take<uint32_t>(plan.nsamp);
+        buf.seg_vals = layout.take<uint32_t>(plan.nsamp);
+        buf.seg_begin = layout.take<uint32_t>(size_t(plan.npix));
+        buf.seg_end = layout.take<uint32_t>(size_t(plan.npix));
+        FPC_CUDA_CHECK(cub::DeviceSegmentedSort::StableSortPairs(
+            nullptr, buf.seg_temp_bytes, buf.seg_keys, buf.seg_keys_out, buf.seg_vals,
+            static_cast<uint32_t*>(nullptr), int64_t(plan.nsamp), int64_t(plan.npix), buf.seg_begin,
+            buf.seg_end));
+        buf.seg_temp = layout.take_bytes(buf.seg_temp_bytes);
+    }
     const uint64_t nbig = plan.bin_count[kSortBins - 1];
     if (nbig > 0) {
         buf.sizes = layout.take<uint32_t>(nbig + 1);
@@ -356,12 +402,28 @@ void run_sort(const BandView& b, const SortPlan& plan, void* workspace, cudaStre
         rank_sort_kernel<<<tiles, kRankThreads, 0, stream>>>(b);
         FPC_CUDA_CHECK_LAUNCH(rank_sort_kernel);
     }
-    if (plan.small_pixels > plan.rank_pixels) {
+    size_t total = 0;
+    const SortBuffers buf = sort_layout(plan, workspace, &total);
+    if (plan.segment_pixels > 0) {
+        segment_bounds_kernel<<<unsigned((uint64_t(b.npix) + 255) / 256), 256, 0, stream>>>(
+            b, buf.seg_begin, buf.seg_end);
+        FPC_CUDA_CHECK_LAUNCH(segment_bounds_kernel);
+        segment_keys_kernel<<<unsigned((uint64_t(b.nsamp) + 255) / 256), 256, 0, stream>>>(
+            b, buf.seg_keys, buf.seg_vals);
+        FPC_CUDA_CHECK_LAUNCH(segment_keys_kernel);
+        size_t bytes = buf.seg_temp_bytes;
+        FPC_CUDA_CHECK(cub::DeviceSegmentedSort::StableSortPairs(
+            buf.seg_temp, bytes, buf.seg_keys, buf.seg_keys_out, buf.seg_vals, b.order,
+            int64_t(b.nsamp), int64_t(b.npix), buf.seg_begin, buf.seg_end, stream));
+    }
+    // The tiles take what the two sorts above did not.
+    const uint32_t tile_lo = plan.segment_pixels > 0 ? kSegmentSort : kRankSort;
+    if (plan.small_pixels > plan.rank_pixels + plan.segment_pixels) {
         const unsigned tiles = unsigned((uint64_t(b.nsamp) + kSmallSort - 1) / kSmallSort);
         if (b.zback)
-            tile_sort_kernel<WideTileKeys><<<tiles, kTileThreads, 0, stream>>>(b);
+            tile_sort_kernel<WideTileKeys><<<tiles, kTileThreads, 0, stream>>>(b, tile_lo);
         else
-            tile_sort_kernel<PackedTileKeys><<<tiles, kTileThreads, 0, stream>>>(b);
+            tile_sort_kernel<PackedTileKeys><<<tiles, kTileThreads, 0, stream>>>(b, tile_lo);
         FPC_CUDA_CHECK_LAUNCH(tile_sort_kernel);
     }
     if (plan.bin_count[0] > 0)
@@ -373,8 +435,6 @@ void run_sort(const BandView& b, const SortPlan& plan, void* workspace, cudaStre
     const uint64_t nbig = plan.bin_count[kSortBins - 1];
     if (nbig == 0)
         return;
-    size_t total = 0;
-    BigSortBuffers buf = sort_layout(plan, workspace, &total);
     const uint32_t* list = plan.bin_list[kSortBins - 1];
     big_count_kernel<<<unsigned((nbig + 1 + 255) / 256), 256, 0, stream>>>(b, list, uint32_t(nbig),
                                                                            buf.sizes);
