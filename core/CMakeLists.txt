@@ -19,6 +19,7 @@ set(FPC_CORE_PUBLIC_HEADERS
   include/fpc/flatten.h
   include/fpc/flatten_file.h
   include/fpc/flatten_reference.h
+  include/fpc/holdout.h
   include/fpc/resample.h
   include/fpc/subpixel_mask.h
   include/fpc/tidy.h
@@ -55,6 +56,7 @@ set(FPC_CORE_SOURCES
   src/channel_policy.cpp
   src/tidy.cpp
   src/deep_merge.cpp
+  src/holdout.cpp
   src/cpu/sample_sweep.cpp
 )
 

@@ -121,4 +121,29 @@ std::vector<Channel> make_channel_table(const std::vector<ChannelSpec>& specs)
     return table;
 }
 
+int find_alpha_stand_in(const std::vector<Channel>& channels, const std::string& alpha_name)
+{
+    const size_t dot = alpha_name.rfind('.');
+    std::string prefix = dot == std::string::npos ? "" : alpha_name.substr(0, dot + 1);
+    const std::string base = dot == std::string::npos ? alpha_name : alpha_name.substr(dot + 1);
+    std::vector<std::string> bases = {base};
+    if (base.size() == 2) {
+        // AR <-> RA: one per-channel alpha in two spellings; then the layer's A.
+        bases.push_back(std::string{base[1], base[0]});
+        bases.push_back("A");
+    }
+    while (true) {
+        for (const std::string& b : bases) {
+            const int c = find_channel(channels, prefix + b);
+            if (c >= 0 && channels[size_t(c)].role == ChannelRole::Alpha)
+                return c;
+        }
+        if (prefix.empty())
+            return -1;
+        prefix.pop_back(); // the trailing dot
+        const size_t outer = prefix.rfind('.');
+        prefix = outer == std::string::npos ? "" : prefix.substr(0, outer + 1);
+    }
+}
+
 FPC_NAMESPACE_END

@@ -50,32 +50,6 @@ struct Source {
     float constant = 0.0f; ///< value of every sample when channel < 0
 };
 
-/// The input's alpha channel standing in for the missing alpha `name` (deep_merge.h), or -1.
-int fallback_alpha(const DeepImage& input, const std::string& name)
-{
-    const size_t dot = name.rfind('.');
-    std::string prefix = dot == std::string::npos ? "" : name.substr(0, dot + 1);
-    const std::string base = dot == std::string::npos ? name : name.substr(dot + 1);
-    std::vector<std::string> bases = {base};
-    if (base.size() == 2 && base != "A") {
-        // AR <-> RA: the same per-channel alpha in two spellings; then the layer's A.
-        bases.push_back(std::string{base[1], base[0]});
-        bases.push_back("A");
-    }
-    while (true) {
-        for (const std::string& b : bases) {
-            const int c = input.find_channel(prefix + b);
-            if (c >= 0 && input.channels()[c].role == ChannelRole::Alpha)
-                return c;
-        }
-        if (prefix.empty())
-            return -1;
-        prefix.pop_back(); // the trailing dot
-        const size_t outer = prefix.rfind('.');
-        prefix = outer == std::string::npos ? "" : prefix.substr(0, outer + 1);
-    }
-}
-
 bool has_alpha(const DeepImage& image)
 {
     return std::any_of(image.channels().begin(), image.channels().end(),
@@ -99,7 +73,7 @@ std::vector<Source> resolve_sources(const DeepImage& input, size_t k,
             sources[c].channel = input.find_channel("Z");
         if (out[c].role != ChannelRole::Alpha)
             continue;
-        sources[c].channel = fallback_alpha(input, out[c].name);
+        sources[c].channel = find_alpha_stand_in(input.channels(), out[c].name);
         if (sources[c].channel >= 0)
             continue;
         if (options.missing_alpha) {

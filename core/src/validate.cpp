@@ -113,15 +113,21 @@ uint64_t first_invalid(const DeepImage& image, const std::vector<CheckedChannel>
     return bad;
 }
 
+std::vector<CheckedChannel> checked_channels(const DeepImage& image)
+{
+    std::vector<CheckedChannel> checked;
+    for (int c = 0; c < image.channel_count(); ++c)
+        if (image.channels()[size_t(c)].type != PixelType::Uint &&
+            !is_subpixel_mask_channel(image.channels()[size_t(c)].name)) // bits, not values
+            checked.push_back({c, bounds_of(rule_of(image.channels()[size_t(c)].role))});
+    return checked;
+}
+
 } // namespace
 
 void validate_samples(const DeepImage& image)
 {
-    std::vector<CheckedChannel> checked;
-    for (int c = 0; c < image.channel_count(); ++c)
-        if (image.channels()[c].type != PixelType::Uint &&
-            !is_subpixel_mask_channel(image.channels()[c].name)) // bits, not values
-            checked.push_back({c, bounds_of(rule_of(image.channels()[c].role))});
+    const std::vector<CheckedChannel> checked = checked_channels(image);
     const uint64_t total = image.sample_count();
     if (checked.empty() || total == 0)
         return;
@@ -173,6 +179,113 @@ void validate_samples(const DeepImage& image)
                 "pixel (" + std::to_string(x) + ", " + std::to_string(y) + ") sample " +
                     std::to_string(sample - offsets[pixel]) + " channel \"" + channel.name +
                     "\": " + describe(channel, rule_of(channel.role), value));
+}
+
+const char* to_string(InvalidPolicy policy) noexcept
+{
+    switch (policy) {
+    case InvalidPolicy::Error: return "error";
+    case InvalidPolicy::Clamp: return "clamp";
+    case InvalidPolicy::Drop: return "drop";
+    }
+    return "?";
+}
+
+InvalidPolicy parse_invalid_policy(std::string_view word)
+{
+    for (InvalidPolicy p : {InvalidPolicy::Error, InvalidPolicy::Clamp, InvalidPolicy::Drop})
+        if (word == to_string(p))
+            return p;
+    throw Error(ErrorCode::InvalidArgument, "unknown invalid-input policy \"" + std::string(word) +
+                                                "\" (expected error, clamp or drop)");
+}
+
+namespace {
+
+/// Clamp's repair of one value (the table in validate.h); false when the sample must go.
+bool clamp_value(float& v, Rule rule)
+{
+    if (std::isnan(v)) {
+        v = 0.0f;
+        return rule != Rule::Depth;
+    }
+    const Bounds b = bounds_of(rule);
+    v = std::min(std::max(v, b.lo), b.hi);
+    return true;
+}
+
+/// Rebuilds image without the samples whose `drop` flag is set, keeping the others' order.
+void drop_samples(DeepImage& image, const std::vector<uint8_t>& drop)
+{
+    std::vector<uint32_t> counts(size_t(image.pixel_count()));
+    tbb::parallel_for(int64_t(0), image.pixel_count(), [&](int64_t p) {
+        uint32_t n = 0;
+        for (uint64_t i = image.offsets()[p]; i < image.offsets()[p + 1]; ++i)
+            n += drop[i] ? 0 : 1;
+        counts[size_t(p)] = n;
+    });
+    DeepImage kept(image.data_window(), image.display_window(), image.channels());
+    kept.set_sample_counts(counts.data());
+    kept.set_state(image.state());
+    tbb::parallel_for(int64_t(0), image.pixel_count(), [&](int64_t p) {
+        uint64_t out = kept.offsets()[p];
+        for (uint64_t i = image.offsets()[p]; i < image.offsets()[p + 1]; ++i) {
+            if (drop[i])
+                continue;
+            for (int c = 0; c < image.channel_count(); ++c) {
+                if (image.channels()[size_t(c)].type == PixelType::Uint)
+                    kept.uints(c)[out] = image.uints(c)[i];
+                else
+                    kept.floats(c)[out] = image.floats(c)[i];
+            }
+            ++out;
+        }
+    });
+    image = std::move(kept);
+}
+
+} // namespace
+
+InvalidReport apply_invalid_policy(DeepImage& image, InvalidPolicy policy,
+                                   const std::string& source)
+{
+    InvalidReport report;
+    if (policy == InvalidPolicy::Error) {
+        try {
+            validate_samples(image);
+        } catch (const Error& e) {
+            throw Error(e.code(), source + ": " + e.what());
+        }
+        return report;
+    }
+    const std::vector<CheckedChannel> checked = checked_channels(image);
+    const uint64_t total = image.sample_count();
+    std::vector<uint8_t> drop(total, 0);
+    std::atomic<uint64_t> clamped{0};
+    tbb::parallel_for(tbb::blocked_range<uint64_t>(0, total, k_block_samples),
+                      [&](const tbb::blocked_range<uint64_t>& r) {
+                          uint64_t fixed = 0;
+                          for (const CheckedChannel& ch : checked) {
+                              float* data = image.floats(ch.index);
+                              if (all_within(data + r.begin(), data + r.end(), ch.bounds))
+                                  continue;
+                              const Rule rule = rule_of(image.channels()[size_t(ch.index)].role);
+                              for (uint64_t i = r.begin(); i != r.end(); ++i) {
+                                  if (data[i] >= ch.bounds.lo && data[i] <= ch.bounds.hi)
+                                      continue;
+                                  if (policy == InvalidPolicy::Drop || !clamp_value(data[i], rule))
+                                      drop[i] = 1;
+                                  else
+                                      ++fixed;
+                              }
+                          }
+                          clamped += fixed;
+                      });
+    report.values_clamped = clamped;
+    report.samples_dropped = uint64_t(std::count(drop.begin(), drop.end(), uint8_t(1)));
+    if (report.samples_dropped > 0)
+        drop_samples(image, drop);
+    return report;
 }
 
 FPC_NAMESPACE_END

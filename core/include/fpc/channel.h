@@ -55,6 +55,12 @@ struct ChannelSpec {
 };
 std::vector<Channel> make_channel_table(const std::vector<ChannelSpec>& specs);
 
+/// The alpha channel of `channels` that stands in for an alpha named `alpha_name` that they
+/// lack, found as a colour of that alpha's group would find its own: a missing L.AR (or L.RA)
+/// takes L.RA (L.AR), then L.A, then AR/RA/A of the enclosing layers out to the base layer; a
+/// missing L.A takes the A of the enclosing layers. The channel itself when present; -1 if none.
+int find_alpha_stand_in(const std::vector<Channel>& channels, const std::string& alpha_name);
+
 /// Index of the channel with exactly this name, or -1.
 int find_channel(const std::vector<Channel>& channels, std::string_view name) noexcept;
 

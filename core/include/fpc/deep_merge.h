@@ -29,9 +29,8 @@ struct MergeOptions {
 ///   is an error; half and float give float. deepImageState: Messy.
 /// - An input without a channel reads it as 0, except:
 ///   - ZBack: the input's Z (a point sample);
-///   - an alpha channel: the input's own alpha that the same lookup would give a colour of that
-///     group: a missing L.AR (or L.RA) reads L.RA (L.AR), then L.A, then the enclosing layers'
-///     AR/RA/A, out to the base layer; a missing L.A reads the enclosing layers' A. When none
+///   - an alpha channel: the input's stand-in for it (find_alpha_stand_in in channel.h: the
+///     alpha that a colour of that group would find in the input). When none
 ///     exists: MergeOptions::missing_alpha if set; else 0 when the input has no colour channel
 ///     composited with that alpha, else Error(MissingChannel) naming the input and channel.
 /// - An input with no alpha channel at all is Error(MissingChannel) naming it, unless

@@ -7,6 +7,7 @@
 #include <fpc/exr_header.h>
 #include <fpc/flat_image.h>
 #include <fpc/flatten.h>
+#include <fpc/validate.h>
 
 #include <cstdint>
 #include <functional>
@@ -21,8 +22,9 @@ struct FlattenFileOptions {
     /// Bands hold about this many samples (at least one chunk of rows), so memory stays bounded
     /// by the band size, not by the file size.
     uint64_t band_samples = k_default_band_samples;
-    /// Check every sample (validate.h) and reject invalid input.
+    /// Check every sample (validate.h) and treat invalid input by `invalid`.
     bool validate = true;
+    InvalidPolicy invalid = InvalidPolicy::Error;
     /// Called after each band with (rows done, rows in all); may be empty.
     std::function<void(int, int)> progress;
 };
@@ -33,6 +35,7 @@ struct FlattenFileResult {
     ExrHeader header;
     Backend backend = Backend::Cpu; ///< the backend that ran
     int bands = 0;
+    InvalidReport invalid; ///< what the invalid-input policy repaired, over all bands
 };
 
 /// Reads part `options.part` of the deep EXR at `path` band by band, validates, flattens and

@@ -68,9 +68,12 @@ FlattenFileResult flatten_exr_file(const std::string& path, const FlattenFileOpt
             next.get();
             if (b + 1 < bands.size())
                 next = read_band(b + 1);
-            const DeepImage& band = buffers[b % 2];
-            if (options.validate)
-                validate_samples(band);
+            DeepImage& band = buffers[b % 2];
+            if (options.validate) {
+                const InvalidReport fixed = apply_invalid_policy(band, options.invalid, label);
+                result.invalid.values_clamped += fixed.values_clamped;
+                result.invalid.samples_dropped += fixed.samples_dropped;
+            }
             flatten(result.image, band, options.flatten, band_exec);
             if (options.progress)
                 options.progress(bands[b].y1 - info.data_window.ymin + 1,
