@@ -122,13 +122,7 @@ Schedule choose_schedule(const DeepImage& src, const SchedulePolicy& policy)
 void flatten(FlatImage& dst, const DeepImage& src, const FlattenOptions& options, const Exec& exec)
 {
     const detail::FlattenLayout layout = detail::make_flatten_layout(src, dst, options);
-    // The CUDA backend's channel plan does not leave the OpenDCX mask channels out yet: images
-    // that have them are flattened on the CPU.
-    const bool has_masks =
-        std::any_of(src.channels().begin(), src.channels().end(),
-                    [](const Channel& c) { return is_subpixel_mask_channel(c.name); });
-    [[maybe_unused]] const Backend backend =
-        has_masks ? Backend::Cpu : flatten_backend(options, exec.backend);
+    [[maybe_unused]] const Backend backend = flatten_backend(options, exec.backend);
 #if FPC_HAVE_CUDA
     if (backend == Backend::Cuda) {
         cuda::flatten(dst, src, options);

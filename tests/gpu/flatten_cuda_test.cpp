@@ -340,6 +340,24 @@ void check_wide_depth_range(bool unsorted)
         EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
 }
 
+/// OpenDCX mask channels are neither composited nor written (flatten.h), on the GPU as well.
+TEST(CudaFlatten, MaskChannelsAreLeftOut)
+{
+    FPC_REQUIRE_CUDA();
+    const std::vector<ChannelSpec> specs = {{"R", PixelType::Float},
+                                            {"A", PixelType::Float},
+                                            {"Z", PixelType::Float},
+                                            {"deepabuf.sp1", PixelType::Float},
+                                            {"deepabuf.sp2", PixelType::Float}};
+    const double nan_bits = std::numeric_limits<double>::quiet_NaN();
+    const DeepImage deep = fpc_test::make_deep(
+        specs, {{{0.25, 0.5, 3.0, nan_bits, 1.0}, {0.5, 1.0, 4.0, 0.0, nan_bits}}, {}});
+    const FlatImage ref = fpc_test::reference_of(deep);
+    ASSERT_EQ(ref.channel_count(), 3);
+    for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment})
+        EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
+}
+
 /// Unsorted pixels in every sort class, mostly of 33 to 128 samples (the class CUB's segmented
 /// sort takes when it holds a good share of the band), at the class edges too, with repeated
 /// depths (stable ties) in some pixels.

@@ -135,12 +135,14 @@ void plan_passes(ChannelPlan& plan, const std::vector<Channel>& channels,
 {
     for (int a : plan.alphas) {
         std::vector<int> cols, outs;
-        for (size_t c = 0; c < channels.size(); ++c)
-            if (channels[c].role == ChannelRole::Color && channels[c].alpha == a &&
+        for (size_t c = 0; c < channels.size(); ++c) {
+            const int out = output_index(plan.outputs, channels[c].name);
+            if (out >= 0 && channels[c].role == ChannelRole::Color && channels[c].alpha == a &&
                 channel_policy(channels[c], options.channel_rules) == ChannelPolicy::Composite) {
                 cols.push_back(int(c));
-                outs.push_back(output_index(plan.outputs, channels[c].name));
+                outs.push_back(out);
             }
+        }
         int alpha_out = ChannelPlan::kNone;
         if (channel_policy(channels[a], options.channel_rules) == ChannelPolicy::Composite)
             alpha_out = output_index(plan.outputs, channels[a].name);
@@ -170,8 +172,10 @@ ChannelPlan plan_channels(const std::vector<Channel>& channels, const FlattenOpt
     plan.coverage = fpc::detail::coverage_alpha_channel(channels);
     for (size_t c = 0; c < channels.size(); ++c) {
         const Channel& ch = channels[c];
-        const ChannelPolicy policy = channel_policy(ch, options.channel_rules);
         const int out = output_index(plan.outputs, ch.name);
+        if (out < 0 && ch.role != ChannelRole::ZBack)
+            continue; // not written (OpenDCX masks: flatten_channels)
+        const ChannelPolicy policy = channel_policy(ch, options.channel_rules);
         const bool depth = ch.role == ChannelRole::Z || ch.role == ChannelRole::ZBack;
         switch (ch.role) {
         case ChannelRole::Z: plan.z = int(c); break;
