@@ -53,6 +53,10 @@ constexpr CommandSpec k_commands[] = {
      "where to flatten (default auto: CUDA when a GPU is usable, else CPU)"},
     {CommandId::Schedule, "--schedule", "", "auto|pixel|fragment", "", Section::General,
      "pixel-parallel or fragment-parallel composite (default auto: chosen per band)"},
+    {CommandId::Invalid, "--invalid", "", "error|clamp|drop", "", Section::General,
+     "invalid samples (NaN, Inf, alpha outside [0, 1], negative depth): error (the default: "
+     "stop, naming file, part, pixel, sample and channel), clamp them into range, or drop the "
+     "samples (also --invalid=MODE)"},
     {CommandId::Frames, "--frames", "", "RANGE", "", Section::General,
      "frames for the wildcards in file names (1001-1100, 1-10x2, 1,5,9); see Sequences below"},
     {CommandId::ColorConfig, "--colorconfig", "", "FILE", "", Section::Colour,
@@ -74,6 +78,9 @@ constexpr CommandSpec k_commands[] = {
     {CommandId::DeepMerge, "--deepmerge", "", "", "n", Section::Deep,
      "merge the top two deep images (:n=N the top N) into one holding every sample of each, "
      "the lowest on the stack first (deep_merge.h: union of windows and channels)"},
+    {CommandId::DeepHoldout, "--deepholdout", "--holdout", "", "", Section::Deep,
+     "hold out the deep image below the top one by the top one, volumetrically (holdout.h): "
+     "the result flattens to what shows through the holdout, which never reaches the output"},
     {CommandId::Tidy, "--tidy", "", "", "transparent,occluded,threshold", Section::Deep,
      "make the deep image on top tidy: sorted, volumes split where they overlap, coincident "
      "samples merged (deepImageState tidy); :transparent=1 drops samples of zero alpha and "
@@ -214,6 +221,9 @@ void apply_flag(Settings& settings, const Command& command)
         settings.frames = command.args[0];
         break;
     case CommandId::ColorConfig: settings.colorconfig = command.args[0]; break;
+    case CommandId::Invalid:
+        settings.invalid = to_usage([&] { return parse_invalid_policy(command.args[0]); });
+        break;
     default: break;
     }
 }
@@ -299,14 +309,26 @@ Program parse_command_line(const std::vector<std::string>& args)
             continue;
         }
         const size_t colon = arg.find(':');
-        const std::string_view written = std::string_view(arg).substr(0, colon);
+        std::string_view written = std::string_view(arg).substr(0, colon);
+        // "--invalid=clamp" is "--invalid clamp" (for commands of one value).
+        std::string inline_value;
+        if (const size_t eq = written.find('='); eq != std::string_view::npos) {
+            inline_value = std::string(written.substr(eq + 1));
+            written = written.substr(0, eq);
+        }
         const CommandSpec* spec = find_command(written);
         if (!spec)
             throw unknown_command(written);
         Command command{spec->id, std::string(spec->name), {}, {}};
         if (colon != std::string::npos)
             command.modifiers = parse_modifiers(*spec, written, arg.substr(colon + 1));
-        const size_t count = argument_count(*spec);
+        size_t count = argument_count(*spec);
+        if (arg.find('=') < colon) {
+            if (count != 1)
+                throw UsageError("\"" + arg + "\": only commands of one value take --name=value");
+            command.args.push_back(inline_value);
+            count = 0;
+        }
         if (i + count >= args.size() && count > 0)
             throw UsageError(std::string(written) + " needs " +
                              (count == 1 ? "a value" : std::to_string(count) + " values") + ": " +

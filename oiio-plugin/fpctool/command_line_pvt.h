@@ -7,6 +7,7 @@
 #include <fpc/config.h>
 #include <fpc/exec.h>
 #include <fpc/flatten.h>
+#include <fpc/validate.h>
 
 #include <map>
 #include <stdexcept>
@@ -36,6 +37,7 @@ enum class CommandId {
     Schedule,
     Frames,
     ColorConfig,
+    Invalid,
     // Commands on the image stack, in command-line order.
     Input,
     Subimage,
@@ -47,6 +49,7 @@ enum class CommandId {
     Heatmap,
     Histogram,
     DeepMerge,
+    DeepHoldout,
     Tidy,
     Resize,
     IsColorSpace,
@@ -79,6 +82,7 @@ struct Settings {
     int threads = 0;         ///< 0 = one per core
     std::string frames;      ///< --frames, as written ("1001-1100"); empty when not given
     std::string colorconfig; ///< --colorconfig FILE; empty when not given
+    InvalidPolicy invalid = InvalidPolicy::Error; ///< --invalid: what to do with bad samples
 };
 
 /// A parsed and checked command line.

@@ -74,6 +74,8 @@ int merge_count(const Command& command);
 /// Merges deep images (deep_merge.h), the first one lowest on the stack; the result carries
 /// the first one's header.
 StackImage merge_images(std::vector<StackImage>& inputs, int threads);
+/// --deepholdout: `image` held out by `holdout` (holdout.h); the result keeps image's header.
+StackImage hold_out(StackImage& image, StackImage& holdout, int threads);
 /// --tidy[:transparent=1:occluded=1:threshold=T] (tidy.h).
 void tidy_image(StackImage& image, const Command& command, int threads);
 /// Checks --tidy's modifiers (UsageError).

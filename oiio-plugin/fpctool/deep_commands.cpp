@@ -2,6 +2,7 @@
 
 #include <fpc/deep_merge.h>
 #include <fpc/error.h>
+#include <fpc/holdout.h>
 #include <fpc/tidy.h>
 
 #include <string>
@@ -70,6 +71,14 @@ StackImage merge_images(std::vector<StackImage>& inputs, int threads)
     }
     DeepImage merged = deep_merge(images, options, Exec{Backend::Cpu, threads});
     return StackImage::derived(label, inputs.front().header(), std::move(merged));
+}
+
+StackImage hold_out(StackImage& image, StackImage& holdout, int threads)
+{
+    const std::string label = image.label() + " held out by " + holdout.label();
+    DeepImage result =
+        deep_holdout(image.deep(threads), holdout.deep(threads), Exec{Backend::Cpu, threads});
+    return StackImage::derived(label, image.header(), std::move(result));
 }
 
 void tidy_image(StackImage& image, const Command& command, int threads)

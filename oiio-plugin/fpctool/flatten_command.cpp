@@ -123,6 +123,7 @@ void flatten_image(StackImage& image, const Command& command, const Settings& se
         file_options.part_name = image.part_name();
         file_options.flatten = options;
         file_options.progress = progress;
+        file_options.invalid = settings.invalid;
         FlattenFileResult result = flatten_exr_file(image.path(), file_options, exec);
         backend = result.backend;
         bands = result.bands;

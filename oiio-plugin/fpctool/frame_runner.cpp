@@ -20,7 +20,9 @@ public:
     void run(const Command& command)
     {
         switch (command.id) {
-        case CommandId::Input: m_stack.push_back({StackImage(command.args[0]), false}); return;
+        case CommandId::Input:
+            m_stack.push_back({StackImage(command.args[0], m_settings.invalid), false});
+            return;
         case CommandId::DataType: add_output_type(m_types, command.args[0]); return;
         case CommandId::Subimage: top().select_part(command.args[0]); return;
         default: break;
@@ -28,6 +30,10 @@ public:
         report_inputs();
         if (command.id == CommandId::DeepMerge) {
             merge(command);
+            return;
+        }
+        if (command.id == CommandId::DeepHoldout) {
+            hold_out_top();
             return;
         }
         StackImage& image = top();
@@ -74,6 +80,15 @@ private:
     };
 
     StackImage& top() { return m_stack.back().image; }
+
+    /// --deepholdout: replaces the top two images with the lower one held out by the top one.
+    void hold_out_top()
+    {
+        StackImage holdout = std::move(m_stack.back().image);
+        m_stack.pop_back();
+        StackImage image = std::move(m_stack.back().image);
+        m_stack.back().image = hold_out(image, holdout, m_settings.threads);
+    }
 
     /// --deepmerge: replaces the top N images with their merge.
     void merge(const Command& command)

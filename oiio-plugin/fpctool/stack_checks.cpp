@@ -78,14 +78,14 @@ void check_stack(const Program& program)
         }
         if (command.id == CommandId::DataType)
             continue;
-        if (command.id == CommandId::DeepMerge) {
-            const size_t n = size_t(merge_count(command));
+        if (command.id == CommandId::DeepMerge || command.id == CommandId::DeepHoldout) {
+            const size_t n = command.id == CommandId::DeepMerge ? size_t(merge_count(command)) : 2;
             if (stack.size() < n)
-                throw UsageError(command.name + " merges " + std::to_string(n) +
+                throw UsageError(command.name + " takes " + std::to_string(n) +
                                  " deep images; the stack holds " + std::to_string(stack.size()));
             for (size_t i = stack.size() - n; i < stack.size(); ++i)
                 if (stack[i] == Kind::Flat)
-                    throw UsageError(command.name + " merges deep images: put it before --flatten");
+                    throw UsageError(command.name + " takes deep images: put it before --flatten");
             stack.resize(stack.size() - n + 1, Kind::Deep);
             stack.back() = Kind::Deep;
             continue;

@@ -9,7 +9,10 @@
 FPC_NAMESPACE_BEGIN
 namespace oiio {
 
-StackImage::StackImage(std::string path) : m_path(std::move(path)) {}
+StackImage::StackImage(std::string path, InvalidPolicy invalid)
+    : m_path(std::move(path)), m_invalid(invalid)
+{
+}
 
 DeepExrReader StackImage::open_reader(int threads) const
 {
@@ -70,14 +73,10 @@ DeepImage& StackImage::deep_samples(int threads)
         m_header = reader.info().header;
         m_have_header = true;
         DeepImage image = reader.read_all();
-        try {
-            validate_samples(image);
-        } catch (const Error& e) {
-            std::string where = "\"" + m_path + "\" part " + std::to_string(reader.info().index);
-            if (!reader.info().name.empty())
-                where += " (\"" + reader.info().name + "\")";
-            throw Error(e.code(), where + ": " + e.what());
-        }
+        std::string where = "\"" + m_path + "\" part " + std::to_string(reader.info().index);
+        if (!reader.info().name.empty())
+            where += " (\"" + reader.info().name + "\")";
+        apply_invalid_policy(image, m_invalid, where);
         m_deep = std::move(image);
         m_kind = Kind::Deep;
     }

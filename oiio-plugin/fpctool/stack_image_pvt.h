@@ -11,6 +11,7 @@
 #include <fpc/exr_header.h>
 #include <fpc/exr_reader.h>
 #include <fpc/flat_image.h>
+#include <fpc/validate.h>
 
 #include <string>
 #include <vector>
@@ -22,8 +23,9 @@ class StackImage {
 public:
     enum class Kind { DeepFile, Deep, Flat };
 
-    /// An input: part 0 of `path` until select_part().
-    explicit StackImage(std::string path);
+    /// An input: part 0 of `path` until select_part(); invalid samples are treated by `invalid`
+    /// when they are read (validate.h).
+    explicit StackImage(std::string path, InvalidPolicy invalid = InvalidPolicy::Error);
     /// A deep image made by a command (a merge): `label` names it in messages, `header` is
     /// carried to EXR outputs.
     static StackImage derived(std::string label, ExrHeader header, DeepImage image);
@@ -73,6 +75,7 @@ private:
     Kind m_kind = Kind::DeepFile;
     std::string m_path;
     std::string m_label; ///< a derived image's name
+    InvalidPolicy m_invalid = InvalidPolicy::Error;
     int m_part = 0;
     std::string m_part_name;
     bool m_part_given = false;

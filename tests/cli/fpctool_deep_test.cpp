@@ -11,11 +11,14 @@
 #include <fpc/exr_writer.h>
 #include <fpc/flat_image.h>
 #include <fpc/flatten.h>
+#include <fpc/holdout.h>
 #include <fpc/tidy.h>
+#include <fpc/validate.h>
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -86,6 +89,27 @@ TEST(FpctoolDeepMerge, TwoAndThreeInputs)
     EXPECT_FALSE(fs::exists(dir + "/x.exr"));
 }
 
+TEST(FpctoolDeepHoldout, TopImageHoldsOutTheOneBelow)
+{
+    // oiiotool's order: IMAGE HOLDOUT --deepholdout.
+    const std::string dir = test_dir();
+    const std::string image = deep("Balls_LowResLeftView.exr");
+    const std::string holdout = deep("Trunks_LowResLeftView.exr");
+    const fpc::DeepImage want = fpc::deep_holdout(fpc::DeepExrReader(image).read_all(),
+                                                  fpc::DeepExrReader(holdout).read_all(), k_cpu);
+    ASSERT_EQ(
+        run_fpctool(dir, {image, holdout, "--deepholdout", "-d", "float", "-o", dir + "/held.exr"})
+            .status,
+        0);
+    expect_same_samples(fpc::DeepExrReader(dir + "/held.exr").read_all(), want);
+    const RunResult flat =
+        run_fpctool(dir, {image, holdout, "--holdout", "--flatten", "-o", dir + "/flat.exr"});
+    ASSERT_EQ(flat.status, 0) << flat.err;
+    EXPECT_TRUE(fpc_test::flat_near(fpc::read_flat_exr(dir + "/flat.exr"), flattened(want), {}));
+    expect_failure(run_fpctool(dir, {image, "--deepholdout", "-o", dir + "/x.exr"}), 2,
+                   {"--deepholdout", "2"});
+}
+
 TEST(FpctoolTidy, DeepOutputIsTidyAndFlattensTheSame)
 {
     const std::string dir = test_dir();
@@ -102,6 +126,58 @@ TEST(FpctoolTidy, DeepOutputIsTidyAndFlattensTheSame)
     EXPECT_TRUE(fpc_test::flat_near(flattened(got), flattened(in), {1e-5, 1e-5}));
     expect_failure(run_fpctool(dir, {input, "--tidy:threshold=2", "-o", dir + "/x.exr"}), 2,
                    {"--tidy:threshold=2"});
+}
+
+/// A 4 x 3 deep file, two samples a pixel, with a NaN colour at pixel (2, 1) sample 1 and an
+/// alpha of 1.5 at pixel (0, 0) sample 0.
+fpc::DeepImage bad_image()
+{
+    const fpc::Box2i window{0, 0, 3, 2};
+    fpc::DeepImage image(window, window,
+                         fpc::make_channel_table({{"R", fpc::PixelType::Float},
+                                                  {"G", fpc::PixelType::Float},
+                                                  {"B", fpc::PixelType::Float},
+                                                  {"A", fpc::PixelType::Float},
+                                                  {"Z", fpc::PixelType::Float}}));
+    const std::vector<uint32_t> counts(12, 2);
+    image.set_sample_counts(counts.data());
+    for (uint64_t s = 0; s < image.sample_count(); ++s) {
+        for (int c = 0; c < 4; ++c)
+            image.floats(c)[s] = 0.25f;
+        image.floats(4)[s] = 1.0f + float(s % 2);
+    }
+    image.floats(1)[image.offsets()[image.pixel_index(2, 1)] + 1] =
+        std::numeric_limits<float>::quiet_NaN();
+    image.floats(3)[0] = 1.5f;
+    return image;
+}
+
+TEST(FpctoolInvalid, ClampAndDropRepairAsTheCoreDoes)
+{
+    const std::string dir = test_dir();
+    const std::string path = dir + "/bad.exr";
+    fpc::write_deep_exr(path, bad_image());
+    for (const char* policy : {"clamp", "drop"}) {
+        SCOPED_TRACE(policy);
+        fpc::DeepImage repaired = fpc::DeepExrReader(path).read_all();
+        fpc::apply_invalid_policy(repaired, fpc::parse_invalid_policy(policy), "bad.exr");
+        const fpc::FlatImage want = flattened(repaired);
+        // Streamed (--flatten on the file) and read whole (--crop first), both spellings.
+        for (const auto& args :
+             {std::vector<std::string>{path, "--invalid", policy, "--flatten", "-o",
+                                       dir + "/out.exr"},
+              std::vector<std::string>{"--invalid=" + std::string(policy), path, "--crop",
+                                       "4x3+0+0", "--flatten", "-o", dir + "/out.exr"}}) {
+            const RunResult run = run_fpctool(dir, args);
+            ASSERT_EQ(run.status, 0) << run.err;
+            EXPECT_TRUE(fpc_test::flat_near(fpc::read_flat_exr(dir + "/out.exr"), want, {}));
+        }
+    }
+    expect_failure(run_fpctool(dir, {path, "--flatten", "-o", dir + "/x.exr"}), 1,
+                   {"bad.exr", "pixel (0, 0) sample 0 channel \"A\""});
+    expect_failure(run_fpctool(dir, {path, "--invalid", "fix", "--flatten", "-o", dir + "/x.exr"}),
+                   2, {"fix", "clamp"});
+    EXPECT_FALSE(fs::exists(dir + "/x.exr"));
 }
 
 } // namespace
