@@ -149,13 +149,23 @@ void check_outputs_are_not_inputs(const Program& program)
 
 void check_frames(const Program& program)
 {
-    if (program.settings.frames.empty())
+    bool sequence = !program.settings.frames.empty();
+    bool wildcard = false;
+    for (const Command& command : program.commands) {
+        const bool file = reads_file(command) || writes_file(command);
+        wildcard = wildcard || (file && has_frame_wildcard(command.args[0]));
+        sequence = sequence || (reads_file(command) && has_frame_wildcard(command.args[0]));
+    }
+    if (!program.settings.frames.empty() && !wildcard)
+        throw UsageError("--frames " + program.settings.frames +
+                         ": no file name has a frame wildcard (#, @ or %0Nd)");
+    if (!sequence)
         return;
+    // Frames run in parallel: an output without a wildcard would be written by all of them.
     for (const Command& command : program.commands)
-        if ((reads_file(command) || writes_file(command)) && has_frame_wildcard(command.args[0]))
-            return;
-    throw UsageError("--frames " + program.settings.frames +
-                     ": no file name has a frame wildcard (#, @ or %0Nd)");
+        if (writes_file(command) && !has_frame_wildcard(command.args[0]))
+            throw UsageError("output \"" + command.args[0] +
+                             "\" has no frame wildcard (#, @ or %0Nd): every frame would write it");
 }
 
 } // namespace

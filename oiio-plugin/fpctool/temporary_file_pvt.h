@@ -8,6 +8,7 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <filesystem>
 #include <string>
 #include <system_error>
@@ -21,9 +22,12 @@ class TemporaryFile {
 public:
     explicit TemporaryFile(const std::string& destination) : m_destination(destination)
     {
+        // pid and a per-process count: frames written in parallel never share a temporary.
+        static std::atomic<unsigned> count{0};
         const std::filesystem::path dest(destination);
         const std::string name = "." + dest.filename().string() + ".fpctool-" +
-                                 std::to_string(::getpid()) + dest.extension().string();
+                                 std::to_string(::getpid()) + "-" + std::to_string(count++) +
+                                 dest.extension().string();
         m_path = (dest.parent_path() / name).string();
     }
     ~TemporaryFile()

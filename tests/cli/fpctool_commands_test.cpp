@@ -391,6 +391,8 @@ TEST(FpctoolSequence, BadSequences)
     expect_failure(run_fpctool(dir, {"--frames", "1-2", dir + "/s.#.exr", "--flatten", "-o",
                                      dir + "/s.#.exr"}),
                    2, {"s.#.exr", "input"});
+    expect_failure(run_fpctool(dir, {dir + "/s.#.exr", "--flatten", "-o", dir + "/one.exr"}), 2,
+                   {"one.exr", "wildcard", "every frame"});
     EXPECT_TRUE(listing(dir).empty());
 }
 
