@@ -67,10 +67,11 @@ DeepImage crop_deep(const DeepImage& image, const Box2i& window)
     return out;
 }
 
-/// The value of a flat pixel with nothing in it (flatten.h: Z is +inf, the rest 0).
+/// The value of a flat pixel with nothing in it (flatten.h: depths are +inf, the rest 0).
 float empty_value(const Channel& channel)
 {
-    return channel.role == ChannelRole::Z ? std::numeric_limits<float>::infinity() : 0.0f;
+    const bool depth = channel.role == ChannelRole::Z || channel.role == ChannelRole::ZBack;
+    return depth ? std::numeric_limits<float>::infinity() : 0.0f;
 }
 
 FlatImage crop_flat(const FlatImage& image, const Box2i& window)

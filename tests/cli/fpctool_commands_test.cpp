@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -267,6 +268,26 @@ TEST(FpctoolCrop, CropsAndPadsLikeOiiotool)
             EXPECT_TRUE(fpc_test::flat_near(got, want, {1e-6, 1e-6}, {"R", "G", "B", "A"}));
         }
     }
+}
+
+TEST(FpctoolCrop, PadsDepthsWithInfinity)
+{
+    // Range mode writes Z and ZBack; pixels the crop adds outside the data window are empty:
+    // depth +inf for both (flatten.h), colour and alpha 0.
+    const std::string dir = test_dir();
+    const std::string out = dir + "/crop.exr";
+    const RunResult run =
+        run_fpctool(dir, {deep("Balls_LowResLeftView.exr"), "--flatten:zmode=range", "--crop",
+                          "64x64-10-20", "-o", out});
+    ASSERT_EQ(run.status, 0) << run.err;
+    const fpc::FlatImage got = fpc::read_flat_exr(out);
+    const int64_t corner = got.pixel_index(-10, -20);
+    for (const char* name : {"Z", "ZBack"}) {
+        const int c = got.find_channel(name);
+        ASSERT_GE(c, 0) << name;
+        EXPECT_EQ(got.floats(c)[corner], std::numeric_limits<float>::infinity()) << name;
+    }
+    EXPECT_EQ(got.floats(got.find_channel("A"))[corner], 0.0f);
 }
 
 // ---------------------------------------------------------------------------------------------
