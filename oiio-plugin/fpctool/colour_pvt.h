@@ -5,7 +5,9 @@
 // flat result (a 3x3 matrix on premultiplied colour commutes with the composite, since
 // flattening is linear in colour; anything else must see composited colour); when a deep image
 // is written or its channels are changed, it runs on every sample, a matrix on the premultiplied
-// values and anything else on unpremultiplied ones, premultiplied again after. On flat images,
+// values and anything else on unpremultiplied ones, premultiplied again after. A --flatten with
+// policy rules (front/min/max pick values, they do not composite) runs the waiting matrices on
+// the samples first. On flat images,
 // as in oiiotool 2.4, colour is divided by alpha first only with :unpremult=1.
 #pragma once
 

@@ -117,6 +117,8 @@ void flatten_image(StackImage& image, const Command& command, const Settings& se
     const std::string label = image.label();
     Backend backend = Backend::Cpu;
     int bands = 1;
+    if (!options.channel_rules.empty())
+        image.apply_matrices_to_samples(settings.threads);
     if (image.kind() == StackImage::Kind::DeepFile && !is_filtered(command)) {
         FlattenFileOptions file_options;
         file_options.part = image.part();

@@ -64,6 +64,17 @@ DeepImage& StackImage::deep(int threads)
     return image;
 }
 
+void StackImage::apply_matrices_to_samples(int threads)
+{
+    auto step = m_waiting_colour.begin();
+    if (step == m_waiting_colour.end() || !step->linear)
+        return;
+    DeepImage& image = deep_samples(threads);
+    for (; step != m_waiting_colour.end() && step->linear; ++step)
+        apply_colour(image, *step, label());
+    m_waiting_colour.erase(m_waiting_colour.begin(), step);
+}
+
 DeepImage& StackImage::deep_samples(int threads)
 {
     if (m_kind == Kind::Flat)

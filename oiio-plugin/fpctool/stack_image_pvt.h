@@ -57,6 +57,10 @@ public:
     /// The attributes of the input part, carried to EXR outputs; read on first use.
     const ExrHeader& header();
 
+    /// Applies the waiting conversions that are matrices, up to the first that is not, to the
+    /// deep samples now: a flatten whose channel policies pick values (front, min, max) does
+    /// not commute with them as the composite does.
+    void apply_matrices_to_samples(int threads);
     /// Replaces the samples (colour conversions still waiting stay waiting).
     void set_deep(DeepImage image);
     /// Makes the image flat; the colour conversions that were waiting run on it now.

@@ -171,6 +171,26 @@ TEST(FpctoolColourDeep, MatrixOnPremultipliedSamples)
     expect_samples_converted(input, dir + "/deep.exr", "ACEScg", "Linear Rec.709 (sRGB)", false);
 }
 
+TEST(FpctoolColourDeep, MatrixRunsOnSamplesBeforeAMinOrMaxPolicy)
+{
+    // max/min of converted samples is not the matrix of max/min: with such a policy the matrix
+    // must run on the samples. Expected: the deep conversion (checked against OCIO above),
+    // written, then flattened with the policy.
+    const std::string dir = test_dir();
+    const std::string input = deep("Balls_LowResLeftView.exr");
+    const char* policy = "--flatten:policy=R=max,G=min";
+    ASSERT_EQ(run_fpctool(dir, {input, "--colorconvert", "ACEScg", "lin_rec709", "-d", "float",
+                                "-o", dir + "/deep.exr"})
+                  .status,
+              0);
+    ASSERT_EQ(run_fpctool(dir, {dir + "/deep.exr", policy, "-o", dir + "/want.exr"}).status, 0);
+    const RunResult run = run_fpctool(
+        dir, {input, "--colorconvert", "ACEScg", "lin_rec709", policy, "-o", dir + "/got.exr"});
+    ASSERT_EQ(run.status, 0) << run.err;
+    EXPECT_TRUE(fpc_test::flat_near(fpc::read_flat_exr(dir + "/got.exr"),
+                                    fpc::read_flat_exr(dir + "/want.exr"), {1e-6, 1e-6}));
+}
+
 TEST(FpctoolColourDeep, CurvesOnUnpremultipliedSamples)
 {
     const std::string dir = test_dir();
