@@ -203,6 +203,23 @@ std::vector<std::pair<std::string, std::string>> ExrHeader::describe() const
     return out;
 }
 
+ExrHeader ExrHeader::with_string_attribute(const std::string& name, const std::string& value) const
+{
+    Imf::Header header = m_impl ? m_impl->header : Imf::Header();
+    header.erase(name);
+    header.insert(name, Imf::StringAttribute(value));
+    return detail::make_exr_header(header);
+}
+
+ExrHeader ExrHeader::without_attribute(const std::string& name) const
+{
+    if (!m_impl || m_impl->header.find(name) == m_impl->header.end())
+        return *this;
+    Imf::Header header = m_impl->header;
+    header.erase(name);
+    return detail::make_exr_header(header);
+}
+
 namespace detail {
 
 ExrHeader make_exr_header(const Imf::Header& header)

@@ -65,11 +65,14 @@ void write_image(StackImage& image, const std::string& path, const OutputTypes& 
 {
     const Clock::time_point start = Clock::now();
     OutputReport report;
+    ExrHeader header = image.header();
+    if (image.colour_converted()) // the input's chromaticities no longer describe the pixels
+        header = header.without_attribute("chromaticities")
+                     .with_string_attribute("oiio:ColorSpace", image.colorspace());
     if (image.is_deep()) {
         if (!is_exr(path))
             throw UsageError("-o \"" + path + "\": " + image.label() +
                              " is deep; only EXR stores deep images (add --flatten before -o)");
-        const ExrHeader header = image.header();
         const DeepImage& deep = image.deep(settings.threads);
         if (types_change(deep.channels(), types))
             write_deep_exr(path, deep_retyped(deep, types), {}, &header);
@@ -82,7 +85,7 @@ void write_image(StackImage& image, const std::string& path, const OutputTypes& 
         OutputSettings output;
         output.types = types;
         output.colorspace = image.colorspace();
-        report = write_flat_output(path, image.flat(), image.header(), output);
+        report = write_flat_output(path, image.flat(), header, output);
     }
     if (!settings.verbose)
         return;

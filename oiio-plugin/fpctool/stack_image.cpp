@@ -127,6 +127,7 @@ void StackImage::convert_colour(const ColourStep& step)
     else
         m_waiting_colour.push_back(step);
     m_colorspace = step.to;
+    m_colour_converted = true;
 }
 
 void StackImage::set_header(ExrHeader header)

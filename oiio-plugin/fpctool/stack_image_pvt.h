@@ -70,6 +70,8 @@ public:
 
     /// The colour space the pixels are in: --iscolorspace, a conversion, or empty (unknown).
     const std::string& colorspace() const { return m_colorspace; }
+    /// Whether a conversion changed the pixels' colour space (outputs then record it).
+    bool colour_converted() const { return m_colour_converted; }
     void set_colorspace(std::string name) { m_colorspace = std::move(name); }
     /// Converts the colour: a flat image now, a deep one when it can be done exactly
     /// (colour_pvt.h). The colour space becomes step.to.
@@ -88,6 +90,7 @@ private:
     DeepImage m_deep;
     FlatImage m_flat;
     std::string m_colorspace;
+    bool m_colour_converted = false;
     std::vector<ColourStep> m_waiting_colour; ///< conversions of a deep image, in order
 };
 

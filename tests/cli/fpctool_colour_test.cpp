@@ -298,4 +298,25 @@ TEST(FpctoolColourConfig, OutputsRecordTheColourSpace)
     EXPECT_EQ(in->spec().get_string_attribute("oiio:ColorSpace"), "sRGB - Texture");
 }
 
+TEST(FpctoolColourConfig, ExrOutputsRecordTheColourSpaceAndDropStaleChromaticities)
+{
+    // The input's chromaticities describe its primaries; after a conversion they would lie.
+    const std::string dir = test_dir();
+    const std::string input = deep("representativeDeepImage.exr"); // has chromaticities
+    for (const bool flatten : {true, false}) {
+        SCOPED_TRACE(flatten ? "flat" : "deep");
+        const std::string out = dir + (flatten ? "/flat.exr" : "/deep.exr");
+        std::vector<std::string> args = {input, "--colorconvert", "ACES2065-1", "ACEScg"};
+        if (flatten)
+            args.push_back("--flatten");
+        args.insert(args.end(), {"-o", out});
+        const RunResult run = run_fpctool(dir, args);
+        ASSERT_EQ(run.status, 0) << run.err;
+        auto in = OIIO::ImageInput::open(out);
+        ASSERT_TRUE(in) << OIIO::geterror();
+        EXPECT_EQ(in->spec().get_string_attribute("oiio:ColorSpace"), "ACEScg");
+        EXPECT_EQ(in->spec().find_attribute("chromaticities"), nullptr);
+    }
+}
+
 } // namespace

@@ -23,6 +23,13 @@ public:
     /// Each attribute as (name, "type: value") for printing, in the header's order.
     std::vector<std::pair<std::string, std::string>> describe() const;
 
+    /// A copy with the string attribute `name` set to `value` (replacing any attribute of that
+    /// name), e.g. "oiio:ColorSpace" after a colour conversion.
+    ExrHeader with_string_attribute(const std::string& name, const std::string& value) const;
+    /// A copy without the attribute `name` (unchanged when it has none), e.g. chromaticities
+    /// that a conversion made wrong.
+    ExrHeader without_attribute(const std::string& name) const;
+
     struct Impl;
     explicit ExrHeader(std::shared_ptr<const Impl> impl);
     const Impl* impl() const { return m_impl.get(); }
