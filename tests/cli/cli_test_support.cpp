@@ -24,6 +24,25 @@ RunResult run_fpctool_on_terminal(const std::string& dir, const std::vector<std:
                                         " /dev/null");
 }
 
+fpc::DeepImage small_deep_image()
+{
+    const fpc::Box2i window{0, 0, 3, 2};
+    fpc::DeepImage image(window, window,
+                         fpc::make_channel_table({{"R", fpc::PixelType::Float},
+                                                  {"G", fpc::PixelType::Float},
+                                                  {"B", fpc::PixelType::Float},
+                                                  {"A", fpc::PixelType::Float},
+                                                  {"Z", fpc::PixelType::Float}}));
+    const std::vector<uint32_t> counts(12, 2);
+    image.set_sample_counts(counts.data());
+    for (uint64_t s = 0; s < image.sample_count(); ++s) {
+        for (int c = 0; c < 4; ++c)
+            image.floats(c)[s] = 0.25f;
+        image.floats(4)[s] = 1.0f + float(s % 2);
+    }
+    return image;
+}
+
 std::string deep(const std::string& name)
 {
     return fpc_test::data_path("deep/" + name);

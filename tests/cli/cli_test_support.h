@@ -5,6 +5,8 @@
 #include "run_program.h"
 #include "test_support.h"
 
+#include <fpc/deep_image.h>
+
 #include <initializer_list>
 #include <set>
 #include <string>
@@ -27,6 +29,10 @@ RunResult run_fpctool_on_terminal(const std::string& dir, const std::vector<std:
 
 /// A file of tests/data/deep.
 std::string deep(const std::string& name);
+
+/// A 4 x 3 deep image with float R, G, B, A, Z: two samples a pixel, colour and alpha 0.25,
+/// Z 1 then 2; tests plant bad values in it.
+fpc::DeepImage small_deep_image();
 
 /// The files in a folder, by name.
 std::set<std::string> listing(const std::string& dir);

@@ -132,20 +132,7 @@ TEST(FpctoolTidy, DeepOutputIsTidyAndFlattensTheSame)
 /// alpha of 1.5 at pixel (0, 0) sample 0.
 fpc::DeepImage bad_image()
 {
-    const fpc::Box2i window{0, 0, 3, 2};
-    fpc::DeepImage image(window, window,
-                         fpc::make_channel_table({{"R", fpc::PixelType::Float},
-                                                  {"G", fpc::PixelType::Float},
-                                                  {"B", fpc::PixelType::Float},
-                                                  {"A", fpc::PixelType::Float},
-                                                  {"Z", fpc::PixelType::Float}}));
-    const std::vector<uint32_t> counts(12, 2);
-    image.set_sample_counts(counts.data());
-    for (uint64_t s = 0; s < image.sample_count(); ++s) {
-        for (int c = 0; c < 4; ++c)
-            image.floats(c)[s] = 0.25f;
-        image.floats(4)[s] = 1.0f + float(s % 2);
-    }
+    fpc::DeepImage image = small_deep_image();
     image.floats(1)[image.offsets()[image.pixel_index(2, 1)] + 1] =
         std::numeric_limits<float>::quiet_NaN();
     image.floats(3)[0] = 1.5f;

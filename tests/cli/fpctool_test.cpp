@@ -467,20 +467,7 @@ protected:
     /// A 4 x 3 deep file with channels R, G, B, A, Z (float) and one bad value.
     std::string bad_values(const std::string& name, const char* channel, float value)
     {
-        const fpc::Box2i window{0, 0, 3, 2};
-        fpc::DeepImage image(window, window,
-                             fpc::make_channel_table({{"R", fpc::PixelType::Float},
-                                                      {"G", fpc::PixelType::Float},
-                                                      {"B", fpc::PixelType::Float},
-                                                      {"A", fpc::PixelType::Float},
-                                                      {"Z", fpc::PixelType::Float}}));
-        const std::vector<uint32_t> counts(12, 2);
-        image.set_sample_counts(counts.data());
-        for (uint64_t s = 0; s < image.sample_count(); ++s) {
-            for (int c = 0; c < 4; ++c)
-                image.floats(c)[s] = 0.25f;
-            image.floats(4)[s] = 1.0f + float(s % 2);
-        }
+        fpc::DeepImage image = small_deep_image();
         image.floats(image.find_channel(channel))[image.offsets()[image.pixel_index(2, 1)] + 1] =
             value;
         const std::string path = m_dir + "/" + name;
