@@ -42,6 +42,16 @@ double value(const DeepImage& image, int x, uint32_t k, const char* name)
 }
 
 /// tidy on the CPU and tidy_reference agree on the structure and to float rounding.
+/// The three samples of pixel 0 of `t`, channels R, A, Z, ZBack, id, against `expected`.
+void expect_three_samples(const DeepImage& t, const double (&expected)[3][5])
+{
+    const char* names[5] = {"R", "A", "Z", "ZBack", "id"};
+    for (uint32_t k = 0; k < 3; ++k)
+        for (int c = 0; c < 5; ++c)
+            EXPECT_NEAR(value(t, 0, k, names[c]), expected[k][c], k_tol)
+                << "sample " << k << " " << names[c];
+}
+
 void expect_both(const DeepImage& src, const TidyOptions& options = {})
 {
     EXPECT_TRUE(fpc_test::deep_near(tidy(src, options, Exec{Backend::Cpu, 2}),
@@ -65,11 +75,7 @@ TEST(Tidy, VolumeSplitByPoint)
     EXPECT_EQ(t.state(), DeepState::Tidy);
     ASSERT_EQ(t.samples_in_pixel(0), 3u);
     const double expected[3][5] = {{0.4, 0.5, 0, 2, 1}, {0.25, 0.5, 2, 2, 2}, {0.4, 0.5, 2, 4, 1}};
-    const char* names[5] = {"R", "A", "Z", "ZBack", "id"};
-    for (uint32_t k = 0; k < 3; ++k)
-        for (int c = 0; c < 5; ++c)
-            EXPECT_NEAR(value(t, 0, k, names[c]), expected[k][c], k_tol)
-                << "sample " << k << " " << names[c];
+    expect_three_samples(t, expected);
     expect_both(src);
 }
 
@@ -120,17 +126,13 @@ TEST(Tidy, PartiallyOverlappingVolumes)
 {
     // v1 [0, 2) alpha 0.75 colour 0.3, v2 [1, 3) alpha 0.75 colour 0.6. Halves have alpha 0.5
     // (u = ln 2) and colours 0.2 and 0.4. [1, 2) merges two halves: a = 0.75,
-    // v = ln 2 / 0.5 each, w = 0.75 / (2 ln 2): c = 0.75 * (0.2 + 0.4) / 2 * ... worked out:
+    // v = ln 2 / 0.5 each, w = 0.75 / (2 ln 2):
     // c = w * (0.2 * 2 ln 2 + 0.4 * 2 ln 2) = 0.75 * 0.6 = 0.45.
     const DeepImage src = make_deep(k_razbi, {{{0.6, 0.75, 1, 3, 2}, {0.3, 0.75, 0, 2, 1}}});
     const DeepImage t = tidy(src);
     ASSERT_EQ(t.samples_in_pixel(0), 3u);
     const double expected[3][5] = {{0.2, 0.5, 0, 1, 1}, {0.45, 0.75, 1, 2, 1}, {0.4, 0.5, 2, 3, 2}};
-    const char* names[5] = {"R", "A", "Z", "ZBack", "id"};
-    for (uint32_t k = 0; k < 3; ++k)
-        for (int c = 0; c < 5; ++c)
-            EXPECT_NEAR(value(t, 0, k, names[c]), expected[k][c], k_tol)
-                << "sample " << k << " " << names[c];
+    expect_three_samples(t, expected);
     expect_both(src);
 }
 
