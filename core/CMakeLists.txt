@@ -32,6 +32,7 @@ set(FPC_CORE_SOURCES
   src/band_plan.cpp
   src/channel.cpp
   src/deep_chunk_decoder.cpp
+  src/deep_flags.cpp
   src/deep_image.cpp
   src/deep_stats.cpp
   src/error.cpp

@@ -1,4 +1,6 @@
 // OpenDCX subpixel masks: expansion to a deep image at 8x resolution, then the filtered flatten.
+#include "deep_flags_pvt.h"
+
 #include <fpc/error.h>
 #include <fpc/subpixel_mask.h>
 
@@ -70,7 +72,10 @@ bool has_subpixel_masks(const std::vector<Channel>& channels)
     return m.low >= 0 && m.high >= 0;
 }
 
-DeepImage expand_subpixel_masks(const DeepImage& src, const Exec& exec)
+namespace {
+
+/// expand_subpixel_masks, keeping the flags channel when `keep_flags`.
+DeepImage expand(const DeepImage& src, const Exec& exec, bool keep_flags)
 {
     const MaskChannels m = find_mask_channels(src.channels());
     if (m.low < 0 || m.high < 0)
@@ -86,7 +91,7 @@ DeepImage expand_subpixel_masks(const DeepImage& src, const Exec& exec)
     std::vector<ChannelSpec> specs;
     std::vector<int> from; // source channel of each output channel
     for (int c = 0; c < src.channel_count(); ++c) {
-        if (c == m.low || c == m.high || c == m.flags)
+        if (c == m.low || c == m.high || (c == m.flags && !keep_flags))
             continue;
         specs.push_back({src.channels()[size_t(c)].name, src.channels()[size_t(c)].type});
         from.push_back(c);
@@ -142,10 +147,22 @@ DeepImage expand_subpixel_masks(const DeepImage& src, const Exec& exec)
     return out;
 }
 
+} // namespace
+
+DeepImage expand_subpixel_masks(const DeepImage& src, const Exec& exec)
+{
+    return expand(src, exec, false);
+}
+
 FlatImage flatten_subpixel_masks(const DeepImage& src, const ResampleOptions& options,
                                  const FlattenOptions& flatten_options, const Exec& exec)
 {
-    const DeepImage subpixels = expand_subpixel_masks(src, exec);
+    const int flags = find_mask_channels(src.channels()).flags;
+    const bool flagged = flags >= 0 && detail::has_surface_flags(src, flags);
+    DeepImage subpixels = expand(src, exec, flagged);
+    if (flagged)
+        subpixels = detail::apply_surface_flags(
+            subpixels, find_mask_channels(subpixels.channels()).flags, exec);
     ResampleOptions o = options;
     if (o.display_window.empty())
         o.display_window = src.display_window();

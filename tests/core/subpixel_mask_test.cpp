@@ -42,6 +42,7 @@ std::vector<fpc::Channel> masked_channels()
 struct Sample {
     float r, g, b, a, z;
     uint64_t mask;
+    float flags = 0.0f; ///< deepmeta.flags: OpenDCX stores the bits' integer value as a float
 };
 
 /// A one-row image of the given pixels' samples.
@@ -63,7 +64,7 @@ DeepImage masked_image(const std::vector<std::vector<Sample>>& pixels)
                                     s.z,
                                     bits_as_float(uint32_t(s.mask)),
                                     bits_as_float(uint32_t(s.mask >> 32)),
-                                    0.0f};
+                                    s.flags};
             for (int c = 0; c < 8; ++c)
                 image.floats(c)[i] = values[c];
             ++i;
@@ -283,6 +284,86 @@ TEST(SubpixelMask, OtherFiltersReconstructFromTheSubpixels)
     // The box gives the centre sample 4/64 of the pixel; the gaussian, heavier there, more.
     const FlatImage box = fpc::flatten_subpixel_masks(image);
     EXPECT_FLOAT_EQ(box.floats(r)[0], 4.0f / 64.0f);
+}
+
+constexpr float k_matte = 2.0f;    // DeepFlags::MATTE_OBJECT
+constexpr float k_additive = 4.0f; // DeepFlags::ADDITIVE
+// Partial subpixel-coverage weight bits (0x4000, 0x8000: 0.25, 0.5) beside a flag: not read.
+constexpr float k_matte_quarter = 2.0f + 16384.0f;
+constexpr float k_additive_half = 4.0f + 32768.0f;
+
+TEST(SubpixelMask, MatteSamplesCutOutWhatIsBehindThem)
+{
+    const DeepImage image = masked_image({
+        // A 0.5 matte (its own red is never added) in front of red 0.8 / alpha 0.8: the red
+        // shows through the matte's transmittance, R = A = 0.5 * 0.8 = 0.4; Z is the red's.
+        {{0.3f, 0.0f, 0.0f, 0.5f, 1.0f, 0, k_matte}, {0.8f, 0.0f, 0.0f, 0.8f, 2.0f, 0}},
+        // An opaque matte behind red 0.4 / alpha 0.5 takes nothing away: R = 0.4, A = 0.5.
+        {{0.4f, 0.0f, 0.0f, 0.5f, 1.0f, 0}, {0.0f, 0.0f, 0.0f, 1.0f, 2.0f, 0, k_matte_quarter}},
+        // An opaque matte over the left half in front of opaque green over the whole pixel:
+        // green in the 32 right subpixels only, G = A = 0.5.
+        {{0.0f, 0.0f, 0.0f, 1.0f, 1.0f, k_left_half, k_matte}, {0.0f, 1.0f, 0.0f, 1.0f, 2.0f, 0}},
+    });
+    const FlatImage flat = fpc::flatten_subpixel_masks(image, {}, {}, {fpc::Backend::Cpu});
+    const int r = flat.find_channel("R"), g = flat.find_channel("G"), a = flat.find_channel("A"),
+              z = flat.find_channel("Z");
+    EXPECT_NEAR(flat.floats(r)[0], 0.4, 1e-6);
+    EXPECT_NEAR(flat.floats(a)[0], 0.4, 1e-6);
+    EXPECT_EQ(flat.floats(z)[0], 2.0f);
+    EXPECT_NEAR(flat.floats(r)[1], 0.4, 1e-6);
+    EXPECT_NEAR(flat.floats(a)[1], 0.5, 1e-6);
+    EXPECT_EQ(flat.floats(z)[1], 1.0f);
+    EXPECT_NEAR(flat.floats(g)[2], 0.5, 1e-6);
+    EXPECT_NEAR(flat.floats(a)[2], 0.5, 1e-6);
+    EXPECT_EQ(flat.floats(r)[2], 0.0f);
+}
+
+TEST(SubpixelMask, AdjacentAdditiveSamplesAddUp)
+{
+    const DeepImage image = masked_image({
+        // Additive red 0.3 / 0.3 and blue 0.4 / 0.4 add to one sample of alpha 0.7 (laid over
+        // each other they would give B = 0.7 * 0.4), then opaque white behind shows through
+        // 0.3: R = 0.3 + 0.3 = 0.6, G = 0.3, B = 0.4 + 0.3 = 0.7, A = 1.
+        {{0.3f, 0.0f, 0.0f, 0.3f, 1.0f, 0, k_additive},
+         {0.0f, 0.0f, 0.4f, 0.4f, 1.5f, 0, k_additive},
+         {1.0f, 1.0f, 1.0f, 1.0f, 3.0f, 0}},
+        // Alphas 0.8 + 0.6 = 1.4 > 1: both scaled by 1 / 1.4, R = 0.8 / 1.4, G = 0.6 / 1.4.
+        {{0.8f, 0.0f, 0.0f, 0.8f, 1.0f, 0, k_additive},
+         {0.0f, 0.6f, 0.0f, 0.6f, 2.0f, 0, k_additive_half}},
+        // Stored out of depth order: plain red 0.5 / 0.5 at Z 1 in front of the additive blue
+        // 0.3 (Z 3) and green 0.2 (Z 5), which add to alpha 0.5 behind the red's 0.5
+        // transmittance: B = 0.15, G = 0.1, A = 0.5 + 0.25 = 0.75.
+        {{0.0f, 0.2f, 0.0f, 0.2f, 5.0f, 0, k_additive},
+         {0.5f, 0.0f, 0.0f, 0.5f, 1.0f, 0},
+         {0.0f, 0.0f, 0.3f, 0.3f, 3.0f, 0, k_additive}},
+    });
+    const FlatImage flat = fpc::flatten_subpixel_masks(image, {}, {}, {fpc::Backend::Cpu});
+    const int r = flat.find_channel("R"), g = flat.find_channel("G"), b = flat.find_channel("B"),
+              a = flat.find_channel("A");
+    EXPECT_NEAR(flat.floats(r)[0], 0.6, 1e-6);
+    EXPECT_NEAR(flat.floats(g)[0], 0.3, 1e-6);
+    EXPECT_NEAR(flat.floats(b)[0], 0.7, 1e-6);
+    EXPECT_NEAR(flat.floats(a)[0], 1.0, 1e-6);
+    EXPECT_NEAR(flat.floats(r)[1], 0.8 / 1.4, 1e-6);
+    EXPECT_NEAR(flat.floats(g)[1], 0.6 / 1.4, 1e-6);
+    EXPECT_NEAR(flat.floats(a)[1], 1.0, 1e-6);
+    EXPECT_NEAR(flat.floats(r)[2], 0.5, 1e-6);
+    EXPECT_NEAR(flat.floats(b)[2], 0.15, 1e-6);
+    EXPECT_NEAR(flat.floats(g)[2], 0.1, 1e-6);
+    EXPECT_NEAR(flat.floats(a)[2], 0.75, 1e-6);
+}
+
+TEST(SubpixelMask, FlagValuesThatAreNotFlagsAreIgnored)
+{
+    // Negative, NaN and huge values carry no flags: a plain over of the two samples.
+    // R = 0.5 + 0.5 * 0.4 = 0.7, A = 0.5 + 0.5 * 0.5 = 0.75.
+    for (float bad : {-2.0f, std::nanf(""), 3.0e7f}) {
+        const DeepImage image = masked_image(
+            {{{0.5f, 0.0f, 0.0f, 0.5f, 1.0f, 0, bad}, {0.4f, 0.0f, 0.0f, 0.5f, 2.0f, 0, bad}}});
+        const FlatImage flat = fpc::flatten_subpixel_masks(image, {}, {}, {fpc::Backend::Cpu});
+        EXPECT_NEAR(flat.floats(flat.find_channel("R"))[0], 0.7, 1e-6) << bad;
+        EXPECT_NEAR(flat.floats(flat.find_channel("A"))[0], 0.75, 1e-6) << bad;
+    }
 }
 
 } // namespace

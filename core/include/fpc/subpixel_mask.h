@@ -8,9 +8,21 @@
 // - Bit `sy * 8 + sx` covers subpixel column sx (left to right) and row sy counted *upwards*
 //   from the pixel's bottom edge (OpenDCX is Y-up; EXR rows go down).
 // - A sample whose mask is 0 (a legacy sample) or all ones covers the whole pixel.
-// - `deepmeta.flags` (or 2.2.1's `spmask.3`) is dropped; its bits (hard-surface interpolation,
-//   matte, additive, partial coverage) are not interpreted: every sample composites by
-//   SPEC.md's rules within its subpixels.
+// - `deepmeta.flags` (or 2.2.1's `spmask.3`) holds the float value of OpenDCX's flag bits
+//   (DeepFlags::toFloat). flatten_subpixel_masks honours two of them in every subpixel, in
+//   depth order (Z, then the back depth):
+//   - matte (0x2): the sample cuts out what is behind it as its alpha says, and adds neither
+//     colour nor alpha (OpenDCX's cutout alpha): the subpixel is held out by its matte samples
+//     (deep_holdout, volumes included). Z and ids come from the other samples. (OpenDCX's
+//     no-overlap path adds a matte sample's own colour; fpc never does.)
+//   - additive (0x4): a run of adjacent additive point samples (same matte bit) adds up instead
+//     of being laid over one another: it composites as one sample at its first with, per alpha
+//     group, alpha S = the sum of its alphas and each colour the sum of its colours, both
+//     times 1 / S when S > 1. Other channels are the run's first sample's. Additive volume
+//     samples composite as plain samples.
+//   The partial-coverage weight (0xff00, already in the colours), the hard-surface bit (0x1:
+//   volumes are always composited by SPEC.md section 3) and the reserved bits are not read;
+//   without matte or additive samples every sample composites by SPEC.md's rules.
 #pragma once
 
 #include <fpc/channel.h>
@@ -45,7 +57,8 @@ bool has_subpixel_masks(const std::vector<Channel>& channels);
 DeepImage expand_subpixel_masks(const DeepImage& src, const Exec& exec = {});
 
 /// Composites every subpixel and filters them to the output: flatten_filtered of
-/// expand_subpixel_masks(src) with the windows and resolution taken relative to src's (an
+/// expand_subpixel_masks(src), with the matte and additive flags applied (rules above), with
+/// the windows and resolution taken relative to src's (an
 /// empty display window is src's, so the output has src's size). With no filter given it
 /// uses OpenDCX's: a box over the pixel's 64 subpixels (the mean of their composites). Other
 /// filters reconstruct from the subpixels at their positions.
