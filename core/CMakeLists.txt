@@ -50,6 +50,7 @@ set(FPC_CORE_SOURCES
   src/flatten_layout.cpp
   src/cpu/band_access.cpp
   src/cpu/flatten_cpu.cpp
+  src/cpu/colour_matrix.cpp
   src/cpu/pixel_composite.cpp
   src/cpu/flatten_filtered.cpp
   src/cpu/resample_cpu.cpp

@@ -36,6 +36,7 @@ fpc_add_test(flatten_files_test SOURCES core/flatten_files_test.cpp)
 fpc_add_test(band_plan_test SOURCES core/band_plan_test.cpp)
 fpc_add_test(exr_io_test SOURCES core/exr_io_test.cpp)
 fpc_add_test(subpixel_mask_test SOURCES core/subpixel_mask_test.cpp)
+fpc_add_test(colour_matrix_test SOURCES core/colour_matrix_test.cpp)
 # Tidy, filters and resampling against OpenImageIO (its deep tidy, Filter2D and resize, and
 # stock oiiotool run by the test, from openimageio-tools): built with the OpenImageIO parts
 # (FPC_BUILD_OIIO).

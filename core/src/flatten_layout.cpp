@@ -20,6 +20,37 @@ int output_channel(const FlatImage& dst, const std::string& name)
 
 } // namespace
 
+std::array<int, 3> colour_matrix_channels(const std::vector<Channel>& channels,
+                                          const FlattenOptions& options)
+{
+    const ColourMatrix& matrix = *options.colour_matrix;
+    std::array<int, 3> in{};
+    for (size_t k = 0; k < 3; ++k) {
+        const std::string& name = matrix.channels[k];
+        const int c = find_channel(channels, name);
+        const auto reject = [&](const std::string& why) {
+            throw Error(ErrorCode::InvalidArgument,
+                        "flatten: colour matrix channel \"" + name + "\" " + why);
+        };
+        if (c < 0)
+            reject("is not in the image");
+        const Channel& ch = channels[size_t(c)];
+        if (ch.role != ChannelRole::Color || ch.type == PixelType::Uint ||
+            is_subpixel_mask_channel(ch.name))
+            reject("is not a colour channel");
+        if (channel_policy(ch, options.channel_rules) != ChannelPolicy::Composite)
+            reject("is not composited (its policy picks values, which a matrix does not commute "
+                   "with)");
+        if (ch.alpha < 0)
+            reject("has no associated alpha");
+        if (k > 0 && ch.alpha != channels[size_t(in[0])].alpha)
+            reject("is not associated with the same alpha as \"" + matrix.channels[0] +
+                   "\" (the three must composite with the same weights)");
+        in[k] = c;
+    }
+    return in;
+}
+
 int coverage_alpha_channel(const std::vector<Channel>& channels)
 {
     const int a = find_channel(channels, "A");
@@ -90,6 +121,12 @@ FlattenLayout make_flatten_layout(const DeepImage& src, const FlatImage& dst,
     }
     if (layout.groups.empty())
         throw Error(ErrorCode::MissingChannel, "the deep image has no alpha channel");
+    if (options.colour_matrix) {
+        const std::array<int, 3> in = colour_matrix_channels(channels, options);
+        for (size_t k = 0; k < 3; ++k)
+            layout.matrix_out[k] = output_channel(dst, channels[size_t(in[k])].name);
+        layout.matrix = options.colour_matrix->m;
+    }
     return layout;
 }
 

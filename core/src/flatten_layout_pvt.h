@@ -8,6 +8,7 @@
 #include <fpc/flat_image.h>
 #include <fpc/flatten.h>
 
+#include <array>
 #include <vector>
 
 FPC_NAMESPACE_BEGIN
@@ -47,6 +48,10 @@ struct FlattenLayout {
         ChannelRole role;
     };
     std::vector<Selected> selected;
+
+    /// FlattenOptions::colour_matrix: its three output channels (-1 without a matrix), its rows.
+    std::array<int, 3> matrix_out = {-1, -1, -1};
+    std::array<double, 9> matrix = {};
 };
 
 /// Resolves the layout of flattening `src` into `dst` under `options`. Throws
@@ -55,6 +60,12 @@ struct FlattenLayout {
 /// flatten_channels() would write, or a rule cannot apply to its channel.
 FlattenLayout make_flatten_layout(const DeepImage& src, const FlatImage& dst,
                                   const FlattenOptions& options = {});
+
+/// The deep channels FlattenOptions::colour_matrix applies to, in its order. Throws
+/// Error(InvalidArgument) unless they are colour channels under the composite policy that share
+/// one alpha channel (the condition for the matrix to commute with the composite).
+std::array<int, 3> colour_matrix_channels(const std::vector<Channel>& channels,
+                                          const FlattenOptions& options);
 
 /// Index of the coverage alpha among `channels` (ZMode in channel_policy.h): the base-layer
 /// "A", else the first alpha channel; -1 without alpha.

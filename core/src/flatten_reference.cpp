@@ -10,6 +10,7 @@
 #include <fpc/subpixel_mask.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -72,6 +73,10 @@ struct Layout {
     std::vector<Slot> colours; ///< colour channels
     std::vector<Selected> selected;
     int values = 0; ///< size of Sample::value
+    /// FlattenOptions::colour_matrix: applied to every sample's premultiplied colours as they
+    /// are read, so the composite of converted samples is what the backends' finish must equal.
+    std::array<int, 3> matrix_src = {-1, -1, -1};
+    std::array<double, 9> matrix = {};
 };
 
 double read_value(const DeepImage& src, int channel, uint64_t sample)
@@ -106,6 +111,27 @@ int coverage_channel(const std::vector<Channel>& channels)
         if (channels[c].role == ChannelRole::Alpha)
             return c;
     return -1;
+}
+
+/// The matrix's channels: colours composited with one alpha (colour_matrix.h).
+void set_matrix(Layout& layout, const std::vector<Channel>& channels, const FlattenOptions& options)
+{
+    for (size_t k = 0; k < 3; ++k) {
+        const std::string& name = options.colour_matrix->channels[k];
+        const int c = find_channel(channels, name);
+        const Channel* channel = c >= 0 ? &channels[size_t(c)] : nullptr;
+        const bool composited =
+            channel && channel->role == ChannelRole::Color && channel->alpha >= 0 &&
+            channel_policy(*channel, options.channel_rules) == ChannelPolicy::Composite;
+        const bool same_alpha =
+            k == 0 || (channel && channel->alpha == channels[size_t(layout.matrix_src[0])].alpha);
+        if (!composited || !same_alpha)
+            throw Error(ErrorCode::InvalidArgument,
+                        "flatten_reference: colour matrix channel \"" + name +
+                            "\" is not a composited colour of the first one's alpha");
+        layout.matrix_src[k] = c;
+    }
+    layout.matrix = options.colour_matrix->m;
 }
 
 Layout make_layout(const FlatImage& dst, const DeepImage& src, const FlattenOptions& options)
@@ -165,6 +191,8 @@ Layout make_layout(const FlatImage& dst, const DeepImage& src, const FlattenOpti
         if (zback_depth)
             layout.dst_zback = dst_channel(dst, Channel{"ZBack", PixelType::Float});
     }
+    if (options.colour_matrix)
+        set_matrix(layout, channels, options);
     return layout;
 }
 
@@ -184,6 +212,15 @@ std::vector<Sample> gather(const DeepImage& src, const Layout& layout, int64_t p
             s.value[a.src] = read_value(src, a.src, i);
         for (const Slot& c : layout.colours)
             s.value[c.src] = read_value(src, c.src, i);
+        if (layout.matrix_src[0] >= 0) {
+            double rgb[3];
+            for (size_t r = 0; r < 3; ++r)
+                rgb[r] = layout.matrix[3 * r] * s.value[size_t(layout.matrix_src[0])] +
+                         layout.matrix[3 * r + 1] * s.value[size_t(layout.matrix_src[1])] +
+                         layout.matrix[3 * r + 2] * s.value[size_t(layout.matrix_src[2])];
+            for (size_t r = 0; r < 3; ++r)
+                s.value[size_t(layout.matrix_src[r])] = rgb[r];
+        }
         samples.push_back(std::move(s));
     }
     return samples;

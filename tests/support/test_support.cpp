@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <sstream>
+#include <stdexcept>
 
 namespace fpc_test {
 
@@ -131,6 +132,23 @@ bool values_match(double got, double ref, Tolerance tol)
     if (mismatches == 0)
         return ::testing::AssertionSuccess();
     return ::testing::AssertionFailure() << mismatches << " values differ:" << report.str();
+}
+
+void multiply_by_matrix(fpc::FlatImage& image, const std::array<double, 9>& m,
+                        const std::array<std::string, 3>& rgb)
+{
+    float* c[3];
+    for (size_t k = 0; k < 3; ++k) {
+        const int index = image.find_channel(rgb[k]);
+        if (index < 0)
+            throw std::runtime_error("multiply_by_matrix: no channel " + rgb[k]);
+        c[k] = image.floats(index);
+    }
+    for (int64_t p = 0; p < image.pixel_count(); ++p) {
+        const double in[3] = {c[0][p], c[1][p], c[2][p]};
+        for (size_t r = 0; r < 3; ++r)
+            c[r][p] = float(m[3 * r] * in[0] + m[3 * r + 1] * in[1] + m[3 * r + 2] * in[2]);
+    }
 }
 
 fpc::FlatImage reference_of(const fpc::DeepImage& deep)

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,11 @@ struct Tolerance {
 /// mismatches with pixel, sample, channel, ref and got.
 ::testing::AssertionResult deep_near(const fpc::DeepImage& got, const fpc::DeepImage& ref,
                                      Tolerance tol);
+
+/// Multiplies the channels `rgb` (by name) of every pixel of `image` by the row-major 3x3
+/// matrix `m`, in double: the by-hand conversion a flatten with a colour matrix is compared with.
+void multiply_by_matrix(fpc::FlatImage& image, const std::array<double, 9>& m,
+                        const std::array<std::string, 3>& rgb = {"R", "G", "B"});
 
 /// The reference flatten (flatten_reference.h) of `deep`, into a new flat image.
 fpc::FlatImage reference_of(const fpc::DeepImage& deep);

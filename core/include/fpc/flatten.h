@@ -25,12 +25,17 @@
 //   deepabuf.sp2, deepmeta.flags, ...) hold bit patterns, not values: they are neither read nor
 //   written (flatten_channels leaves them out), so the masks are ignored and every sample
 //   covers its whole pixel. flatten_subpixel_masks composites per subpixel instead.
+// - FlattenOptions::colour_matrix, when given, multiplies three composited colour channels by
+//   a 3x3 matrix after the composite (colour_matrix.h), on the CPU; the result equals the
+//   flatten of the samples with the matrix applied to their premultiplied colours.
 // - Throws Error(MissingChannel) when a colour channel has no associated alpha, and
-//   Error(InvalidArgument) for a rule that cannot apply to its channel (channel_policy()).
+//   Error(InvalidArgument) for a rule that cannot apply to its channel (channel_policy()) or a
+//   colour matrix whose channels are not composited colours of one alpha group.
 // - Input values are not checked here; see validate.h.
 #pragma once
 
 #include <fpc/channel_policy.h>
+#include <fpc/colour_matrix.h>
 #include <fpc/config.h>
 #include <fpc/deep_image.h>
 #include <fpc/exec.h>
@@ -38,6 +43,7 @@
 
 #include <iosfwd>
 #include <limits>
+#include <optional>
 #include <string_view>
 #include <vector>
 
@@ -83,6 +89,9 @@ struct FlattenOptions {
     /// Depth written for pixels without a defined depth: empty pixels, all-zero alpha pixels,
     /// opaque mode without an opaque sample, filtered mode with zero coverage alpha.
     float empty_depth = std::numeric_limits<float>::infinity();
+    /// A linear colour conversion of three composited colours, run after the composite
+    /// (colour_matrix.h). It does not count as a semantic option: it changes no weight.
+    std::optional<ColourMatrix> colour_matrix;
 
     /// Whether any option beyond the schedule differs from its default.
     bool has_semantic_options() const
@@ -114,8 +123,9 @@ void flatten(FlatImage& dst, const DeepImage& src, const FlattenOptions& options
              const Exec& exec = {});
 
 /// The backend flatten() runs on: resolve_backend(requested), except for the filtered z mode,
-/// which the CUDA backend lacks (its general path has no tidy midpoints yet): Cpu under Auto,
-/// Error(InvalidArgument) naming it under Cuda. Every other option runs on both.
+/// which the CUDA backend lacks (its general path has no tidy midpoints yet), and a colour
+/// matrix (its CUDA kernel waits for a device run): Cpu under Auto, Error(InvalidArgument)
+/// naming it under Cuda. Every other option runs on both.
 Backend flatten_backend(const FlattenOptions& options, Backend requested);
 
 /// Which schedule `Schedule::Auto` picks for this image.

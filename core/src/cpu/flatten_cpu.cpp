@@ -1,4 +1,5 @@
 // Pixel-parallel (PPC) and fragment-parallel (FPC) flatten on oneTBB.
+#include "cpu/colour_matrix_pvt.h"
 #include "cpu/flatten_cpu_pvt.h"
 #include "cpu/pixel_composite_pvt.h"
 
@@ -231,6 +232,8 @@ void flatten(FlatImage& dst, const DeepImage& src, const detail::FlattenLayout& 
     if (band.coverage_alpha)
         tbb::parallel_for(int64_t(0), band.pixel_count,
                           [&](int64_t p) { finish_filtered_depth(band, p); });
+    if (layout.matrix_out[0] >= 0)
+        apply_colour_matrix(dst, src.data_window(), layout.matrix_out, layout.matrix);
 }
 
 } // namespace cpu

@@ -6,6 +6,7 @@
 // the filter weight of s in its one output pixel; each output pixel is then one sum over all the
 // fragments of all its input pixels. No full-resolution flat image is made.
 #include "cpu/band_access_pvt.h"
+#include "cpu/colour_matrix_pvt.h"
 #include "cpu/pixel_composite_pvt.h"
 #include "flatten_layout_pvt.h"
 #include "resample_plan_pvt.h"
@@ -179,7 +180,18 @@ FlatImage flatten_filtered(const DeepImage& src, const ResampleOptions& options,
     }
     tbb::task_arena arena(exec.threads > 0 ? exec.threads : tbb::task_arena::automatic);
     FlatImage dst;
-    arena.execute([&] { dst = flatten_merged(src, plan); });
+    arena.execute([&] {
+        dst = flatten_merged(src, plan);
+        // The merged sums are linear in colour too: the matrix commutes with them.
+        if (flatten_options.colour_matrix) {
+            const std::array<int, 3> in =
+                detail::colour_matrix_channels(src.channels(), flatten_options);
+            std::array<int, 3> out{};
+            for (size_t k = 0; k < 3; ++k)
+                out[k] = dst.find_channel(src.channels()[size_t(in[k])].name);
+            cpu::apply_colour_matrix(dst, dst.data_window(), out, flatten_options.colour_matrix->m);
+        }
+    });
     return dst;
 }
 
