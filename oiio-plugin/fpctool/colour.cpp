@@ -1,4 +1,5 @@
 #include "colour_pvt.h"
+#include "nearest_name_pvt.h"
 
 #include <fpc/error.h>
 
@@ -9,6 +10,8 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <optional>
+#include <string>
 #include <vector>
 
 FPC_NAMESPACE_BEGIN
@@ -19,26 +22,30 @@ namespace {
 /// Samples or pixels converted per task.
 constexpr size_t k_block = 4096;
 
-/// Whether `processor` is a 3x3 matrix on colour with no offset and alpha left alone.
-bool is_linear(const OCIO::ConstProcessorRcPtr& processor)
+/// The row-major 3x3 matrix `processor` is, when OpenColorIO's optimised form of it is only
+/// forward matrices on colour, without offset and leaving alpha alone (the product of them in
+/// order); none otherwise.
+std::optional<std::array<double, 9>> matrix_of(const OCIO::ConstProcessorRcPtr& processor)
 {
     const OCIO::ConstGroupTransformRcPtr group =
         processor->getOptimizedProcessor(OCIO::OPTIMIZATION_DEFAULT)->createGroupTransform();
+    std::array<double, 9> total = {1, 0, 0, 0, 1, 0, 0, 0, 1};
     for (int i = 0; i < group->getNumTransforms(); ++i) {
         const auto matrix =
             OCIO::DynamicPtrCast<const OCIO::MatrixTransform>(group->getTransform(i));
-        if (!matrix)
-            return false;
+        if (!matrix || matrix->getDirection() != OCIO::TRANSFORM_DIR_FORWARD)
+            return std::nullopt;
         double m[16], offset[4];
         matrix->getMatrix(m);
         matrix->getOffset(offset);
         if (std::any_of(offset, offset + 4, [](double o) { return o != 0.0; }))
-            return false;
+            return std::nullopt;
         if (m[3] != 0 || m[7] != 0 || m[11] != 0 || m[12] != 0 || m[13] != 0 || m[14] != 0 ||
             m[15] != 1)
-            return false;
+            return std::nullopt;
+        total = matrix_product({m[0], m[1], m[2], m[4], m[5], m[6], m[8], m[9], m[10]}, total);
     }
-    return true;
+    return total;
 }
 
 ColourStep make_step(const OCIO::ConstProcessorRcPtr& processor, const std::string& from,
@@ -46,7 +53,7 @@ ColourStep make_step(const OCIO::ConstProcessorRcPtr& processor, const std::stri
 {
     ColourStep step;
     step.cpu = processor->getDefaultCPUProcessor();
-    step.linear = is_linear(processor);
+    step.matrix = matrix_of(processor);
     step.unpremult = unpremult;
     step.from = from;
     step.to = to;
@@ -94,7 +101,7 @@ void convert(const ColourStep& step, bool unpremult, const std::array<float*, 3>
         const auto alpha_of = [&](int k, size_t i) { return alpha[k] ? alpha[k][i] : 1.0f; };
         // A matrix runs on premultiplied colour as it is; anything else, when asked, on colour
         // divided by an alpha that is neither 0 nor 1.
-        const bool divide = !step.linear && unpremult;
+        const bool divide = !step.linear() && unpremult;
         for (size_t j = 0; j < n; ++j)
             for (int k = 0; k < 3; ++k) {
                 const size_t i = range.begin() + j;
@@ -114,7 +121,49 @@ void convert(const ColourStep& step, bool unpremult, const std::array<float*, 3>
     });
 }
 
+/// The names of the looks of an OpenColorIO look list ("a, +b, -c"), without their signs.
+std::vector<std::string> look_names(const std::string& looks)
+{
+    std::vector<std::string> names;
+    std::string name;
+    const auto flush = [&] {
+        const size_t first = name.find_first_not_of(" \t+-");
+        const size_t last = name.find_last_not_of(" \t");
+        if (first != std::string::npos)
+            names.push_back(name.substr(first, last - first + 1));
+        name.clear();
+    };
+    for (char c : looks) {
+        if (c == ',' || c == ':' || c == '|')
+            flush();
+        else
+            name += c;
+    }
+    flush();
+    return names;
+}
+
+OCIO::LookTransformRcPtr look_transform(const std::string& from, const std::string& to,
+                                        const std::string& looks)
+{
+    OCIO::LookTransformRcPtr transform = OCIO::LookTransform::Create();
+    transform->setSrc(from.c_str());
+    transform->setDst(to.c_str());
+    transform->setLooks(looks.c_str());
+    return transform;
+}
+
 } // namespace
+
+std::array<double, 9> matrix_product(const std::array<double, 9>& a, const std::array<double, 9>& b)
+{
+    std::array<double, 9> product{};
+    for (size_t r = 0; r < 3; ++r)
+        for (size_t c = 0; c < 3; ++c)
+            for (size_t k = 0; k < 3; ++k)
+                product[3 * r + c] += a[3 * r + k] * b[3 * k + c];
+    return product;
+}
 
 ColourStep colour_conversion(const ColourConfig& config, const std::string& from,
                              const std::string& to, bool unpremult)
@@ -150,17 +199,65 @@ void check_display_view(const ColourConfig& config, const std::string& display,
                                                 "); it has " + displays);
 }
 
+void check_looks(const ColourConfig& config, const std::string& looks, const std::string& what)
+{
+    std::vector<std::string> known;
+    std::string all;
+    for (int i = 0; i < config.config->getNumLooks(); ++i) {
+        known.emplace_back(config.config->getLookNameByIndex(i));
+        all += (all.empty() ? "\"" : ", \"") + known.back() + "\"";
+    }
+    const std::vector<std::string> names = look_names(looks);
+    if (names.empty())
+        throw Error(ErrorCode::InvalidArgument, what + ": no look named");
+    for (const std::string& name : names) {
+        if (config.config->getLook(name.c_str()))
+            continue;
+        const std::string best = nearest_name(name, known, 3);
+        throw Error(ErrorCode::InvalidArgument,
+                    what + ": no look \"" + name + "\" in the OpenColorIO config (" +
+                        config.source + ")" +
+                        (best.empty() ? "." : "; did you mean \"" + best + "\"?") +
+                        (all.empty() ? " It has no looks" : " It has " + all));
+    }
+}
+
+ColourStep look_conversion(const ColourConfig& config, const std::string& from,
+                           const std::string& to, const std::string& looks, bool inverse,
+                           bool unpremult)
+{
+    check_looks(config, looks, "--ociolook");
+    // As oiiotool: inverted, OpenColorIO's transform from `to` to `from` runs backwards, so
+    // the pixels still go from `from` to `to`, through the inverse looks.
+    const auto processor = processor_or_error(
+        [&] {
+            return inverse ? config.config->getProcessor(look_transform(to, from, looks),
+                                                         OCIO::TRANSFORM_DIR_INVERSE)
+                           : config.config->getProcessor(look_transform(from, to, looks));
+        },
+        "--ociolook \"" + looks + "\"");
+    return make_step(processor, from, to, unpremult);
+}
+
 ColourStep display_conversion(const ColourConfig& config, const std::string& from,
-                              const std::string& display, const std::string& view, bool unpremult)
+                              const std::string& display, const std::string& view,
+                              const std::string& looks, bool unpremult)
 {
     check_display_view(config, display, view);
+    if (!looks.empty())
+        check_looks(config, looks, "--ociodisplay:looks");
     const auto processor = processor_or_error(
         [&] {
             auto transform = OCIO::DisplayViewTransform::Create();
             transform->setSrc(from.c_str());
             transform->setDisplay(display.c_str());
             transform->setView(view.c_str());
-            return config.config->getProcessor(transform);
+            if (looks.empty())
+                return config.config->getProcessor(transform);
+            auto group = OCIO::GroupTransform::Create();
+            group->appendTransform(look_transform(from, from, looks));
+            group->appendTransform(transform);
+            return config.config->getProcessor(group);
         },
         "--ociodisplay \"" + display + "\" \"" + view + "\"");
     std::string to = config.config->getDisplayViewColorSpaceName(display.c_str(), view.c_str());

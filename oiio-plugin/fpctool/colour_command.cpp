@@ -73,12 +73,26 @@ std::string current_colour_space(StackImage& image, const ColourConfig& config,
     return colour_space_name(config, OCIO::ROLE_SCENE_LINEAR, what);
 }
 
+/// A 0 or 1 modifier (UsageError otherwise).
+bool flag(const Command& command, const std::string& key)
+{
+    const std::string value = command.modifier(key, "0"); // oiiotool 2.4's default
+    if (value != "0" && value != "1")
+        throw UsageError(command.name + ":" + key + "=" + value + ": expected 0 or 1");
+    return value == "1";
+}
+
 bool unpremult(const Command& command)
 {
-    const std::string value = command.modifier("unpremult", "0"); // oiiotool 2.4's default
-    if (value != "0" && value != "1")
-        throw UsageError(command.name + ":unpremult=" + value + ": expected 0 or 1");
-    return value == "1";
+    return flag(command, "unpremult");
+}
+
+/// The colour space named by `key` (:from=, :to=), else `fallback`.
+std::string space_modifier(const Command& command, const std::string& key,
+                           const ColourConfig& config, const std::string& fallback)
+{
+    const std::string name = command.modifier(key);
+    return name.empty() ? fallback : colour_space_name(config, name, command.name);
 }
 
 } // namespace
@@ -99,8 +113,15 @@ void check_colour_command(const Command& command, const Settings& settings)
             break;
         case CommandId::OcioDisplay:
             check_display_view(config, command.args[0], command.args[1]);
-            if (const std::string from = command.modifier("from"); !from.empty())
-                colour_space_name(config, from, command.name);
+            space_modifier(command, "from", config, "");
+            if (const std::string looks = command.modifier("looks"); !looks.empty())
+                check_looks(config, looks, command.name + ":looks");
+            break;
+        case CommandId::OcioLook:
+            check_looks(config, command.args[0], command.name);
+            space_modifier(command, "from", config, "");
+            space_modifier(command, "to", config, "");
+            flag(command, "inverse");
             break;
         default: break;
         }
@@ -129,11 +150,21 @@ void run_colour_command(StackImage& image, const Command& command, const Setting
         break;
     case CommandId::OcioDisplay: {
         const std::string from = command.modifier("from");
-        image.convert_colour(
-            display_conversion(config,
-                               from.empty() ? current_colour_space(image, config, what)
-                                            : colour_space_name(config, from, what),
-                               command.args[0], command.args[1], unpremult(command)));
+        image.convert_colour(display_conversion(
+            config,
+            from.empty() ? current_colour_space(image, config, what)
+                         : colour_space_name(config, from, what),
+            command.args[0], command.args[1], command.modifier("looks"), unpremult(command)));
+        break;
+    }
+    case CommandId::OcioLook: {
+        // oiiotool's defaults: from the image's colour space, to the same space.
+        const std::string from = command.modifier("from").empty()
+                                     ? current_colour_space(image, config, what)
+                                     : space_modifier(command, "from", config, "");
+        const std::string to = space_modifier(command, "to", config, from);
+        image.convert_colour(look_conversion(config, from, to, command.args[0],
+                                             flag(command, "inverse"), unpremult(command)));
         break;
     }
     default: break;

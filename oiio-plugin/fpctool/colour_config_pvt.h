@@ -1,7 +1,7 @@
 // Which OpenColorIO config fpctool uses: --colorconfig FILE, else $OCIO, else the embedded one
 // (fpctool_config.ocio: ACES2065-1, ACEScg, ACEScct, linear Rec.709, sRGB texture, the sRGB
-// display with ACES and un-tone-mapped views, Raw; BuiltinTransforms only, since OpenColorIO 2.1
-// has no built-in configs).
+// display with ACES and un-tone-mapped views, Raw, the ACES 1.3 gamut compression look;
+// BuiltinTransforms only, since OpenColorIO 2.1 has no built-in configs).
 #pragma once
 
 #include <fpc/config.h>

@@ -1,5 +1,5 @@
 // Colour conversions of stack images through OpenColorIO (--colorconvert, --tocolorspace,
-// --ociodisplay).
+// --ociodisplay, --ociolook).
 //
 // On deep images a conversion waits until it can be applied exactly: at --flatten it runs on the
 // flat result (a 3x3 matrix on premultiplied colour commutes with the composite, since
@@ -17,6 +17,8 @@
 #include <fpc/deep_image.h>
 #include <fpc/flat_image.h>
 
+#include <array>
+#include <optional>
 #include <string>
 
 FPC_NAMESPACE_BEGIN
@@ -25,18 +27,38 @@ namespace oiio {
 /// One conversion, ready to apply.
 struct ColourStep {
     OCIO::ConstCPUProcessorRcPtr cpu;
-    bool linear = false;   ///< a matrix without offset (exact on premultiplied colour)
+    /// The row-major 3x3 matrix the conversion is, when OpenColorIO's optimised processor is
+    /// only matrices without offset (exact on premultiplied colour; a flatten can run it).
+    std::optional<std::array<double, 9>> matrix;
     bool unpremult = true; ///< others run on colour divided by alpha (oiiotool's default)
     std::string from;      ///< colour space of the input, for messages
     std::string to;        ///< colour space of the result
+
+    bool linear() const { return matrix.has_value(); }
 };
+
+/// The row-major 3x3 product a * b (the conversion b, then a).
+std::array<double, 9> matrix_product(const std::array<double, 9>& a,
+                                     const std::array<double, 9>& b);
 
 /// The conversion from colour space `from` to `to` (names as the config knows them).
 ColourStep colour_conversion(const ColourConfig& config, const std::string& from,
                              const std::string& to, bool unpremult);
-/// The display and view transform of `display` and `view`, from colour space `from`.
+/// The looks `looks` ("a", "a, +b, -c": OpenColorIO's syntax, - for a look's inverse) from
+/// colour space `from` to `to`, or their inverse (oiiotool's --ociolook).
+ColourStep look_conversion(const ColourConfig& config, const std::string& from,
+                           const std::string& to, const std::string& looks, bool inverse,
+                           bool unpremult);
+/// The display and view transform of `display` and `view`, from colour space `from`, after
+/// `looks` (none when empty) applied from `from` to `from` (what oiiotool's
+/// --ociodisplay:looks= meant with OpenColorIO 1: the looks before the view's transform; with
+/// OpenColorIO 2 oiiotool 2.4 drops them).
 ColourStep display_conversion(const ColourConfig& config, const std::string& from,
-                              const std::string& display, const std::string& view, bool unpremult);
+                              const std::string& display, const std::string& view,
+                              const std::string& looks, bool unpremult);
+/// Throws Error(InvalidArgument) unless the config has every look of `looks` (OpenColorIO's
+/// syntax), naming the nearest known look.
+void check_looks(const ColourConfig& config, const std::string& looks, const std::string& what);
 /// Throws Error(InvalidArgument) unless the config has that display and view.
 void check_display_view(const ColourConfig& config, const std::string& display,
                         const std::string& view);

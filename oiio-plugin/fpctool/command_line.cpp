@@ -62,7 +62,8 @@ constexpr CommandSpec k_commands[] = {
     {CommandId::ColorConfig, "--colorconfig", "", "FILE", "", Section::Colour,
      "the OpenColorIO config (default: $OCIO, else fpctool's embedded config: ACES2065-1, "
      "ACEScg, ACEScct, Linear Rec.709 (sRGB), sRGB - Texture, the sRGB - Display display with "
-     "ACES 1.0 - SDR Video, Un-tone-mapped and Raw views, Raw)"},
+     "ACES 1.0 - SDR Video, Un-tone-mapped and Raw views, Raw; the look ACES 1.3 Reference Gamut "
+     "Compression)"},
     {CommandId::Input, "-i", "", "FILE", "", Section::Input,
      "read the deep EXR FILE and push it on the stack (a bare file name does the same)"},
     {CommandId::Subimage, "--subimage", "--part", "N|NAME", "", Section::Input,
@@ -109,8 +110,13 @@ constexpr CommandSpec k_commands[] = {
      "scene_linear) to COLORSPACE"},
     {CommandId::ColorConvert, "--colorconvert", "", "SRC DST", "unpremult", Section::Colour,
      "convert the top image from colour space SRC to DST"},
-    {CommandId::OcioDisplay, "--ociodisplay", "", "DISPLAY VIEW", "from,unpremult", Section::Colour,
-     "apply an OpenColorIO display and view to the top image (:from= its colour space)"},
+    {CommandId::OcioDisplay, "--ociodisplay", "", "DISPLAY VIEW", "from,looks,unpremult",
+     Section::Colour,
+     "apply an OpenColorIO display and view to the top image (:from= its colour space; "
+     ":looks= looks applied in that space before the view, OpenColorIO's syntax \"a,-b\")"},
+    {CommandId::OcioLook, "--ociolook", "", "LOOKS", "from,to,inverse,unpremult", Section::Colour,
+     "apply OpenColorIO looks (\"a\", \"a,-b\") to the top image, from its colour space (or "
+     ":from=) to :to= (default the same); :inverse=1 undoes them"},
     {CommandId::DataType, "-d", "", "TYPE|CHAN=TYPE", "", Section::Output,
      "pixel type of later outputs, of every channel or of one (half, float; uint8, uint16, ... "
      "for other formats). EXR default: float (the composite is computed in double and half "

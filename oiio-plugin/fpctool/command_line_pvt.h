@@ -56,6 +56,7 @@ enum class CommandId {
     ToColorSpace,
     ColorConvert,
     OcioDisplay,
+    OcioLook,
 };
 
 /// One command of the line, with its arguments and modifiers as written.

@@ -61,8 +61,9 @@ void write_heatmap(StackImage& image, const Command& command, int threads);
 /// --histogram FILE: a bar chart of the samples-per-pixel histogram on a log axis.
 void write_histogram(StackImage& image, const Command& command, int threads);
 
-/// --iscolorspace, --tocolorspace, --colorconvert, --ociodisplay (colour_pvt.h says when a
-/// deep image's colour is converted). A --tocolorspace or --ociodisplay without :from= starts
+/// --iscolorspace, --tocolorspace, --colorconvert, --ociodisplay, --ociolook (colour_pvt.h
+/// says when a deep image's colour is converted). A --tocolorspace, --ociodisplay or
+/// --ociolook without :from= starts
 /// from the image's colour space: the last one set, else the file's oiio:ColorSpace, else the
 /// space its chromaticities name, else the config's scene_linear.
 void run_colour_command(StackImage& image, const Command& command, const Settings& settings);

@@ -111,14 +111,19 @@ void check_flatten_modifiers(const Command& command, const Settings& settings)
 void flatten_image(StackImage& image, const Command& command, const Settings& settings,
                    const RowProgress& progress, std::ostream& log)
 {
-    const FlattenOptions options = flatten_options(command, settings);
+    FlattenOptions options = flatten_options(command, settings);
     const Exec exec{settings.backend, settings.threads};
     const Clock::time_point start = Clock::now();
     const std::string label = image.label();
     Backend backend = Backend::Cpu;
     int bands = 1;
+    // Waiting matrices run in the flatten's finish, unless policy rules pick values, which a
+    // matrix does not commute with: then on the samples. The CUDA backend has no colour matrix
+    // yet (flatten_backend): there they run on the flat result.
     if (!options.channel_rules.empty())
         image.apply_matrices_to_samples(settings.threads);
+    else if (resolve_backend(settings.backend) == Backend::Cpu)
+        options.colour_matrix = image.take_waiting_matrix(settings.threads);
     if (image.kind() == StackImage::Kind::DeepFile && !is_filtered(command)) {
         FlattenFileOptions file_options;
         file_options.part = image.part();
@@ -149,8 +154,10 @@ void flatten_image(StackImage& image, const Command& command, const Settings& se
     log << std::fixed << std::setprecision(1) << "flatten " << label << ": " << w.width() << " x "
         << w.height() << ", " << bands << (bands == 1 ? " band" : " bands") << ", backend "
         << to_string(backend) << ", schedule " << to_string(settings.schedule) << " ("
-        << options.policy << "), z mode " << to_string(options.z_mode) << ", " << active_threads()
-        << " threads: " << milliseconds_since(start) << " ms (read, validate, flatten)\n";
+        << options.policy << "), z mode " << to_string(options.z_mode)
+        << (options.colour_matrix ? ", colour matrix in the finish" : "") << ", "
+        << active_threads() << " threads: " << milliseconds_since(start)
+        << " ms (read, validate, flatten)\n";
 }
 
 void check_resize(const Command& command)

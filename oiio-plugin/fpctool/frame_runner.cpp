@@ -51,7 +51,8 @@ public:
         case CommandId::IsColorSpace:
         case CommandId::ToColorSpace:
         case CommandId::ColorConvert:
-        case CommandId::OcioDisplay: run_colour_command(image, command, m_settings); break;
+        case CommandId::OcioDisplay:
+        case CommandId::OcioLook: run_colour_command(image, command, m_settings); break;
         case CommandId::Output:
             write_image(image, command.args[0], types_for(command), m_settings, m_out);
             break;

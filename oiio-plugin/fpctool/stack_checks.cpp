@@ -61,7 +61,8 @@ void check_output(const Command& output, Kind top, const OutputTypes& types)
 bool is_colour_command(CommandId id)
 {
     return id == CommandId::IsColorSpace || id == CommandId::ToColorSpace ||
-           id == CommandId::ColorConvert || id == CommandId::OcioDisplay;
+           id == CommandId::ColorConvert || id == CommandId::OcioDisplay ||
+           id == CommandId::OcioLook;
 }
 
 void check_stack(const Program& program)

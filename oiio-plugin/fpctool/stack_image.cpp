@@ -67,12 +67,48 @@ DeepImage& StackImage::deep(int threads)
 void StackImage::apply_matrices_to_samples(int threads)
 {
     auto step = m_waiting_colour.begin();
-    if (step == m_waiting_colour.end() || !step->linear)
+    if (step == m_waiting_colour.end() || !step->linear())
         return;
     DeepImage& image = deep_samples(threads);
-    for (; step != m_waiting_colour.end() && step->linear; ++step)
+    for (; step != m_waiting_colour.end() && step->linear(); ++step)
         apply_colour(image, *step, label());
     m_waiting_colour.erase(m_waiting_colour.begin(), step);
+}
+
+namespace {
+
+/// Whether R, G and B are float colours associated with one alpha (a matrix on them then
+/// commutes with the composite).
+bool rgb_share_one_alpha(const std::vector<Channel>& channels)
+{
+    int alpha = -1;
+    for (const char* name : {"R", "G", "B"}) {
+        const int c = find_channel(channels, name);
+        if (c < 0 || channels[size_t(c)].role != ChannelRole::Color ||
+            channels[size_t(c)].type == PixelType::Uint || channels[size_t(c)].alpha < 0 ||
+            (alpha >= 0 && channels[size_t(c)].alpha != alpha))
+            return false;
+        alpha = channels[size_t(c)].alpha;
+    }
+    return true;
+}
+
+} // namespace
+
+std::optional<ColourMatrix> StackImage::take_waiting_matrix(int threads)
+{
+    auto step = m_waiting_colour.begin();
+    if (step == m_waiting_colour.end() || !step->linear())
+        return std::nullopt;
+    const std::vector<Channel> channels =
+        m_kind == Kind::DeepFile ? open_reader(threads).info().channels : m_deep.channels();
+    if (!rgb_share_one_alpha(channels))
+        return std::nullopt;
+    ColourMatrix total;
+    for (; step != m_waiting_colour.end() && step->linear(); ++step)
+        total.m = matrix_product(*step->matrix, total.m);
+    m_waiting_colour.erase(m_waiting_colour.begin(), step);
+    return total;
 }
 
 DeepImage& StackImage::deep_samples(int threads)

@@ -6,6 +6,7 @@
 
 #include "colour_pvt.h"
 
+#include <fpc/colour_matrix.h>
 #include <fpc/config.h>
 #include <fpc/deep_image.h>
 #include <fpc/exr_header.h>
@@ -13,6 +14,7 @@
 #include <fpc/flat_image.h>
 #include <fpc/validate.h>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -61,6 +63,11 @@ public:
     /// deep samples now: a flatten whose channel policies pick values (front, min, max) does
     /// not commute with them as the composite does.
     void apply_matrices_to_samples(int threads);
+    /// Takes the waiting conversions that are matrices, up to the first that is not, as one
+    /// matrix on R, G, B for a flatten to run in its finish (FlattenOptions::colour_matrix):
+    /// when there is one and R, G, B composite with one alpha. Otherwise none, and they stay
+    /// waiting.
+    std::optional<ColourMatrix> take_waiting_matrix(int threads);
     /// Replaces the samples (colour conversions still waiting stay waiting).
     void set_deep(DeepImage image);
     /// Makes the image flat; the colour conversions that were waiting run on it now.

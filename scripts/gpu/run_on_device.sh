@@ -6,25 +6,35 @@
 #     run(command="bash .device/device_run.sh all", carry=[".device"])
 #
 # Usage: scripts/gpu/run_on_device.sh [BUILD_DIR]   (default build-gpu)
+# With FPC_DEVICE_FPCTOOL=1 the bundle also holds fpctool (EXR outputs only: its OpenImageIO
+# module stays behind) and the OpenColorIO libraries it links, for --backend cuda runs.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 build=${1:-$root/build-gpu}
 bundle=$root/.device
+with_fpctool=${FPC_DEVICE_FPCTOOL:-0}
 
-cmake -S "$root" -B "$build" -G Ninja -DFPC_BUILD_OIIO=OFF -DCMAKE_CUDA_ARCHITECTURES=90 \
+oiio=OFF
+[[ $with_fpctool == 1 ]] && oiio=ON
+cmake -S "$root" -B "$build" -G Ninja -DFPC_BUILD_OIIO=$oiio -DCMAKE_CUDA_ARCHITECTURES=90 \
       -DCMAKE_BUILD_TYPE=Release >/dev/null
-ninja -C "$build" flatten_cuda_test fpc_gpu_bench fpc-deep-random fpc_table1
+targets=(flatten_cuda_test fpc_gpu_bench fpc-deep-random fpc_table1)
+[[ $with_fpctool == 1 ]] && targets+=(fpctool)
+ninja -C "$build" "${targets[@]}"
 
 rm -rf "$bundle"
 mkdir -p "$bundle/bin" "$bundle/lib"
 bins=("$build/tests/flatten_cuda_test" "$build/bench/gpu/fpc_gpu_bench" "$build/samples/fpc-deep-random"
       "$build/bench/fpc_table1")
+[[ $with_fpctool == 1 ]] && bins+=("$build/oiio-plugin/fpctool")
 cp "${bins[@]}" "$bundle/bin/"
 # Non-system libraries: fpc itself, OpenEXR 3.1 (+ Iex, IlmThread, Imath), oneTBB, the CUDA
-# runtime, libdeflate. glibc, libstdc++, libgcc_s, libz are on the device machine already.
+# runtime, libdeflate, and for fpctool OpenColorIO 2.1 with yaml-cpp, pystring and expat.
+# glibc, libstdc++, libgcc_s, libz are on the device machine already.
 for lib in $(ldd "${bins[@]}" | awk '/=>/ {print $3}' | sort -u); do
   case "$(basename "$lib")" in
-    libfpc_core*|libOpenEXR*|libIex*|libIlmThread*|libImath*|libtbb*|libcudart*|libgtest*|libdeflate*)
+    libfpc_core*|libOpenEXR*|libIex*|libIlmThread*|libImath*|libtbb*|libcudart*|libgtest*|libdeflate*|\
+    libOpenColorIO*|libyaml-cpp*|libpystring*|libexpat*)
       cp -L "$lib" "$bundle/lib/" ;;
   esac
 done

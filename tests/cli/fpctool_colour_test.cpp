@@ -27,6 +27,8 @@ using namespace fpc_cli_test;
 
 const std::string k_config = FPCTOOL_OCIO_CONFIG;
 const fpc_test::Tolerance k_float{1e-5, 1e-5};
+/// The embedded config's look (it changes 29% of Balls_LowResLeftView's pixels by up to 0.023).
+const char* const k_gamut_look = "ACES 1.3 Reference Gamut Compression";
 
 RunResult run_oiiotool(const std::string& dir, const std::vector<std::string>& args)
 {
@@ -115,10 +117,21 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         Conversion{"matrix", {"--colorconvert", "ACEScg", "Linear Rec.709 (sRGB)"}},
         Conversion{"matrix_by_alias", {"--colorconvert", "lin_ap0", "lin_ap1"}},
+        Conversion{"two_matrices",
+                   {"--colorconvert", "ACEScg", "lin_rec709", "--colorconvert", "lin_rec709",
+                    "ACES2065-1"}},
+        Conversion{"matrix_then_curve",
+                   {"--colorconvert", "ACEScg", "lin_rec709", "--colorconvert", "lin_rec709",
+                    "sRGB - Texture"}},
         Conversion{"srgb_curve", {"--colorconvert", "ACEScg", "sRGB - Texture"}},
         Conversion{"log", {"--colorconvert", "ACES2065-1", "ACEScct"}},
         Conversion{"unpremult", {"--colorconvert:unpremult=1", "ACEScg", "sRGB - Texture"}},
         Conversion{"tocolorspace", {"--iscolorspace", "ACES2065-1", "--tocolorspace", "sRGB"}},
+        // oiiotool 2.4 cannot start a look from an EXR's implied "Linear": name the space.
+        Conversion{"look", {"--iscolorspace", "ACEScg", "--ociolook", k_gamut_look}},
+        Conversion{"look_from_to", {"--ociolook:from=lin_rec709:to=ACEScg", k_gamut_look}},
+        Conversion{"look_inverse",
+                   {"--ociolook:inverse=1:from=ACES2065-1:to=ACEScg", k_gamut_look}},
         Conversion{"display_aces",
                    {"--ociodisplay:from=ACEScg", "sRGB - Display", "ACES 1.0 - SDR Video"}},
         Conversion{"display_from",
@@ -189,6 +202,90 @@ TEST(FpctoolColourDeep, MatrixRunsOnSamplesBeforeAMinOrMaxPolicy)
     ASSERT_EQ(run.status, 0) << run.err;
     EXPECT_TRUE(fpc_test::flat_near(fpc::read_flat_exr(dir + "/got.exr"),
                                     fpc::read_flat_exr(dir + "/want.exr"), {1e-6, 1e-6}));
+}
+
+TEST(FpctoolColourLooks, DisplayLooksRunBeforeTheView)
+{
+    // --ociodisplay:looks=L from space S is oiiotool's --ociolook:from=S:to=S L, then the
+    // display (oiiotool 2.4 itself drops :looks= with OpenColorIO 2).
+    const std::string dir = test_dir();
+    const std::string input = deep("Balls_LowResLeftView.exr");
+    const std::string display = "sRGB - Display", view = "Un-tone-mapped";
+    const fpc::FlatImage got =
+        fpctool_result(dir, input,
+                       {"--flatten", std::string("--ociodisplay:from=ACEScg:looks=") + k_gamut_look,
+                        display, view});
+    EXPECT_TRUE(
+        fpc_test::flat_near(got,
+                            oiiotool_result(dir, input,
+                                            {"--ociolook:from=ACEScg:to=ACEScg", k_gamut_look,
+                                             "--ociodisplay:from=ACEScg", display, view}),
+                            k_float, {"R", "G", "B", "A"}));
+    // The look does change the image.
+    EXPECT_FALSE(fpc_test::flat_near(
+        got, oiiotool_result(dir, input, {"--ociodisplay:from=ACEScg", display, view}), k_float,
+        {"R", "G", "B"}));
+}
+
+TEST(FpctoolColourLooks, UnknownLooksAreUsageErrors)
+{
+    const std::string dir = test_dir();
+    const std::string input = deep("tinydeep.exr");
+    expect_failure(run_fpctool(dir, {input, "--ociolook", "ACES 1.3 Reference Gamut Compresion",
+                                     "--flatten", "-o", dir + "/x.exr"}),
+                   2, {"--ociolook", "did you mean \"ACES 1.3 Reference Gamut Compression\""});
+    expect_failure(run_fpctool(dir, {input, "--ociodisplay:looks=grade", "sRGB - Display", "Raw",
+                                     "--flatten", "-o", dir + "/x.exr"}),
+                   2, {"--ociodisplay:looks", "\"grade\""});
+    expect_failure(run_fpctool(dir, {input, "--ociolook:inverse=yes", k_gamut_look, "--flatten",
+                                     "-o", dir + "/x.exr"}),
+                   2, {"inverse"});
+    EXPECT_TRUE(listing(dir).empty());
+}
+
+TEST(FpctoolColourDeep, MatricesBeforeFlattenRunInItsFinish)
+{
+    // -v says where a waiting conversion ran: matrices (one or several, composed) in the
+    // flatten's finish (the GPU's with --backend cuda), curves on the flat result, and matrices
+    // on the samples under a policy rule. The values are checked against oiiotool above.
+    const std::string dir = test_dir();
+    const std::string input = deep("Balls_LowResLeftView.exr");
+    const auto verbose = [&](std::vector<std::string> commands) {
+        commands.insert(commands.begin(), {"-v", input});
+        commands.insert(commands.end(), {"-o", dir + "/out.exr"});
+        const RunResult run = run_fpctool(dir, commands);
+        EXPECT_EQ(run.status, 0) << run.err;
+        return run.out + run.err;
+    };
+    const std::string folded = "colour matrix in the finish";
+    EXPECT_NE(verbose({"--colorconvert", "ACEScg", "lin_rec709", "--colorconvert", "lin_rec709",
+                       "ACES2065-1", "--flatten"})
+                  .find(folded),
+              std::string::npos);
+    EXPECT_EQ(verbose({"--colorconvert", "ACEScg", "sRGB - Texture", "--flatten"}).find(folded),
+              std::string::npos);
+    EXPECT_EQ(
+        verbose({"--colorconvert", "ACEScg", "lin_rec709", "--flatten:policy=R=max"}).find(folded),
+        std::string::npos);
+}
+
+TEST(FpctoolColourDeep, MatrixOnTheCudaBackendEqualsTheCpu)
+{
+    const std::string dir = test_dir();
+    const std::string input = deep("Balls_LowResLeftView.exr");
+    const std::vector<std::string> convert = {"--colorconvert", "ACEScg", "lin_rec709",
+                                              "--flatten"};
+    std::vector<std::string> cuda = {"--backend", "cuda", input};
+    cuda.insert(cuda.end(), convert.begin(), convert.end());
+    cuda.insert(cuda.end(), {"-o", dir + "/cuda.exr"});
+    const RunResult run = run_fpctool(dir, cuda);
+    if (run.status != 0 && run.err.find("CUDA") != std::string::npos)
+        GTEST_SKIP() << "no CUDA backend here: " << run.err;
+    ASSERT_EQ(run.status, 0) << run.err;
+    EXPECT_TRUE(
+        fpc_test::flat_near(fpc::read_flat_exr(dir + "/cuda.exr"),
+                            oiiotool_result(dir, input, {"--colorconvert", "ACEScg", "lin_rec709"}),
+                            k_float, {"R", "G", "B", "A"}));
 }
 
 TEST(FpctoolColourDeep, CurvesOnUnpremultipliedSamples)
