@@ -47,6 +47,8 @@ add_executable(fpctool
   fpctool/colour.cpp
   fpctool/colour_pvt.h
   fpctool/colour_config.cpp
+  fpctool/primaries.cpp
+  fpctool/primaries_pvt.h
   fpctool/colour_config_pvt.h
   ${CMAKE_CURRENT_BINARY_DIR}/embedded_ocio_config.cpp
   fpctool/output_command.cpp

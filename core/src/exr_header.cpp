@@ -18,6 +18,7 @@
 #include <OpenEXR/ImfMatrixAttribute.h>
 #include <OpenEXR/ImfPreviewImageAttribute.h>
 #include <OpenEXR/ImfRationalAttribute.h>
+#include <OpenEXR/ImfStandardAttributes.h>
 #include <OpenEXR/ImfStringAttribute.h>
 #include <OpenEXR/ImfStringVectorAttribute.h>
 #include <OpenEXR/ImfThreading.h>
@@ -208,6 +209,15 @@ ExrHeader ExrHeader::with_string_attribute(const std::string& name, const std::s
     Imf::Header header = m_impl ? m_impl->header : Imf::Header();
     header.erase(name);
     header.insert(name, Imf::StringAttribute(value));
+    return detail::make_exr_header(header);
+}
+
+ExrHeader ExrHeader::with_chromaticities(const std::array<float, 8>& xy) const
+{
+    Imf::Header header = m_impl ? m_impl->header : Imf::Header();
+    header.erase("chromaticities");
+    Imf::addChromaticities(header, Imf::Chromaticities({xy[0], xy[1]}, {xy[2], xy[3]},
+                                                       {xy[4], xy[5]}, {xy[6], xy[7]}));
     return detail::make_exr_header(header);
 }
 

@@ -1,4 +1,5 @@
 #include "commands_pvt.h"
+#include "primaries_pvt.h"
 
 #include <fpc/error.h>
 
@@ -20,38 +21,17 @@ std::string string_attribute(const ExrHeader& header, const std::string& name)
     return "";
 }
 
-/// A linear colour space named by its primaries and white point, as the embedded config (and
-/// most ACES configs) spell it.
-struct KnownPrimaries {
-    const char* colour_space;
-    float xy[8]; ///< red, green, blue, white
-};
-
-constexpr KnownPrimaries k_known_primaries[] = {
-    {"lin_rec709", {0.64f, 0.33f, 0.30f, 0.60f, 0.15f, 0.06f, 0.3127f, 0.3290f}},
-    {"ACES2065-1", {0.7347f, 0.2653f, 0.0f, 1.0f, 0.0001f, -0.077f, 0.32168f, 0.33767f}},
-    {"ACEScg", {0.713f, 0.293f, 0.165f, 0.830f, 0.128f, 0.044f, 0.32168f, 0.33767f}},
-};
-
-/// The colour space the header's chromaticities attribute names, or empty: "red (0.64 0.33)
-/// green (0.3 0.6) blue (0.15 0.06) white (0.3127 0.329)" is Rec.709, and so on.
+/// The linear colour space the header's chromaticities attribute names ("red (0.64 0.33)
+/// green (0.3 0.6) blue (0.15 0.06) white (0.3127 0.329)" is Rec.709, and so on), or empty.
 std::string colour_space_of_chromaticities(const ExrHeader& header, const ColourConfig& config)
 {
     for (const auto& [key, value] : header.describe()) {
-        if (key != "chromaticities")
-            continue;
-        float xy[8];
-        if (std::sscanf(value.c_str(),
+        Chromaticities xy;
+        if (key == "chromaticities" &&
+            std::sscanf(value.c_str(),
                         "chromaticities: red (%f %f) green (%f %f) blue (%f %f) white (%f %f)",
-                        &xy[0], &xy[1], &xy[2], &xy[3], &xy[4], &xy[5], &xy[6], &xy[7]) != 8)
-            return "";
-        for (const KnownPrimaries& known : k_known_primaries) {
-            bool same = true;
-            for (int i = 0; i < 8; ++i)
-                same = same && std::abs(xy[i] - known.xy[i]) < 1e-3f;
-            if (same && config.config->getColorSpace(known.colour_space))
-                return known.colour_space;
-        }
+                        &xy[0], &xy[1], &xy[2], &xy[3], &xy[4], &xy[5], &xy[6], &xy[7]) == 8)
+            return linear_space_of(xy, config);
     }
     return "";
 }

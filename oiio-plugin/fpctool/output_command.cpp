@@ -1,5 +1,6 @@
 #include "commands_pvt.h"
 #include "flat_output_pvt.h"
+#include "primaries_pvt.h"
 
 #include <fpc/error.h>
 #include <fpc/exr_writer.h>
@@ -66,9 +67,15 @@ void write_image(StackImage& image, const std::string& path, const OutputTypes& 
     const Clock::time_point start = Clock::now();
     OutputReport report;
     ExrHeader header = image.header();
-    if (image.colour_converted()) // the input's chromaticities no longer describe the pixels
+    if (image.colour_converted()) {
+        // The input's chromaticities no longer describe the pixels; the output space's do,
+        // when fpctool knows them.
         header = header.without_attribute("chromaticities")
                      .with_string_attribute("oiio:ColorSpace", image.colorspace());
+        if (const auto xy =
+                chromaticities_of(image.colorspace(), colour_config(settings.colorconfig)))
+            header = header.with_chromaticities(*xy);
+    }
     if (image.is_deep()) {
         if (!is_exr(path))
             throw UsageError("-o \"" + path + "\": " + image.label() +

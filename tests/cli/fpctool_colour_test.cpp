@@ -298,10 +298,9 @@ TEST(FpctoolColourDeep, CurvesOnUnpremultipliedSamples)
     expect_samples_converted(input, dir + "/deep.exr", "ACEScg", "sRGB - Texture", true);
 }
 
-TEST(FpctoolColourConfig, ColorconfigAndOcioEnvironment)
+/// A config whose space "b" is twice "a" (R, G, B doubled, A kept), in dir; returns its path.
+std::string write_doubling_config(const std::string& dir)
 {
-    // A config whose space "b" is twice "a": converting a to b doubles R, G, B, keeps A.
-    const std::string dir = test_dir();
     const std::string config = dir + "/double.ocio";
     write_text(config, R"(ocio_profile_version: 2.1
 roles:
@@ -317,6 +316,13 @@ colorspaces:
     name: b
     from_scene_reference: !<MatrixTransform> {matrix: [2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 1]}
 )");
+    return config;
+}
+
+TEST(FpctoolColourConfig, ColorconfigAndOcioEnvironment)
+{
+    const std::string dir = test_dir();
+    const std::string config = write_doubling_config(dir);
     const std::string input = deep("multivariate.deep.exr");
     const fpc::FlatImage plain = fpctool_result(dir, input, {"--flatten"});
     fpc::FlatImage doubled = fpctool_result(dir, input, {"--flatten"});
@@ -395,25 +401,65 @@ TEST(FpctoolColourConfig, OutputsRecordTheColourSpace)
     EXPECT_EQ(in->spec().get_string_attribute("oiio:ColorSpace"), "sRGB - Texture");
 }
 
-TEST(FpctoolColourConfig, ExrOutputsRecordTheColourSpaceAndDropStaleChromaticities)
+/// The chromaticities attribute of an EXR as OpenImageIO reads it, or empty.
+std::vector<float> chromaticities(const std::string& path)
 {
-    // The input's chromaticities describe its primaries; after a conversion they would lie.
+    auto in = OIIO::ImageInput::open(path);
+    EXPECT_TRUE(in) << OIIO::geterror();
+    const OIIO::ParamValue* attribute = in ? in->spec().find_attribute("chromaticities") : nullptr;
+    if (!attribute)
+        return {};
+    const float* xy = static_cast<const float*>(attribute->data());
+    return std::vector<float>(xy, xy + 8);
+}
+
+TEST(FpctoolColourConfig, ExrOutputsRecordTheColourSpaceAndItsChromaticities)
+{
+    // The input's chromaticities (Rec.709) describe its primaries; after a conversion to ACEScg
+    // the output's are AP1's with the ACES white (published: R 0.713 0.293, G 0.165 0.830,
+    // B 0.128 0.044, W 0.32168 0.33767), to ACES2065-1 AP0's (R 0.7347 0.2653, G 0 1,
+    // B 0.0001 -0.077), to sRGB Rec.709's with D65 (R 0.64 0.33, G 0.3 0.6, B 0.15 0.06,
+    // W 0.3127 0.329).
     const std::string dir = test_dir();
-    const std::string input = deep("representativeDeepImage.exr"); // has chromaticities
-    for (const bool flatten : {true, false}) {
-        SCOPED_TRACE(flatten ? "flat" : "deep");
-        const std::string out = dir + (flatten ? "/flat.exr" : "/deep.exr");
-        std::vector<std::string> args = {input, "--colorconvert", "ACES2065-1", "ACEScg"};
-        if (flatten)
-            args.push_back("--flatten");
-        args.insert(args.end(), {"-o", out});
-        const RunResult run = run_fpctool(dir, args);
-        ASSERT_EQ(run.status, 0) << run.err;
-        auto in = OIIO::ImageInput::open(out);
-        ASSERT_TRUE(in) << OIIO::geterror();
-        EXPECT_EQ(in->spec().get_string_attribute("oiio:ColorSpace"), "ACEScg");
-        EXPECT_EQ(in->spec().find_attribute("chromaticities"), nullptr);
+    const std::string input = deep("representativeDeepImage.exr");
+    const std::vector<float> ap1 = {0.713f, 0.293f, 0.165f,   0.830f,
+                                    0.128f, 0.044f, 0.32168f, 0.33767f};
+    const std::vector<float> ap0 = {0.7347f, 0.2653f, 0.0f,     1.0f,
+                                    0.0001f, -0.077f, 0.32168f, 0.33767f};
+    const std::vector<float> rec709 = {0.64f, 0.33f, 0.30f, 0.60f, 0.15f, 0.06f, 0.3127f, 0.3290f};
+    const struct {
+        const char* to;
+        const std::vector<float>& xy;
+    } cases[] = {{"ACEScg", ap1}, {"ACES2065-1", ap0}, {"sRGB - Texture", rec709}};
+    for (const auto& c : cases) {
+        for (const bool flatten : {true, false}) {
+            SCOPED_TRACE(std::string(c.to) + (flatten ? ", flat" : ", deep"));
+            const std::string out = dir + (flatten ? "/flat.exr" : "/deep.exr");
+            std::vector<std::string> args = {input, "--tocolorspace", c.to};
+            if (flatten)
+                args.push_back("--flatten");
+            args.insert(args.end(), {"-o", out});
+            const RunResult run = run_fpctool(dir, args);
+            ASSERT_EQ(run.status, 0) << run.err;
+            auto in = OIIO::ImageInput::open(out);
+            ASSERT_TRUE(in) << OIIO::geterror();
+            EXPECT_EQ(in->spec().get_string_attribute("oiio:ColorSpace"), c.to);
+            EXPECT_EQ(chromaticities(out), c.xy);
+        }
     }
+}
+
+TEST(FpctoolColourConfig, UnknownPrimariesDropTheInputsChromaticities)
+{
+    // A config of fpctool does not know: the input's Rec.709 chromaticities would lie.
+    const std::string dir = test_dir();
+    const std::string config = write_doubling_config(dir);
+    const std::string input = deep("representativeDeepImage.exr");
+    ASSERT_FALSE(chromaticities(input).empty());
+    const RunResult run = run_fpctool(dir, {"--colorconfig", config, input, "--colorconvert", "a",
+                                            "b", "--flatten", "-o", dir + "/flat.exr"});
+    ASSERT_EQ(run.status, 0) << run.err;
+    EXPECT_TRUE(chromaticities(dir + "/flat.exr").empty());
 }
 
 } // namespace

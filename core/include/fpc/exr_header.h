@@ -3,6 +3,7 @@
 
 #include <fpc/config.h>
 
+#include <array>
 #include <memory>
 #include <string>
 #include <utility>
@@ -26,6 +27,9 @@ public:
     /// A copy with the string attribute `name` set to `value` (replacing any attribute of that
     /// name), e.g. "oiio:ColorSpace" after a colour conversion.
     ExrHeader with_string_attribute(const std::string& name, const std::string& value) const;
+    /// A copy whose chromaticities attribute holds `xy`: the CIE x, y of the red, green and
+    /// blue primaries and of the white point, in that order (replacing any it had).
+    ExrHeader with_chromaticities(const std::array<float, 8>& xy) const;
     /// A copy without the attribute `name` (unchanged when it has none), e.g. chromaticities
     /// that a conversion made wrong.
     ExrHeader without_attribute(const std::string& name) const;
