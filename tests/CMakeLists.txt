@@ -16,7 +16,7 @@ function(fpc_add_test name)
 endfunction()
 
 add_library(fpc_test_support STATIC support/test_support.cpp support/run_program.cpp
-  support/random_deep.cpp support/random_suites.cpp)
+  support/random_deep.cpp support/random_suites.cpp support/subpixel_samples.cpp)
 target_include_directories(fpc_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(fpc_test_support PUBLIC fpc::core GTest::gtest)
 target_compile_definitions(fpc_test_support PUBLIC FPC_TEST_DATA_DIR="${FPC_TEST_DATA_DIR}")

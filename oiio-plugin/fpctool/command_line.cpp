@@ -75,7 +75,8 @@ constexpr CommandSpec k_commands[] = {
      "sample); :policy=GLOB=POLICY,... per channel (composite, front, min, max, depth; "
      "\"P.*=front,N.*=front\"); :filter=NAME|FILE :width=W :res=WxH|S% composite and filter "
      "to a resolution in one step (OpenImageIO's filter names and widths; a FILE is an "
-     "fpc-filter table)"},
+     "fpc-filter table). Images with OpenDCX subpixel masks (deepabuf.sp1/sp2) composite per "
+     "subpixel, then filter (default: a box over each pixel's 64 subpixels, as OpenDCX)"},
     {CommandId::DeepMerge, "--deepmerge", "", "", "n", Section::Deep,
      "merge the top two deep images (:n=N the top N) into one holding every sample of each, "
      "the lowest on the stack first (deep_merge.h: union of windows and channels)"},

@@ -4,6 +4,7 @@
 #include <fpc/error.h>
 #include <fpc/flatten_file.h>
 #include <fpc/resample.h>
+#include <fpc/subpixel_mask.h>
 
 #include <tbb/global_control.h>
 
@@ -124,7 +125,15 @@ void flatten_image(StackImage& image, const Command& command, const Settings& se
         image.apply_matrices_to_samples(settings.threads);
     else if (resolve_backend(settings.backend) == Backend::Cpu)
         options.colour_matrix = image.take_waiting_matrix(settings.threads);
-    if (image.kind() == StackImage::Kind::DeepFile && !is_filtered(command)) {
+    const bool masks = has_subpixel_masks(image.deep_channels(settings.threads));
+    if (masks) {
+        // OpenDCX masks: composite per subpixel, then filter (box by default) to the output.
+        const DeepImage& deep = image.deep_samples(settings.threads);
+        backend = Backend::Cpu; // flatten_subpixel_masks runs on the CPU
+        image.set_flat(flatten_subpixel_masks(deep,
+                                              resample_options(command, deep.display_window()),
+                                              options, Exec{Backend::Cpu, settings.threads}));
+    } else if (image.kind() == StackImage::Kind::DeepFile && !is_filtered(command)) {
         FlattenFileOptions file_options;
         file_options.part = image.part();
         file_options.part_name = image.part_name();
@@ -155,9 +164,9 @@ void flatten_image(StackImage& image, const Command& command, const Settings& se
         << w.height() << ", " << bands << (bands == 1 ? " band" : " bands") << ", backend "
         << to_string(backend) << ", schedule " << to_string(settings.schedule) << " ("
         << options.policy << "), z mode " << to_string(options.z_mode)
-        << (options.colour_matrix ? ", colour matrix in the finish" : "") << ", "
-        << active_threads() << " threads: " << milliseconds_since(start)
-        << " ms (read, validate, flatten)\n";
+        << (options.colour_matrix ? ", colour matrix in the finish" : "")
+        << (masks ? ", per subpixel (OpenDCX masks)" : "") << ", " << active_threads()
+        << " threads: " << milliseconds_since(start) << " ms (read, validate, flatten)\n";
 }
 
 void check_resize(const Command& command)

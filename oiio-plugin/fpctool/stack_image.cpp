@@ -95,14 +95,19 @@ bool rgb_share_one_alpha(const std::vector<Channel>& channels)
 
 } // namespace
 
+std::vector<Channel> StackImage::deep_channels(int threads) const
+{
+    if (m_kind == Kind::Flat)
+        throw Error(ErrorCode::NotDeep, label() + " has been flattened; this needs a deep image");
+    return m_kind == Kind::DeepFile ? open_reader(threads).info().channels : m_deep.channels();
+}
+
 std::optional<ColourMatrix> StackImage::take_waiting_matrix(int threads)
 {
     auto step = m_waiting_colour.begin();
     if (step == m_waiting_colour.end() || !step->linear())
         return std::nullopt;
-    const std::vector<Channel> channels =
-        m_kind == Kind::DeepFile ? open_reader(threads).info().channels : m_deep.channels();
-    if (!rgb_share_one_alpha(channels))
+    if (!rgb_share_one_alpha(deep_channels(threads)))
         return std::nullopt;
     ColourMatrix total;
     for (; step != m_waiting_colour.end() && step->linear(); ++step)

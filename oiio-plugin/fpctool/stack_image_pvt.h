@@ -54,6 +54,8 @@ public:
     /// The deep samples without the colour conversions still waiting for --flatten: for
     /// commands that colour commutes with (--flatten, --crop, sample counts).
     DeepImage& deep_samples(int threads);
+    /// The deep image's channels, from the file's header while it has not been read.
+    std::vector<Channel> deep_channels(int threads) const;
     const FlatImage& flat() const { return m_flat; }
     FlatImage& flat() { return m_flat; }
     /// The attributes of the input part, carried to EXR outputs; read on first use.

@@ -1,7 +1,9 @@
 // fpctool's deep commands (--deepmerge, --tidy): the binary's results against the core's
 // deep_merge, tidy and flatten called here on the same files (the core's own tests check those
-// against the reference and OpenImageIO), plus what must hold whatever the core does.
+// against the reference and OpenImageIO), plus what must hold whatever the core does. Files
+// with OpenDCX subpixel masks: --flatten against OpenDCX's flattener written out literally.
 #include "cli_test_support.h"
+#include "subpixel_samples.h"
 #include "test_support.h"
 
 #include <fpc/deep_image.h>
@@ -19,6 +21,7 @@
 
 #include <filesystem>
 #include <limits>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -165,6 +168,65 @@ TEST(FpctoolInvalid, ClampAndDropRepairAsTheCoreDoes)
     expect_failure(run_fpctool(dir, {path, "--invalid", "fix", "--flatten", "-o", dir + "/x.exr"}),
                    2, {"fix", "clamp"});
     EXPECT_FALSE(fs::exists(dir + "/x.exr"));
+}
+
+/// A 6 x 4 image with random masks: legacy (0), full, sparse and dense ones, 0 to 4 samples a
+/// pixel.
+fpc::DeepImage random_masked_image()
+{
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+    std::vector<std::vector<fpc_test::MaskedSample>> pixels(24);
+    for (auto& p : pixels) {
+        const int n = int(rng() % 5);
+        for (int k = 0; k < n; ++k) {
+            const float a = unit(rng) < 0.2f ? 1.0f : unit(rng);
+            const uint64_t r = rng();
+            const uint64_t mask = unit(rng) < 0.2f ? 0 : unit(rng) < 0.3f ? r & rng() : r;
+            p.push_back({a * unit(rng), a * unit(rng), a * unit(rng), a, 10.0f * unit(rng), mask});
+        }
+    }
+    return fpc_test::masked_image(pixels, 6);
+}
+
+TEST(FpctoolSubpixelMasks, FlattenCompositesEverySubpixel)
+{
+    const std::string dir = test_dir();
+    const fpc::DeepImage image = random_masked_image();
+    fpc::write_deep_exr(dir + "/masked.exr", image);
+    const RunResult run =
+        run_fpctool(dir, {"-v", dir + "/masked.exr", "--flatten", "-o", dir + "/flat.exr"});
+    ASSERT_EQ(run.status, 0) << run.err;
+    EXPECT_NE((run.out + run.err).find("per subpixel"), std::string::npos) << run.out << run.err;
+    const fpc::FlatImage got = fpc::read_flat_exr(dir + "/flat.exr");
+    EXPECT_LT(got.find_channel("deepabuf.sp1"), 0);
+    EXPECT_TRUE(fpc_test::flat_near(got, fpc_test::per_subpixel_reference(image), {2e-6, 1e-6},
+                                    {"R", "G", "B", "A"}));
+}
+
+TEST(FpctoolSubpixelMasks, ResolutionModifierFiltersTheSubpixels)
+{
+    // :res=50% with the default box: each output pixel is the mean of the 4 x 64 subpixels of
+    // its 2 x 2 input pixels, that is the mean of their per-subpixel references.
+    const std::string dir = test_dir();
+    const fpc::DeepImage image = random_masked_image();
+    fpc::write_deep_exr(dir + "/masked.exr", image);
+    const RunResult run =
+        run_fpctool(dir, {dir + "/masked.exr", "--flatten:res=50%", "-o", dir + "/half.exr"});
+    ASSERT_EQ(run.status, 0) << run.err;
+    const fpc::FlatImage full = fpc_test::per_subpixel_reference(image);
+    fpc::FlatImage want(fpc::Box2i{0, 0, 2, 1}, fpc::Box2i{0, 0, 2, 1}, full.channels());
+    for (int c = 0; c < 4; ++c)
+        for (int y = 0; y < 2; ++y)
+            for (int x = 0; x < 3; ++x) {
+                float sum = 0.0f;
+                for (int dy = 0; dy < 2; ++dy)
+                    for (int dx = 0; dx < 2; ++dx)
+                        sum += full.floats(c)[full.pixel_index(2 * x + dx, 2 * y + dy)];
+                want.floats(c)[want.pixel_index(x, y)] = sum / 4.0f;
+            }
+    EXPECT_TRUE(fpc_test::flat_near(fpc::read_flat_exr(dir + "/half.exr"), want, {2e-6, 1e-6},
+                                    {"R", "G", "B", "A"}));
 }
 
 } // namespace

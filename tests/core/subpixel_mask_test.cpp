@@ -1,5 +1,6 @@
 // OpenDCX subpixel masks: hand-computed pixels, the mask layout, and a per-subpixel reference
 // (the reference flatten of each subpixel's samples, averaged as OpenDCX's flattener does).
+#include "subpixel_samples.h"
 #include "test_support.h"
 
 #include <fpc/error.h>
@@ -19,58 +20,9 @@ using fpc::Box2i;
 using fpc::DeepImage;
 using fpc::FlatImage;
 
-float bits_as_float(uint32_t bits)
-{
-    float f = 0.0f;
-    std::memcpy(&f, &bits, sizeof f);
-    return f;
-}
-
-/// Channels R G B A Z deepabuf.sp1 deepabuf.sp2 deepmeta.flags.
-std::vector<fpc::Channel> masked_channels()
-{
-    return fpc::make_channel_table({{"R"},
-                                    {"G"},
-                                    {"B"},
-                                    {"A"},
-                                    {"Z"},
-                                    {"deepabuf.sp1"},
-                                    {"deepabuf.sp2"},
-                                    {"deepmeta.flags"}});
-}
-
-struct Sample {
-    float r, g, b, a, z;
-    uint64_t mask;
-    float flags = 0.0f; ///< deepmeta.flags: OpenDCX stores the bits' integer value as a float
-};
-
-/// A one-row image of the given pixels' samples.
-DeepImage masked_image(const std::vector<std::vector<Sample>>& pixels)
-{
-    const Box2i window{0, 0, int(pixels.size()) - 1, 0};
-    DeepImage image(window, window, masked_channels());
-    std::vector<uint32_t> counts;
-    for (const auto& p : pixels)
-        counts.push_back(uint32_t(p.size()));
-    image.set_sample_counts(counts.data());
-    uint64_t i = 0;
-    for (const auto& p : pixels)
-        for (const Sample& s : p) {
-            const float values[] = {s.r,
-                                    s.g,
-                                    s.b,
-                                    s.a,
-                                    s.z,
-                                    bits_as_float(uint32_t(s.mask)),
-                                    bits_as_float(uint32_t(s.mask >> 32)),
-                                    s.flags};
-            for (int c = 0; c < 8; ++c)
-                image.floats(c)[i] = values[c];
-            ++i;
-        }
-    return image;
-}
+using Sample = fpc_test::MaskedSample;
+using fpc_test::masked_image;
+using fpc_test::per_subpixel_reference;
 
 constexpr uint64_t k_left_half = 0x0f0f0f0f0f0f0f0full; // columns 0..3 of every row
 constexpr uint64_t k_bottom_row = 0xffull;              // OpenDCX row 0: the pixel's bottom
@@ -198,38 +150,6 @@ TEST(SubpixelMask, PlainFlattenLeavesTheMaskChannelsOut)
         fpc::flatten(flat, image, options, {fpc::Backend::Cpu});
         check(flat);
     }
-}
-
-/// OpenDCX's flattener, literally: for each of the 64 subpixels, the reference flatten of the
-/// samples that cover it; the pixel is their mean.
-FlatImage per_subpixel_reference(const DeepImage& image)
-{
-    const auto out_channels = fpc::make_channel_table({{"R"}, {"G"}, {"B"}, {"A"}, {"Z"}});
-    FlatImage result(image.data_window(), image.display_window(), out_channels);
-    for (int64_t p = 0; p < image.pixel_count(); ++p)
-        for (int bit = 0; bit < 64; ++bit) {
-            std::vector<uint64_t> covering;
-            for (uint64_t i = image.offsets()[p]; i < image.offsets()[p + 1]; ++i) {
-                uint32_t lo = 0, hi = 0;
-                std::memcpy(&lo, &image.floats(5)[i], 4);
-                std::memcpy(&hi, &image.floats(6)[i], 4);
-                const uint64_t mask = uint64_t(lo) | uint64_t(hi) << 32;
-                if (mask == 0 || (mask >> bit & 1))
-                    covering.push_back(i);
-            }
-            const Box2i one{0, 0, 0, 0};
-            DeepImage bin(one, one, out_channels);
-            const uint32_t n = uint32_t(covering.size());
-            bin.set_sample_counts(&n);
-            for (uint32_t k = 0; k < n; ++k)
-                for (int c = 0; c < 5; ++c)
-                    bin.floats(c)[k] = image.floats(c)[covering[k]];
-            FlatImage flat(one, one, out_channels);
-            fpc::flatten_reference(flat, bin);
-            for (int c = 0; c < 4; ++c)
-                result.floats(c)[p] += flat.floats(c)[0] / 64.0f;
-        }
-    return result;
 }
 
 TEST(SubpixelMask, BoxFlattenEqualsPerSubpixelReference)
