@@ -90,26 +90,22 @@ void PrintTo(const Conversion& c, std::ostream* os)
 
 class FpctoolColourMatchesOiiotool : public ::testing::TestWithParam<Conversion> {};
 
-TEST_P(FpctoolColourMatchesOiiotool, OnTheFlatImage)
+TEST_P(FpctoolColourMatchesOiiotool, OnTheFlatImageAndOnTheDeepImageBeforeFlatten)
 {
+    // One oiiotool reference (it starts in about half a second) for both orders.
     const std::string dir = test_dir();
     const std::string input = deep("Balls_LowResLeftView.exr");
+    const fpc::FlatImage want = oiiotool_result(dir, input, GetParam().commands);
     std::vector<std::string> after = {"--flatten"};
     after.insert(after.end(), GetParam().commands.begin(), GetParam().commands.end());
-    EXPECT_TRUE(fpc_test::flat_near(fpctool_result(dir, input, after),
-                                    oiiotool_result(dir, input, GetParam().commands), k_float,
-                                    {"R", "G", "B", "A"}));
-}
-
-TEST_P(FpctoolColourMatchesOiiotool, OnTheDeepImageBeforeFlatten)
-{
-    const std::string dir = test_dir();
-    const std::string input = deep("Balls_LowResLeftView.exr");
+    EXPECT_TRUE(
+        fpc_test::flat_near(fpctool_result(dir, input, after), want, k_float, {"R", "G", "B", "A"}))
+        << "on the flat image";
     std::vector<std::string> before = GetParam().commands;
     before.push_back("--flatten");
-    EXPECT_TRUE(fpc_test::flat_near(fpctool_result(dir, input, before),
-                                    oiiotool_result(dir, input, GetParam().commands), k_float,
-                                    {"R", "G", "B", "A"}));
+    EXPECT_TRUE(fpc_test::flat_near(fpctool_result(dir, input, before), want, k_float,
+                                    {"R", "G", "B", "A"}))
+        << "on the deep image before --flatten";
 }
 
 INSTANTIATE_TEST_SUITE_P(

@@ -58,17 +58,24 @@ std::string plain_flatten(const std::string& dir, const std::string& input)
     return out;
 }
 
-/// Runs oiiotool on `in` with `args` and reads what it wrote.
-fpc::FlatImage oiiotool_result(const std::string& dir, const std::string& in,
-                               const std::vector<std::string>& args)
+/// Runs oiiotool once on `in` with each of `cases` applied to a copy of it (--dup ARGS -o
+/// --pop), and reads what each wrote: one start of oiiotool (about half a second) for all.
+std::vector<fpc::FlatImage> oiiotool_results(const std::string& dir, const std::string& in,
+                                             const std::vector<std::vector<std::string>>& cases)
 {
-    const std::string out = dir + "/oiiotool.exr";
     std::vector<std::string> all = {in};
-    all.insert(all.end(), args.begin(), args.end());
-    all.insert(all.end(), {"-d", "float", "-o", out});
+    for (size_t k = 0; k < cases.size(); ++k) {
+        all.push_back("--dup");
+        all.insert(all.end(), cases[k].begin(), cases[k].end());
+        all.insert(all.end(),
+                   {"-d", "float", "-o", dir + "/oiiotool" + std::to_string(k) + ".exr", "--pop"});
+    }
     const RunResult run = run_oiiotool(dir, all);
     EXPECT_EQ(run.status, 0) << run.err;
-    return fpc::read_flat_exr(out);
+    std::vector<fpc::FlatImage> results;
+    for (size_t k = 0; k < cases.size(); ++k)
+        results.push_back(fpc::read_flat_exr(dir + "/oiiotool" + std::to_string(k) + ".exr"));
+    return results;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -222,8 +229,14 @@ TEST(FpctoolChannels, SelectsReordersAndRenamesLikeOiiotool)
     };
     // On deep images Z stays: without depth every sample of a pixel sits at one depth, and the
     // composite changes.
-    for (const Case& c : {Case{"R,G,B,A,Z", true}, Case{"A,R,Z", true}, Case{"B,G,R,A", false},
-                          Case{"A,Z", false}, Case{"red=R,A,Z", true}, Case{"3,0", false}}) {
+    const std::vector<Case> cases = {{"R,G,B,A,Z", true}, {"A,R,Z", true},     {"B,G,R,A", false},
+                                     {"A,Z", false},      {"red=R,A,Z", true}, {"3,0", false}};
+    std::vector<std::vector<std::string>> oiiotool_cases;
+    for (const Case& c : cases)
+        oiiotool_cases.push_back({"--ch", c.list});
+    const std::vector<fpc::FlatImage> wants = oiiotool_results(dir, plain, oiiotool_cases);
+    for (size_t k = 0; k < cases.size(); ++k) {
+        const Case& c = cases[k];
         SCOPED_TRACE(c.list);
         const std::string out = dir + "/ch.exr";
         const std::vector<std::string> args =
@@ -233,7 +246,7 @@ TEST(FpctoolChannels, SelectsReordersAndRenamesLikeOiiotool)
         const RunResult run = run_fpctool(dir, args);
         ASSERT_EQ(run.status, 0) << run.err;
         const fpc::FlatImage got = fpc::read_flat_exr(out);
-        const fpc::FlatImage want = oiiotool_result(dir, plain, {"--ch", c.list});
+        const fpc::FlatImage& want = wants[k];
         EXPECT_EQ(channel_names(got), channel_names(want));
         EXPECT_TRUE(fpc_test::flat_near(got, want, {1e-6, 1e-6}));
     }
@@ -249,7 +262,14 @@ TEST(FpctoolCrop, CropsAndPadsLikeOiiotool)
     const std::string dir = test_dir();
     const std::string input = deep("Balls_LowResLeftView.exr"); // data window 131,170 - 894,575
     const std::string plain = plain_flatten(dir, input);
-    for (const std::string geometry : {"300x200+400+250", "100,100,999,599", "64x64-10-20"}) {
+    const std::vector<std::string> geometries = {"300x200+400+250", "100,100,999,599",
+                                                 "64x64-10-20"};
+    std::vector<std::vector<std::string>> oiiotool_cases;
+    for (const std::string& geometry : geometries)
+        oiiotool_cases.push_back({"--crop", geometry});
+    const std::vector<fpc::FlatImage> wants = oiiotool_results(dir, plain, oiiotool_cases);
+    for (size_t k = 0; k < geometries.size(); ++k) {
+        const std::string& geometry = geometries[k];
         SCOPED_TRACE(geometry);
         for (bool before_flatten : {true, false}) {
             const std::string out = dir + "/crop.exr";
@@ -260,7 +280,7 @@ TEST(FpctoolCrop, CropsAndPadsLikeOiiotool)
             const RunResult run = run_fpctool(dir, args);
             ASSERT_EQ(run.status, 0) << run.err;
             const fpc::FlatImage got = fpc::read_flat_exr(out);
-            const fpc::FlatImage want = oiiotool_result(dir, plain, {"--crop", geometry});
+            const fpc::FlatImage& want = wants[k];
             EXPECT_EQ(got.data_window(), want.data_window());
             EXPECT_EQ(got.display_window(), want.display_window());
             // oiiotool pads Z with 0; fpc's empty pixels have Z = +inf (flatten.h), so only
@@ -478,12 +498,17 @@ TEST(FpctoolFlattenModifiers, FilteredFlattenAndResizeMatchOiiotoolResize)
         std::vector<std::string> fpctool;  ///< commands after the input
         std::vector<std::string> oiiotool; ///< on the plain flatten
     };
-    for (const Case& c :
-         {Case{{"--flatten:res=50%"}, {"--resize", "50%"}},
-          Case{{"--flatten:res=512x288:filter=gaussian"}, {"--resize:filter=gaussian", "512x288"}},
-          Case{{"--flatten", "--resize", "200%"}, {"--resize", "200%"}},
-          Case{{"--flatten", "--resize:filter=box", "341x192"},
-               {"--resize:filter=box", "341x192"}}}) {
+    const std::vector<Case> cases = {
+        {{"--flatten:res=50%"}, {"--resize", "50%"}},
+        {{"--flatten:res=512x288:filter=gaussian"}, {"--resize:filter=gaussian", "512x288"}},
+        {{"--flatten", "--resize", "200%"}, {"--resize", "200%"}},
+        {{"--flatten", "--resize:filter=box", "341x192"}, {"--resize:filter=box", "341x192"}}};
+    std::vector<std::vector<std::string>> oiiotool_cases;
+    for (const Case& c : cases)
+        oiiotool_cases.push_back(c.oiiotool);
+    const std::vector<fpc::FlatImage> wants = oiiotool_results(dir, plain, oiiotool_cases);
+    for (size_t k = 0; k < cases.size(); ++k) {
+        const Case& c = cases[k];
         SCOPED_TRACE(c.fpctool.back());
         std::vector<std::string> args = {input};
         args.insert(args.end(), c.fpctool.begin(), c.fpctool.end());
@@ -491,7 +516,7 @@ TEST(FpctoolFlattenModifiers, FilteredFlattenAndResizeMatchOiiotoolResize)
         const RunResult run = run_fpctool(dir, args);
         ASSERT_EQ(run.status, 0) << run.err;
         const fpc::FlatImage got = fpc::read_flat_exr(dir + "/r.exr");
-        const fpc::FlatImage want = oiiotool_result(dir, plain, c.oiiotool);
+        const fpc::FlatImage& want = wants[k];
         EXPECT_EQ(got.display_window(), want.display_window());
         EXPECT_EQ(got.data_window(), want.data_window());
         EXPECT_TRUE(fpc_test::flat_near(got, want, {1e-5, 1e-5}, {"R", "G", "B", "A"}));
