@@ -3,6 +3,7 @@
 
 #include <fpc/error.h>
 
+#include <algorithm>
 #include <ostream>
 
 FPC_NAMESPACE_BEGIN
@@ -10,14 +11,57 @@ namespace oiio {
 
 namespace {
 
+/// Commands that read, compute or write whole images: one unit each when counting commands.
+bool is_step(CommandId id)
+{
+    switch (id) {
+    case CommandId::Flatten:
+    case CommandId::DeepMerge:
+    case CommandId::DeepHoldout:
+    case CommandId::Tidy:
+    case CommandId::Resize:
+    case CommandId::Channels:
+    case CommandId::Crop:
+    case CommandId::Heatmap:
+    case CommandId::Histogram:
+    case CommandId::Output: return true;
+    default: return false;
+    }
+}
+
 class FrameRunner {
 public:
-    FrameRunner(const Settings& settings, std::ostream& out, const RowProgress& progress)
-        : m_settings(settings), m_out(out), m_progress(progress)
+    FrameRunner(const Settings& settings, std::ostream& out, const LineProgress& progress,
+                const std::vector<Command>& commands)
+        : m_settings(settings), m_out(out), m_progress(progress),
+          m_count_commands(counts_commands(commands))
     {
+        for (const Command& command : commands)
+            m_steps += is_step(command.id);
+        m_rows = [this](int done, int all) {
+            if (!m_progress)
+                return;
+            if (!m_count_commands)
+                m_progress(done, all, "");
+            else if (all > 0)
+                m_progress(m_steps_done + double(done) / all, m_steps, m_running);
+        };
     }
 
+    /// Runs one command, reporting its start and end when it is a unit of the progress.
     void run(const Command& command)
+    {
+        const bool step = m_count_commands && m_progress && is_step(command.id);
+        if (step) {
+            m_running = command.name;
+            m_progress(m_steps_done, m_steps, m_running);
+        }
+        run_command(command);
+        if (step)
+            m_progress(++m_steps_done, m_steps, "");
+    }
+
+    void run_command(const Command& command)
     {
         switch (command.id) {
         case CommandId::Input:
@@ -39,9 +83,7 @@ public:
         StackImage& image = top();
         const int threads = m_settings.threads;
         switch (command.id) {
-        case CommandId::Flatten:
-            flatten_image(image, command, m_settings, m_progress, m_out);
-            break;
+        case CommandId::Flatten: flatten_image(image, command, m_settings, m_rows, m_out); break;
         case CommandId::Resize: resize_image(image, command, threads); break;
         case CommandId::Tidy: tidy_image(image, command, threads); break;
         case CommandId::Channels: select_channels(image, command.args[0], threads); break;
@@ -112,7 +154,12 @@ private:
 
     const Settings& m_settings;
     std::ostream& m_out;
-    const RowProgress& m_progress;
+    const LineProgress& m_progress;
+    const bool m_count_commands;
+    int m_steps = 0;
+    int m_steps_done = 0;
+    std::string m_running; ///< the command at work, when counting commands
+    RowProgress m_rows;    ///< what a streamed flatten reports to
     std::vector<Entry> m_stack;
     OutputTypes m_types;
 };
@@ -133,11 +180,19 @@ void check_outputs_are_not_inputs(const std::vector<Command>& commands)
 
 } // namespace
 
+bool counts_commands(const std::vector<Command>& commands)
+{
+    return std::any_of(commands.begin(), commands.end(), [](const Command& command) {
+        return command.id == CommandId::DeepMerge || command.id == CommandId::DeepHoldout ||
+               command.id == CommandId::Tidy || command.id == CommandId::Resize;
+    });
+}
+
 void run_frame(const std::vector<Command>& commands, const Settings& settings, std::ostream& out,
-               const RowProgress& progress)
+               const LineProgress& progress)
 {
     check_outputs_are_not_inputs(commands);
-    FrameRunner runner(settings, out, progress);
+    FrameRunner runner(settings, out, progress, commands);
     for (const Command& command : commands)
         runner.run(command);
     runner.report_inputs();

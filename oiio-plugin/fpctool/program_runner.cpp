@@ -154,9 +154,12 @@ void size_openexr_threads(const std::vector<Command>& first_frame, int threads)
 
 int run_single(const Program& program, const std::vector<Command>& commands)
 {
-    Progress progress(!program.settings.quiet && Progress::stderr_is_terminal(), "rows", 1, 0.0);
+    Progress progress(!program.settings.quiet && Progress::stderr_is_terminal(),
+                      counts_commands(commands) ? "commands" : "rows", 1, 0.0);
     run_frame(commands, program.settings, std::cout,
-              [&progress](int done, int all) { progress.update(0, done, all); });
+              [&progress](double done, double all, const std::string& running) {
+                  progress.update(0, done, all, running);
+              });
     return 0;
 }
 
@@ -187,8 +190,8 @@ int run_sequence(const Program& program, const Frames& frames, size_t parallel)
             std::ostringstream text;
             try {
                 run_frame(frame_commands(frames.commands, frames.numbers[i]), program.settings,
-                          text, [&progress, i](int rows, int all) {
-                              progress.update(i, all > 0 ? double(rows) / all : 0.0, 1.0);
+                          text, [&progress, i](double part, double all, const std::string&) {
+                              progress.update(i, all > 0 ? part / all : 0.0, 1.0);
                           });
             } catch (const std::exception& e) {
                 errors[i] = e.what();

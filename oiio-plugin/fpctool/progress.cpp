@@ -56,7 +56,7 @@ bool Progress::stderr_is_terminal()
     return ::isatty(STDERR_FILENO) == 1;
 }
 
-void Progress::update(size_t slot, double done, double total)
+void Progress::update(size_t slot, double done, double total, const std::string& running)
 {
     if (!m_enabled)
         return;
@@ -66,7 +66,10 @@ void Progress::update(size_t slot, double done, double total)
     const double all_done = std::accumulate(m_done.begin(), m_done.end(), 0.0);
     const double all_total = std::accumulate(m_total.begin(), m_total.end(), 0.0);
     const bool final = all_total > 0 && all_done >= all_total;
-    if (!final && m_drawn && Clock::now() - m_last_draw < k_redraw_interval)
+    // A command that starts must show at once: it may hold the line for a long while.
+    const bool news = running != m_running;
+    m_running = running;
+    if (!final && !news && m_drawn && Clock::now() - m_last_draw < k_redraw_interval)
         return;
     draw(final);
 }
@@ -88,6 +91,8 @@ void Progress::draw(bool final)
         line += final ? "  took " + clock_text(elapsed)
                       : "  ETA " + clock_text(elapsed * (1 - fraction) / fraction);
     }
+    if (!final && !m_running.empty())
+        line += "  " + m_running;
     line += "\033[K"; // clears what a longer earlier line left
     std::fputs(line.c_str(), stderr);
     std::fflush(stderr);

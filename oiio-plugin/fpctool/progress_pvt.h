@@ -28,8 +28,9 @@ public:
     static bool stderr_is_terminal();
 
     /// Sets slot `slot` to `done` of `total` units and redraws (at most ten times a second,
-    /// and always when all the work is done).
-    void update(size_t slot, double done, double total);
+    /// and always when all the work is done, or when `running`, the name of what is at work,
+    /// changes; it is shown after the time).
+    void update(size_t slot, double done, double total, const std::string& running = "");
 
 private:
     using Clock = std::chrono::steady_clock;
@@ -42,6 +43,7 @@ private:
     Clock::time_point m_start = Clock::now();
     Clock::time_point m_last_draw;
     bool m_drawn = false;
+    std::string m_running;
     std::mutex m_mutex;
 };
 

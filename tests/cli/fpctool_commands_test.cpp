@@ -334,6 +334,28 @@ TEST(FpctoolProgress, BarOnATerminalOnly)
     EXPECT_EQ(pipe.out, "");
 }
 
+TEST(FpctoolProgress, InMemoryCommandsCountAsSteps)
+{
+    // Tidy, merge, holdout and resize report nothing while they run: the bar counts commands
+    // and names the one at work as it starts.
+    const std::string dir = test_dir();
+    const std::string input = deep("Balls_LowResLeftView.exr");
+    const std::vector<std::string> line = {input, "--tidy", "--flatten",   "--resize",
+                                           "50%", "-o",     dir + "/t.exr"};
+    const RunResult terminal = run_fpctool_on_terminal(dir, line);
+    ASSERT_EQ(terminal.status, 0) << terminal.out << terminal.err;
+    for (const char* part : {"  --tidy", "  --resize", "  -o", "25%", "100%", "commands/s", "took"})
+        EXPECT_NE(terminal.out.find(part), std::string::npos) << part << " not in " << terminal.out;
+    std::vector<std::string> quiet = line;
+    quiet.insert(quiet.begin(), "-q");
+    const RunResult silent = run_fpctool_on_terminal(dir, quiet);
+    ASSERT_EQ(silent.status, 0) << silent.out << silent.err;
+    EXPECT_EQ(silent.out.find('%'), std::string::npos) << silent.out;
+    const RunResult pipe = run_fpctool(dir, line);
+    ASSERT_EQ(pipe.status, 0) << pipe.err;
+    EXPECT_EQ(pipe.err, "");
+}
+
 // ---------------------------------------------------------------------------------------------
 // Frame sequences.
 
