@@ -134,19 +134,16 @@ INSTANTIATE_TEST_SUITE_P(
                    {"--ociodisplay:from=lin_rec709", "sRGB - Display", "Un-tone-mapped"}}),
     [](const ::testing::TestParamInfo<Conversion>& param) { return param.param.name; });
 
-/// Each sample of `got` against OCIO's CPU processor from `from` to `to` applied to the same
+/// Each sample of `got` against OCIO's CPU processor `cpu` applied to the same
 /// sample of `input`: on the premultiplied colour, or divided by alpha (0 < alpha < 1) first
 /// and multiplied after (deep samples are always unpremultiplied for a non-matrix conversion:
 /// a curve of premultiplied samples would not composite to the curve of the composite).
-void expect_samples_converted(const std::string& input, const std::string& got, const char* from,
-                              const char* to, bool unpremult)
+void expect_samples_processed(const std::string& input, const std::string& got,
+                              const OCIO::ConstCPUProcessorRcPtr& cpu, bool unpremult)
 {
     const fpc::DeepImage in = fpc::DeepExrReader(input).read_all();
     const fpc::DeepImage out = fpc::DeepExrReader(got).read_all();
     ASSERT_EQ(out.sample_count(), in.sample_count());
-    const OCIO::ConstConfigRcPtr config = OCIO::Config::CreateFromFile(k_config.c_str());
-    const OCIO::ConstCPUProcessorRcPtr cpu =
-        config->getProcessor(from, to)->getDefaultCPUProcessor();
     const int a = in.find_channel("A");
     int mismatches = 0;
     for (uint64_t s = 0; s < in.sample_count(); ++s) {
@@ -167,6 +164,15 @@ void expect_samples_converted(const std::string& input, const std::string& got, 
         }
     }
     EXPECT_EQ(mismatches, 0);
+}
+
+/// expect_samples_processed with OCIO's processor from colour space `from` to `to`.
+void expect_samples_converted(const std::string& input, const std::string& got, const char* from,
+                              const char* to, bool unpremult)
+{
+    const OCIO::ConstConfigRcPtr config = OCIO::Config::CreateFromFile(k_config.c_str());
+    expect_samples_processed(input, got, config->getProcessor(from, to)->getDefaultCPUProcessor(),
+                             unpremult);
 }
 
 TEST(FpctoolColourDeep, MatrixOnPremultipliedSamples)
@@ -223,6 +229,22 @@ TEST(FpctoolColourLooks, DisplayLooksRunBeforeTheView)
         {"R", "G", "B"}));
 }
 
+TEST(FpctoolColourLooks, LooksOnUnpremultipliedSamplesOfADeepOutput)
+{
+    const std::string dir = test_dir();
+    const std::string input = deep("Balls_LowResLeftView.exr");
+    const RunResult run = run_fpctool(dir, {input, "--ociolook:from=ACEScg", k_gamut_look, "-d",
+                                            "float", "-o", dir + "/deep.exr"});
+    ASSERT_EQ(run.status, 0) << run.err;
+    const OCIO::ConstConfigRcPtr config = OCIO::Config::CreateFromFile(k_config.c_str());
+    OCIO::LookTransformRcPtr look = OCIO::LookTransform::Create();
+    look->setSrc("ACEScg");
+    look->setDst("ACEScg");
+    look->setLooks(k_gamut_look);
+    expect_samples_processed(input, dir + "/deep.exr",
+                             config->getProcessor(look)->getDefaultCPUProcessor(), true);
+}
+
 TEST(FpctoolColourLooks, UnknownLooksAreUsageErrors)
 {
     const std::string dir = test_dir();
@@ -263,6 +285,26 @@ TEST(FpctoolColourDeep, MatricesBeforeFlattenRunInItsFinish)
     EXPECT_EQ(
         verbose({"--colorconvert", "ACEScg", "lin_rec709", "--flatten:policy=R=max"}).find(folded),
         std::string::npos);
+}
+
+TEST(FpctoolColourDeep, ConversionsBeforeFlattenEqualOcioconvertOnTheFlatImage)
+{
+    // ocioconvert converts R, G, B of an RGBA image as they are (no division by alpha), as
+    // fpctool does by default: the matrix in the flatten's finish, the curve on the flat result.
+    const std::string dir = test_dir();
+    const std::string input = deep("Balls_LowResLeftView.exr");
+    const std::string plain = dir + "/plain.exr";
+    ASSERT_EQ(run_fpctool(dir, {input, "--flatten", "--ch", "R,G,B,A", "-o", plain}).status, 0);
+    for (const char* to : {"Linear Rec.709 (sRGB)", "sRGB - Texture"}) {
+        SCOPED_TRACE(to);
+        const RunResult ocio = run_program(
+            dir, "env",
+            {"OCIO=" + k_config, "ocioconvert", plain, "ACEScg", dir + "/ocio.exr", to});
+        ASSERT_EQ(ocio.status, 0) << ocio.out << ocio.err;
+        EXPECT_TRUE(fpc_test::flat_near(
+            fpctool_result(dir, input, {"--colorconvert", "ACEScg", to, "--flatten"}),
+            fpc::read_flat_exr(dir + "/ocio.exr"), k_float, {"R", "G", "B", "A"}));
+    }
 }
 
 TEST(FpctoolColourDeep, MatrixOnTheCudaBackendEqualsTheCpu)
