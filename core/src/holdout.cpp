@@ -3,6 +3,7 @@
 // colour, which the front-to-back pass turns into held-out samples (holdout.h). Two passes over
 // the pixels on oneTBB: count, then write.
 #include "cpu/sample_sweep_pvt.h"
+#include "holdout_layout_pvt.h"
 
 #include <fpc/detail/sample_math.h>
 #include <fpc/error.h>
@@ -19,19 +20,22 @@
 
 FPC_NAMESPACE_BEGIN
 
-namespace {
+namespace detail {
 
-struct HoldoutLayout {
-    int z = -1, zback = -1;                 ///< main
-    int holdout_z = -1, holdout_zback = -1; ///< holdout
-    std::vector<int> alphas;                ///< main alpha channel of each group
-    std::vector<int> holdout_alphas;        ///< the holdout's alpha for each group
-    std::vector<std::vector<int>> colours;  ///< main colour channels of each group
-    std::vector<int> ids;
-};
+PixelRef pixel_at(const DeepImage& image, int x, int y)
+{
+    if (!image.data_window().contains(x, y))
+        return {};
+    const int64_t p = image.pixel_index(x, y);
+    return {image.offsets()[p], image.samples_in_pixel(p)};
+}
 
 HoldoutLayout make_holdout_layout(const DeepImage& image, const DeepImage& holdout)
 {
+    if (!std::any_of(holdout.channels().begin(), holdout.channels().end(),
+                     [](const Channel& c) { return c.role == ChannelRole::Alpha; }))
+        throw Error(ErrorCode::MissingChannel,
+                    "deep_holdout: the holdout image has no alpha channel");
     HoldoutLayout layout;
     const std::vector<Channel>& channels = image.channels();
     std::vector<int> group_of(channels.size(), -1);
@@ -77,6 +81,37 @@ HoldoutLayout make_holdout_layout(const DeepImage& image, const DeepImage& holdo
     return layout;
 }
 
+bool holds_out(const DeepImage& holdout, const HoldoutLayout& layout, int x, int y)
+{
+    const PixelRef h = pixel_at(holdout, x, y);
+    for (int a : layout.holdout_alphas)
+        for (uint32_t k = 0; k < h.count; ++k)
+            if (holdout.floats(a)[h.first + k] > 0.0f)
+                return true;
+    return false;
+}
+
+void copy_pixel(const DeepImage& src, int64_t p, DeepImage& dst)
+{
+    const uint64_t from = src.offsets()[p];
+    const uint64_t to = dst.offsets()[p];
+    const uint32_t n = src.samples_in_pixel(p);
+    for (int c = 0; c < src.channel_count(); ++c) {
+        if (src.channels()[size_t(c)].type == PixelType::Uint)
+            std::copy_n(src.uints(c) + from, n, dst.uints(c) + to);
+        else
+            std::copy_n(src.floats(c) + from, n, dst.floats(c) + to);
+    }
+}
+
+} // namespace detail
+
+namespace {
+
+using detail::HoldoutLayout;
+using detail::pixel_at;
+using detail::PixelRef;
+
 struct HoldoutScratch {
     cpu::PixelSweep sweep;
     std::vector<double> alpha;       ///< one group's alpha of every sample (main, then holdout)
@@ -85,36 +120,11 @@ struct HoldoutScratch {
     std::vector<double> values;      ///< per kept piece, per channel
 };
 
-/// The pixel of one image at (x, y): its first sample and count (0 outside its window).
-struct PixelRef {
-    uint64_t first = 0;
-    uint32_t count = 0;
-};
-
-PixelRef pixel_at(const DeepImage& image, int x, int y)
-{
-    if (!image.data_window().contains(x, y))
-        return {};
-    const int64_t p = image.pixel_index(x, y);
-    return {image.offsets()[p], image.samples_in_pixel(p)};
-}
-
 class PixelHoldout {
 public:
     PixelHoldout(const DeepImage& image, const DeepImage& holdout, const HoldoutLayout& layout)
         : m_image(image), m_holdout(holdout), m_layout(layout)
     {
-    }
-
-    /// Whether the holdout has a sample with non-zero alpha at (x, y).
-    bool holds_out(int x, int y) const
-    {
-        const PixelRef h = pixel_at(m_holdout, x, y);
-        for (int a : m_layout.holdout_alphas)
-            for (uint32_t k = 0; k < h.count; ++k)
-                if (m_holdout.floats(a)[h.first + k] > 0.0f)
-                    return true;
-        return false;
     }
 
     /// Sweeps the pixel; returns the number of output samples (pieces with main material).
@@ -244,28 +254,11 @@ private:
     const HoldoutLayout& m_layout;
 };
 
-void copy_pixel(const DeepImage& src, int64_t p, DeepImage& dst)
-{
-    const uint64_t from = src.offsets()[p];
-    const uint64_t to = dst.offsets()[p];
-    const uint32_t n = src.samples_in_pixel(p);
-    for (int c = 0; c < src.channel_count(); ++c) {
-        if (src.channels()[size_t(c)].type == PixelType::Uint)
-            std::copy_n(src.uints(c) + from, n, dst.uints(c) + to);
-        else
-            std::copy_n(src.floats(c) + from, n, dst.floats(c) + to);
-    }
-}
-
 } // namespace
 
 DeepImage deep_holdout(const DeepImage& image, const DeepImage& holdout, const Exec& exec)
 {
-    if (!std::any_of(holdout.channels().begin(), holdout.channels().end(),
-                     [](const Channel& c) { return c.role == ChannelRole::Alpha; }))
-        throw Error(ErrorCode::MissingChannel,
-                    "deep_holdout: the holdout image has no alpha channel");
-    const HoldoutLayout layout = make_holdout_layout(image, holdout);
+    const HoldoutLayout layout = detail::make_holdout_layout(image, holdout);
     const PixelHoldout pixels(image, holdout, layout);
     DeepImage dst(image.data_window(), image.display_window(), image.channels());
     const Box2i& w = image.data_window();
@@ -278,7 +271,7 @@ DeepImage deep_holdout(const DeepImage& image, const DeepImage& holdout, const E
         std::vector<uint32_t> counts(size_t(image.pixel_count()));
         tbb::parallel_for(int64_t(0), image.pixel_count(), [&](int64_t p) {
             const int x = w.xmin + int(p % w.width()), y = w.ymin + int(p / w.width());
-            held[size_t(p)] = pixels.holds_out(x, y) ? 1 : 0;
+            held[size_t(p)] = detail::holds_out(holdout, layout, x, y) ? 1 : 0;
             counts[size_t(p)] =
                 held[size_t(p)] ? pixels.sweep(x, y, scratch.local()) : image.samples_in_pixel(p);
             if (!held[size_t(p)] && counts[size_t(p)] > 1)
@@ -288,7 +281,7 @@ DeepImage deep_holdout(const DeepImage& image, const DeepImage& holdout, const E
         tbb::parallel_for(int64_t(0), image.pixel_count(), [&](int64_t p) {
             const int x = w.xmin + int(p % w.width()), y = w.ymin + int(p / w.width());
             if (!held[size_t(p)]) {
-                copy_pixel(image, p, dst);
+                detail::copy_pixel(image, p, dst);
                 return;
             }
             HoldoutScratch& s = scratch.local();

@@ -2,6 +2,7 @@
 // pieces; each piece's values are merged from its parts per alpha group. Two passes over the
 // pixels on oneTBB: count the output samples, then write them.
 #include "cpu/sample_sweep_pvt.h"
+#include "tidy_layout_pvt.h"
 
 #include <fpc/detail/sample_math.h>
 #include <fpc/error.h>
@@ -17,16 +18,7 @@
 
 FPC_NAMESPACE_BEGIN
 
-namespace {
-
-/// Which channel plays which part, resolved once.
-struct TidyLayout {
-    int z = -1;
-    int zback = -1;
-    std::vector<int> alphas;               ///< alpha channel of each group
-    std::vector<std::vector<int>> colours; ///< colour channels of each group
-    std::vector<int> ids;
-};
+namespace detail {
 
 TidyLayout make_tidy_layout(const DeepImage& src)
 {
@@ -60,6 +52,12 @@ TidyLayout make_tidy_layout(const DeepImage& src)
     }
     return layout;
 }
+
+} // namespace detail
+
+namespace {
+
+using detail::TidyLayout;
 
 /// One thread's memory, reused from pixel to pixel.
 struct TidyScratch {
@@ -244,7 +242,7 @@ DeepImage tidy(const DeepImage& src, const TidyOptions& options, const Exec& exe
         throw Error(ErrorCode::InvalidArgument, "tidy: occluded_threshold " +
                                                     std::to_string(options.occluded_threshold) +
                                                     " is outside (0, 1]");
-    const TidyLayout layout = make_tidy_layout(src);
+    const TidyLayout layout = detail::make_tidy_layout(src);
     const PixelTidier tidier(src, layout, options);
     DeepImage dst(src.data_window(), src.display_window(), src.channels());
     const int threads = exec.threads > 0 ? exec.threads : tbb::task_arena::automatic;

@@ -1,0 +1,40 @@
+// HoldoutLayout: which channels of the main and holdout images deep_holdout() reads, resolved
+// and checked once, and its per-pixel helpers (holdout.cpp).
+#pragma once
+
+#include <fpc/deep_image.h>
+
+#include <cstdint>
+#include <vector>
+
+FPC_NAMESPACE_BEGIN
+namespace detail {
+
+struct HoldoutLayout {
+    int z = -1, zback = -1;                 ///< main
+    int holdout_z = -1, holdout_zback = -1; ///< holdout
+    std::vector<int> alphas;                ///< main alpha channel of each group
+    std::vector<int> holdout_alphas;        ///< the holdout's alpha for each group
+    std::vector<std::vector<int>> colours;  ///< main colour channels of each group
+    std::vector<int> ids;
+};
+
+/// The layout of holding `image` out by `holdout`. Throws Error(MissingChannel) as
+/// deep_holdout() documents.
+HoldoutLayout make_holdout_layout(const DeepImage& image, const DeepImage& holdout);
+
+/// The pixel of one image at (x, y): its first sample and count (0 outside its window).
+struct PixelRef {
+    uint64_t first = 0;
+    uint32_t count = 0;
+};
+PixelRef pixel_at(const DeepImage& image, int x, int y);
+
+/// Whether the holdout has a sample with non-zero alpha (in the alpha of any group) at (x, y).
+bool holds_out(const DeepImage& holdout, const HoldoutLayout& layout, int x, int y);
+
+/// Copies pixel p's samples of src to the same pixel of dst (same windows and channels).
+void copy_pixel(const DeepImage& src, int64_t p, DeepImage& dst);
+
+} // namespace detail
+FPC_NAMESPACE_END

@@ -1,0 +1,24 @@
+// TidyLayout: which channel plays which part in tidy(), resolved and checked once (tidy.cpp).
+#pragma once
+
+#include <fpc/deep_image.h>
+
+#include <vector>
+
+FPC_NAMESPACE_BEGIN
+namespace detail {
+
+struct TidyLayout {
+    int z = -1;
+    int zback = -1;
+    std::vector<int> alphas;               ///< alpha channel of each group
+    std::vector<std::vector<int>> colours; ///< colour channels of each group
+    std::vector<int> ids;
+};
+
+/// The layout of src. Throws Error(MissingChannel) when src has no alpha channel or a colour
+/// channel has no associated alpha.
+TidyLayout make_tidy_layout(const DeepImage& src);
+
+} // namespace detail
+FPC_NAMESPACE_END
