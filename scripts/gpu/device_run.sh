@@ -73,3 +73,6 @@ if want table1; then # the paper's Table 1 on the four sample scenes, CPU and GP
   step table1_sorted ${T_TABLE1:-200} "$bin/fpc_table1" --reps 5 --sorted
 fi
 echo "done" | tee -a "$summary"
+# At most 8 files come back from $OUT: the summary, and every log and CSV in one archive.
+tar -C "$out" -czf "$out/logs.tgz" --exclude=logs.tgz --exclude=summary.txt .
+find "$out" -mindepth 1 ! -name logs.tgz ! -name summary.txt -delete

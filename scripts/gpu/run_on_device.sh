@@ -38,6 +38,8 @@ for lib in $(ldd "${bins[@]}" | awk '/=>/ {print $3}' | sort -u); do
       cp -L "$lib" "$bundle/lib/" ;;
   esac
 done
+# The call carries at most 64 MiB with the working tree: no debug sections in the bundle.
+strip --strip-debug "$bundle"/lib/libfpc_core* "$bundle"/bin/*
 cp "$root/scripts/gpu/device_run.sh" "$bundle/"
 du -sh "$bundle"
 ls -l "$bundle/bin" "$bundle/lib"
