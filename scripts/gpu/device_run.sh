@@ -16,6 +16,13 @@ export PATH="$PATH:/usr/local/cuda/bin"
 bin=$here/bin
 summary=$out/summary.txt
 : >"$summary"
+# At most 8 files come back from $OUT: the summary, and every log and CSV in one archive, packed
+# on any exit (also when the call's time limit stops the script).
+pack() {
+  tar -C "$out" -czf "$out/logs.tgz" --exclude=logs.tgz --exclude=summary.txt .
+  find "$out" -mindepth 1 ! -name logs.tgz ! -name summary.txt -delete
+}
+trap pack EXIT
 
 step() { # step NAME LIMIT_SECONDS COMMAND...
   local name=$1 limit=$2; shift 2
@@ -73,6 +80,3 @@ if want table1; then # the paper's Table 1 on the four sample scenes, CPU and GP
   step table1_sorted ${T_TABLE1:-200} "$bin/fpc_table1" --reps 5 --sorted
 fi
 echo "done" | tee -a "$summary"
-# At most 8 files come back from $OUT: the summary, and every log and CSV in one archive.
-tar -C "$out" -czf "$out/logs.tgz" --exclude=logs.tgz --exclude=summary.txt .
-find "$out" -mindepth 1 ! -name logs.tgz ! -name summary.txt -delete
