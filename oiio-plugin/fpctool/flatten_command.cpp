@@ -118,13 +118,14 @@ void flatten_image(StackImage& image, const Command& command, const Settings& se
     const std::string label = image.label();
     Backend backend = Backend::Cpu;
     int bands = 1;
-    // Waiting matrices run in the flatten's finish, unless policy rules pick values, which a
-    // matrix does not commute with: then on the samples. The CUDA backend has no colour matrix
-    // yet (flatten_backend): there they run on the flat result.
-    if (!options.channel_rules.empty())
-        image.apply_matrices_to_samples(settings.threads);
-    else if (resolve_backend(settings.backend) == Backend::Cpu)
+    // Waiting matrices run in the flatten's finish when R, G, B share one alpha. Otherwise they
+    // run on the samples: policy rules pick values, and R, G, B with alphas of their own (AR,
+    // AG, AB) composite differently, so neither commutes with a matrix; the CUDA backend has no
+    // colour matrix (flatten_backend).
+    if (options.channel_rules.empty() && resolve_backend(settings.backend) == Backend::Cpu)
         options.colour_matrix = image.take_waiting_matrix(settings.threads);
+    if (!options.colour_matrix)
+        image.apply_matrices_to_samples(settings.threads);
     const bool masks = has_subpixel_masks(image.deep_channels(settings.threads));
     if (masks) {
         // OpenDCX masks: composite per subpixel, then filter (box by default) to the output.

@@ -9,6 +9,8 @@
 #include <fpc/exr_reader.h>
 #include <fpc/exr_writer.h>
 #include <fpc/flat_image.h>
+#include <fpc/flatten.h>
+#include <fpc/flatten_reference.h>
 
 #include <OpenColorIO/OpenColorIO.h>
 #include <OpenImageIO/imageio.h>
@@ -204,6 +206,48 @@ TEST(FpctoolColourDeep, MatrixRunsOnSamplesBeforeAMinOrMaxPolicy)
     ASSERT_EQ(run.status, 0) << run.err;
     EXPECT_TRUE(fpc_test::flat_near(fpc::read_flat_exr(dir + "/got.exr"),
                                     fpc::read_flat_exr(dir + "/want.exr"), {1e-6, 1e-6}));
+}
+
+TEST(FpctoolColourDeep, MatrixRunsOnSamplesWhenRGBHaveAlphasOfTheirOwn)
+{
+    // R, G, B over AR, AG, AB composite with different alphas, so a matrix on the flat result is
+    // not the flatten of the converted samples. Expected: OCIO's processor on each sample's
+    // premultiplied R, G, B, then the reference flatten.
+    const std::string dir = test_dir();
+    const fpc::Box2i window{0, 0, 0, 0};
+    fpc::DeepImage image(window, window,
+                         fpc::make_channel_table({{"R", fpc::PixelType::Float},
+                                                  {"G", fpc::PixelType::Float},
+                                                  {"B", fpc::PixelType::Float},
+                                                  {"AR", fpc::PixelType::Float},
+                                                  {"AG", fpc::PixelType::Float},
+                                                  {"AB", fpc::PixelType::Float},
+                                                  {"Z", fpc::PixelType::Float}}));
+    const uint32_t count = 2;
+    image.set_sample_counts(&count);
+    const float samples[2][7] = {{0.8f, 0.2f, 0.1f, 0.9f, 0.3f, 0.5f, 1.0f},
+                                 {0.1f, 0.6f, 0.3f, 0.2f, 0.8f, 0.6f, 2.0f}};
+    for (int s = 0; s < 2; ++s)
+        for (int c = 0; c < 7; ++c)
+            image.floats(c)[s] = samples[s][c];
+    fpc::write_deep_exr(dir + "/per_channel_alpha.exr", image);
+
+    const OCIO::ConstConfigRcPtr config = OCIO::Config::CreateFromFile(k_config.c_str());
+    const OCIO::ConstCPUProcessorRcPtr cpu =
+        config->getProcessor("ACEScg", "Linear Rec.709 (sRGB)")->getDefaultCPUProcessor();
+    for (int s = 0; s < 2; ++s) {
+        float rgb[3] = {samples[s][0], samples[s][1], samples[s][2]};
+        cpu->applyRGB(rgb);
+        for (int k = 0; k < 3; ++k)
+            image.floats(k)[s] = rgb[k];
+    }
+    fpc::FlatImage want = fpc::make_flat_image(image, {});
+    fpc::flatten_reference(want, image);
+
+    const fpc::FlatImage got =
+        fpctool_result(dir, dir + "/per_channel_alpha.exr",
+                       {"--colorconvert", "ACEScg", "lin_rec709", "--flatten"});
+    EXPECT_TRUE(fpc_test::flat_near(got, want, k_float, {"R", "G", "B", "AR", "AG", "AB"}));
 }
 
 TEST(FpctoolColourLooks, DisplayLooksRunBeforeTheView)
