@@ -254,6 +254,9 @@ ColourStep display_conversion(const ColourConfig& config, const std::string& fro
             transform->setView(view.c_str());
             if (looks.empty())
                 return config.config->getProcessor(transform);
+            // The given looks replace the view's own, as OpenColorIO 1's setLooksOverride and
+            // OpenImageIO's LegacyViewingPipeline do.
+            transform->setLooksBypass(true);
             auto group = OCIO::GroupTransform::Create();
             group->appendTransform(look_transform(from, from, looks));
             group->appendTransform(transform);

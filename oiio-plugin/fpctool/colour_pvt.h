@@ -51,8 +51,8 @@ ColourStep look_conversion(const ColourConfig& config, const std::string& from,
                            bool unpremult);
 /// The display and view transform of `display` and `view`, from colour space `from`, after
 /// `looks` (none when empty) applied from `from` to `from` (what oiiotool's
-/// --ociodisplay:looks= meant with OpenColorIO 1: the looks before the view's transform; with
-/// OpenColorIO 2 oiiotool 2.4 drops them).
+/// --ociodisplay:looks= meant with OpenColorIO 1: the looks, in place of the view's own, before
+/// the view's transform; with OpenColorIO 2 oiiotool 2.4 drops them).
 ColourStep display_conversion(const ColourConfig& config, const std::string& from,
                               const std::string& display, const std::string& view,
                               const std::string& looks, bool unpremult);

@@ -114,7 +114,8 @@ constexpr CommandSpec k_commands[] = {
     {CommandId::OcioDisplay, "--ociodisplay", "", "DISPLAY VIEW", "from,looks,unpremult",
      Section::Colour,
      "apply an OpenColorIO display and view to the top image (:from= its colour space; "
-     ":looks= looks applied in that space before the view, OpenColorIO's syntax \"a,-b\")"},
+     ":looks= looks applied in that space before the view, in place of its own, OpenColorIO's "
+     "syntax \"a,-b\")"},
     {CommandId::OcioLook, "--ociolook", "", "LOOKS", "from,to,inverse,unpremult", Section::Colour,
      "apply OpenColorIO looks (\"a\", \"a,-b\") to the top image, from its colour space (or "
      ":from=) to :to= (default the same); :inverse=1 undoes them"},

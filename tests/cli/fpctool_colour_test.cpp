@@ -427,6 +427,59 @@ TEST(FpctoolColourConfig, ColorconfigAndOcioEnvironment)
                    {"--colorconvert", "\"a\"", "embedded"});
 }
 
+TEST(FpctoolColourLooks, DisplayLooksReplaceTheViewsLooks)
+{
+    // Space b is 3 times a; view "graded" shows b through its own look "double" (x2), view
+    // "plain" shows b without looks. So from a: plain = 3x, graded = 6x, and graded with
+    // looks=half (x0.5) in place of "double" = 1.5x, half of plain.
+    const std::string dir = test_dir();
+    const std::string config = dir + "/looks.ocio";
+    write_text(config, R"(ocio_profile_version: 2.1
+roles:
+  default: a
+  scene_linear: a
+displays:
+  d:
+    - !<View> {name: graded, colorspace: b, looks: double}
+    - !<View> {name: plain, colorspace: b}
+looks:
+  - !<Look>
+    name: double
+    process_space: a
+    transform: !<MatrixTransform> {matrix: [2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 1]}
+  - !<Look>
+    name: half
+    process_space: a
+    transform: !<MatrixTransform> {matrix: [0.5, 0, 0, 0, 0, 0.5, 0, 0, 0, 0, 0.5, 0, 0, 0, 0, 1]}
+colorspaces:
+  - !<ColorSpace>
+    name: a
+  - !<ColorSpace>
+    name: b
+    from_scene_reference: !<MatrixTransform> {matrix: [3, 0, 0, 0, 0, 3, 0, 0, 0, 0, 3, 0, 0, 0, 0, 1]}
+)");
+    const std::string input = deep("multivariate.deep.exr");
+    const auto scaled = [&](float factor) {
+        fpc::FlatImage image = fpctool_result(dir, input, {"--flatten"});
+        for (const char* name : {"R", "G", "B"}) {
+            float* c = image.floats(image.find_channel(name));
+            for (int64_t p = 0; p < image.pixel_count(); ++p)
+                c[p] *= factor;
+        }
+        return image;
+    };
+    const auto display = [&](const std::string& command, const char* view) {
+        return fpctool_result(dir, input,
+                              {"--colorconfig", config, "--flatten", command, "d", view});
+    };
+    EXPECT_TRUE(fpc_test::flat_near(display("--ociodisplay:from=a", "plain"), scaled(3), k_float,
+                                    {"R", "G", "B", "A"}));
+    EXPECT_TRUE(fpc_test::flat_near(display("--ociodisplay:from=a", "graded"), scaled(6), k_float,
+                                    {"R", "G", "B", "A"}));
+    EXPECT_TRUE(fpc_test::flat_near(display("--ociodisplay:from=a:looks=half", "graded"),
+                                    scaled(1.5f), k_float, {"R", "G", "B", "A"}));
+}
+
 TEST(FpctoolColourConfig, BadNamesGetSuggestions)
 {
     const std::string dir = test_dir();
