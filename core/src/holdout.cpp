@@ -8,6 +8,7 @@
 #include <fpc/detail/sample_math.h>
 #include <fpc/error.h>
 #include <fpc/holdout.h>
+#include <fpc/subpixel_mask.h>
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -55,7 +56,11 @@ HoldoutLayout make_holdout_layout(const DeepImage& image, const DeepImage& holdo
             layout.holdout_alphas.push_back(stand_in);
             break;
         }
-        case ChannelRole::Color: break;
+        case ChannelRole::Color:
+            // Bit patterns, not premultiplied values: weighting them would rewrite the bits.
+            if (is_subpixel_mask_channel(channels[size_t(c)].name))
+                layout.masks.push_back(c);
+            break;
         }
     }
     if (layout.alphas.empty())
@@ -63,7 +68,7 @@ HoldoutLayout make_holdout_layout(const DeepImage& image, const DeepImage& holdo
     layout.colours.resize(layout.alphas.size());
     for (int c = 0; c < int(channels.size()); ++c) {
         const Channel& ch = channels[size_t(c)];
-        if (ch.role != ChannelRole::Color)
+        if (ch.role != ChannelRole::Color || is_subpixel_mask_channel(ch.name))
             continue;
         if (ch.alpha < 0)
             throw Error(ErrorCode::MissingChannel,
@@ -172,6 +177,8 @@ public:
             const uint64_t id_sample = m.first + id_part(piece, m, s);
             for (int id : m_layout.ids)
                 dst.uints(id)[out] = m_image.uints(id)[id_sample];
+            for (int mask : m_layout.masks)
+                dst.floats(mask)[out] = m_image.floats(mask)[id_sample];
         }
     }
 

@@ -17,6 +17,7 @@ struct HoldoutLayout {
     std::vector<int> holdout_alphas;        ///< the holdout's alpha for each group
     std::vector<std::vector<int>> colours;  ///< main colour channels of each group
     std::vector<int> ids;
+    std::vector<int> masks; ///< OpenDCX mask and flag bits: copied from the ids' sample
 };
 
 /// The layout of holding `image` out by `holdout`. Throws Error(MissingChannel) as

@@ -6,6 +6,7 @@
 
 #include <fpc/detail/sample_math.h>
 #include <fpc/error.h>
+#include <fpc/subpixel_mask.h>
 #include <fpc/tidy.h>
 
 #include <tbb/enumerable_thread_specific.h>
@@ -34,14 +35,18 @@ TidyLayout make_tidy_layout(const DeepImage& src)
             group_of[c] = int(layout.alphas.size());
             layout.alphas.push_back(c);
             break;
-        case ChannelRole::Color: break;
+        case ChannelRole::Color:
+            // Bit patterns, not premultiplied values: weighting them would rewrite the bits.
+            if (is_subpixel_mask_channel(channels[c].name))
+                layout.masks.push_back(c);
+            break;
         }
     }
     if (layout.alphas.empty())
         throw Error(ErrorCode::MissingChannel, "tidy: the deep image has no alpha channel");
     layout.colours.resize(layout.alphas.size());
     for (int c = 0; c < int(channels.size()); ++c) {
-        if (channels[c].role != ChannelRole::Color)
+        if (channels[c].role != ChannelRole::Color || is_subpixel_mask_channel(channels[c].name))
             continue;
         if (channels[c].alpha < 0)
             throw Error(ErrorCode::MissingChannel,
@@ -116,6 +121,8 @@ public:
             }
             for (int id : m_layout.ids)
                 dst.uints(id)[out] = m_src.uints(id)[first + s.id_sample[k]];
+            for (int mask : m_layout.masks)
+                dst.floats(mask)[out] = m_src.floats(mask)[first + s.id_sample[k]];
             ++out;
         }
     }

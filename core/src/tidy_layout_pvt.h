@@ -14,6 +14,7 @@ struct TidyLayout {
     std::vector<int> alphas;               ///< alpha channel of each group
     std::vector<std::vector<int>> colours; ///< colour channels of each group
     std::vector<int> ids;
+    std::vector<int> masks; ///< OpenDCX mask and flag bits: copied from the ids' sample
 };
 
 /// The layout of src. Throws Error(MissingChannel) when src has no alpha channel or a colour

@@ -30,7 +30,8 @@ FPC_NAMESPACE_BEGIN
 ///   Tidy when every pixel was tidied, else the main image's.
 /// - The holdout's alpha for each main alpha group is found as deep_merge finds a missing alpha
 ///   (find_alpha_stand_in); its other channels are not read.
-/// - Ids of a piece come from its first main part with non-zero alpha; never blended.
+/// - Ids of a piece come from its first main part with non-zero alpha; never blended. So do
+///   OpenDCX's mask and flag bits (is_subpixel_mask_channel).
 /// Throws Error(MissingChannel) when either image has no alpha, a main colour channel has no
 /// alpha, or the holdout has no alpha for a main alpha group. Runs on the CPU (oneTBB,
 /// Exec::threads), in parallel over pixels.

@@ -31,7 +31,8 @@ struct TidyOptions {
 ///   bit for bit; so tidy(tidy(x)) == tidy(x).
 /// - Points are written with ZBack = Z (a stored ZBack below Z means a point).
 /// - A merged sample's UINT ids are those of its first part (in sorted order) with non-zero
-///   alpha in any group, else of its first part: ids are never blended.
+///   alpha in any group, else of its first part: ids are never blended. OpenDCX's mask and
+///   flag channels (is_subpixel_mask_channel) are bit patterns, copied from that part too.
 /// - flatten(tidy(x)) == flatten(x) to float rounding.
 /// Throws Error(MissingChannel) when src has no alpha channel or a colour channel has no
 /// associated alpha, Error(InvalidArgument) for an occluded_threshold outside (0, 1].
