@@ -74,8 +74,10 @@ bool has_subpixel_masks(const std::vector<Channel>& channels)
 
 namespace {
 
-/// expand_subpixel_masks, keeping the flags channel when `keep_flags`.
-DeepImage expand(const DeepImage& src, const Exec& exec, bool keep_flags)
+/// src's mask and flag channels. Throws Error(MissingChannel) when the masks are absent and
+/// Error(InvalidArgument) when a mask channel is not FLOAT or the flags channel is UINT (OpenDCX
+/// writes the flags as the float value of their bits, DeepFlags::toFloat).
+MaskChannels checked_mask_channels(const DeepImage& src)
 {
     const MaskChannels m = find_mask_channels(src.channels());
     if (m.low < 0 || m.high < 0)
@@ -88,6 +90,17 @@ DeepImage expand(const DeepImage& src, const Exec& exec, bool keep_flags)
                                                         src.channels()[size_t(c)].name + "\" is " +
                                                         to_string(src.channels()[size_t(c)].type) +
                                                         ": masks must be stored as float");
+    if (m.flags >= 0 && src.channels()[size_t(m.flags)].type == PixelType::Uint)
+        throw Error(ErrorCode::InvalidArgument,
+                    "subpixel flags channel \"" + src.channels()[size_t(m.flags)].name +
+                        "\" is uint: OpenDCX stores the flags as float");
+    return m;
+}
+
+/// expand_subpixel_masks, keeping the flags channel when `keep_flags`.
+DeepImage expand(const DeepImage& src, const Exec& exec, bool keep_flags)
+{
+    const MaskChannels m = checked_mask_channels(src);
     std::vector<ChannelSpec> specs;
     std::vector<int> from; // source channel of each output channel
     for (int c = 0; c < src.channel_count(); ++c) {
@@ -157,7 +170,7 @@ DeepImage expand_subpixel_masks(const DeepImage& src, const Exec& exec)
 FlatImage flatten_subpixel_masks(const DeepImage& src, const ResampleOptions& options,
                                  const FlattenOptions& flatten_options, const Exec& exec)
 {
-    const int flags = find_mask_channels(src.channels()).flags;
+    const int flags = checked_mask_channels(src).flags;
     const bool flagged = flags >= 0 && detail::has_surface_flags(src, flags);
     DeepImage subpixels = expand(src, exec, flagged);
     if (flagged)

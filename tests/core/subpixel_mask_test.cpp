@@ -399,4 +399,26 @@ TEST(SubpixelMask, HoldoutLeavesMaskBitsUnchanged)
     }
 }
 
+TEST(SubpixelMask, UintFlagsChannelIsRejected)
+{
+    const Box2i w{0, 0, 0, 0};
+    DeepImage image(
+        w, w,
+        fpc::make_channel_table(
+            {{"A"}, {"deepabuf.sp1"}, {"deepabuf.sp2"}, {"deepmeta.flags", fpc::PixelType::Uint}}));
+    const uint32_t count = 1;
+    image.set_sample_counts(&count);
+    image.floats(0)[0] = 1.0f;
+    image.floats(1)[0] = 0.0f;
+    image.floats(2)[0] = 0.0f;
+    image.uints(3)[0] = 2u; // matte
+    try {
+        fpc::flatten_subpixel_masks(image);
+        FAIL() << "no error";
+    } catch (const fpc::Error& e) {
+        EXPECT_EQ(e.code(), fpc::ErrorCode::InvalidArgument);
+        EXPECT_NE(std::string(e.what()).find("\"deepmeta.flags\""), std::string::npos) << e.what();
+    }
+}
+
 } // namespace

@@ -53,7 +53,7 @@ bool has_subpixel_masks(const std::vector<Channel>& channels);
 /// the samples of its pixel that cover it, in their stored order, without the mask and flag
 /// channels. Sample count grows by the number of subpixels each sample covers (64 for legacy
 /// samples). Throws Error(MissingChannel) when the masks are absent and Error(InvalidArgument)
-/// when a mask channel is not FLOAT.
+/// when a mask channel is not FLOAT or the flags channel is UINT.
 DeepImage expand_subpixel_masks(const DeepImage& src, const Exec& exec = {});
 
 /// Composites every subpixel and filters them to the output: flatten_filtered of
