@@ -5,6 +5,7 @@ set(FPC_CORE_PUBLIC_HEADERS
   include/fpc/box.h
   include/fpc/channel.h
   include/fpc/channel_policy.h
+  include/fpc/colour_matrix.h
   include/fpc/config.h
   include/fpc/deep_image.h
   include/fpc/deep_merge.h

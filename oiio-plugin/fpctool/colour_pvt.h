@@ -1,14 +1,16 @@
 // Colour conversions of stack images through OpenColorIO (--colorconvert, --tocolorspace,
 // --ociodisplay, --ociolook).
 //
-// On deep images a conversion waits until it can be applied exactly: at --flatten it runs on the
-// flat result (a 3x3 matrix on premultiplied colour commutes with the composite, since
-// flattening is linear in colour; anything else must see composited colour); when a deep image
-// is written or its channels are changed, it runs on every sample, a matrix on the premultiplied
-// values and anything else on unpremultiplied ones, premultiplied again after. A --flatten with
-// policy rules (front/min/max pick values, they do not composite) runs the waiting matrices on
-// the samples first. On flat images,
-// as in oiiotool 2.4, colour is divided by alpha first only with :unpremult=1.
+// On deep images a conversion waits. At --flatten the leading matrices run in the flatten's
+// finish when R, G, B share one alpha, the flatten has no policy rules and the backend is the
+// CPU (exact there: a 3x3 matrix on premultiplied colour commutes with a composite that weights
+// R, G, B alike); otherwise on the samples first (policy rules pick values, and alphas of their
+// own weight R, G, B differently). What waits after a non-matrix step runs on the flat result:
+// the conversion of the flattened image, as oiiotool's, which differs from flattening converted
+// samples. When a deep image is written or its channels are changed, a conversion runs on every
+// sample, a matrix on the premultiplied values and anything else on unpremultiplied ones,
+// premultiplied again after. On flat images, as in oiiotool 2.4, colour is divided by alpha
+// first only with :unpremult=1.
 #pragma once
 
 #include "colour_config_pvt.h"

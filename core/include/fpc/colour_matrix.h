@@ -1,14 +1,14 @@
 // A 3x3 colour matrix folded into a flatten (FlattenOptions::colour_matrix): a linear-to-linear
-// colour conversion (ACEScg to linear Rec.709, ...) run in the flatten's finish stage (on the
-// CPU: flatten_backend sends a flatten with a matrix there until the CUDA kernel has run on a
-// device).
+// colour conversion (ACEScg to linear Rec.709, ...) run in the flatten's finish stage, on the
+// CPU only (no CUDA kernel has it: flatten_backend sends a flatten with a matrix to the CPU
+// under Backend::Auto and refuses it under Backend::Cuda).
 //
 // Exact by linearity: every composited colour is a weighted sum of its samples' premultiplied
 // colours with weights that depend on depth and alpha only (flatten.h), so the matrix of the
 // composite equals the composite of the matrix applied to every sample. That holds when the
 // three channels are composited with the same weights: they must be colour channels under the
 // composite policy associated with one alpha channel (checked by flatten, Error(InvalidArgument)
-// otherwise). Plain header: .cu files include it.
+// otherwise).
 #pragma once
 
 #include <fpc/config.h>
@@ -27,7 +27,7 @@ struct ColourMatrix {
 
 namespace detail {
 
-/// rgb = m * rgb, in double, rounded to float once (a plain header: CUDA code may use it).
+/// rgb = m * rgb, in double, rounded to float once.
 FPC_HD inline void multiply_colour_matrix(const double* m, float& r, float& g, float& b)
 {
     const double x = r, y = g, z = b;
