@@ -1,6 +1,7 @@
 #include "commands_pvt.h"
 
 #include <fpc/exr_reader.h>
+#include <fpc/subpixel_mask.h>
 
 #include <algorithm>
 #include <iomanip>
@@ -38,6 +39,10 @@ std::string driven_by(const std::vector<Channel>& channels, int alpha)
 /// How a channel is treated, and for deep parts what --flatten makes of it.
 std::string treatment(const std::vector<Channel>& channels, const Channel& c, bool deep)
 {
+    // OpenDCX's mask and flag channels look like colours by name, but hold bits.
+    if (is_subpixel_mask_channel(c.name))
+        return c.name == "deepmeta.flags" ? "OpenDCX sample flags"
+                                          : "OpenDCX subpixel coverage mask bits (not composited)";
     switch (c.role) {
     case ChannelRole::Color:
         if (c.alpha < 0)

@@ -204,6 +204,29 @@ TEST(FpctoolSubpixelMasks, FlattenCompositesEverySubpixel)
                                     {"R", "G", "B", "A"}));
 }
 
+TEST(FpctoolSubpixelMasks, InfoNamesTheMaskAndFlagChannels)
+{
+    const std::string dir = test_dir();
+    fpc::write_deep_exr(dir + "/masked.exr", random_masked_image());
+    const RunResult run = run_fpctool(dir, {"--info", dir + "/masked.exr"});
+    ASSERT_EQ(run.status, 0) << run.err;
+    const auto line_of = [&](const std::string& channel) {
+        const size_t at = run.out.find(" " + channel + " ");
+        EXPECT_NE(at, std::string::npos) << channel << " in " << run.out;
+        return at == std::string::npos ? std::string()
+                                       : run.out.substr(at, run.out.find('\n', at) - at);
+    };
+    for (const char* mask : {"deepabuf.sp1", "deepabuf.sp2"}) {
+        const std::string line = line_of(mask);
+        EXPECT_NE(line.find("OpenDCX subpixel coverage mask bits (not composited)"),
+                  std::string::npos)
+            << line;
+        EXPECT_EQ(line.find("premultiplied"), std::string::npos) << line;
+    }
+    EXPECT_NE(line_of("deepmeta.flags").find("OpenDCX sample flags"), std::string::npos);
+    EXPECT_NE(line_of("R").find("premultiplied by \"A\""), std::string::npos);
+}
+
 TEST(FpctoolSubpixelMasks, ResolutionModifierFiltersTheSubpixels)
 {
     // :res=50% with the default box: each output pixel is the mean of the 4 x 64 subpixels of
