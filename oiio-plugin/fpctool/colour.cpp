@@ -70,6 +70,17 @@ OCIO::ConstProcessorRcPtr processor_or_error(const std::function<OCIO::ConstProc
     }
 }
 
+/// The config's context with `vars` set on a copy of it.
+OCIO::ConstContextRcPtr context_of(const ColourConfig& config, const ContextVars& vars)
+{
+    if (vars.empty())
+        return config.config->getCurrentContext();
+    const OCIO::ContextRcPtr context = config.config->getCurrentContext()->createEditableCopy();
+    for (const auto& [key, value] : vars)
+        context->setStringVar(key.c_str(), value.c_str());
+    return context;
+}
+
 /// Indices of R, G, B and of the alpha each one is premultiplied by.
 struct Rgb {
     std::array<int, 3> colour;
@@ -166,11 +177,14 @@ std::array<double, 9> matrix_product(const std::array<double, 9>& a, const std::
 }
 
 ColourStep colour_conversion(const ColourConfig& config, const std::string& from,
-                             const std::string& to, bool unpremult)
+                             const std::string& to, const ContextVars& context, bool unpremult)
 {
-    const auto processor =
-        processor_or_error([&] { return config.config->getProcessor(from.c_str(), to.c_str()); },
-                           "--colorconvert \"" + from + "\" \"" + to + "\"");
+    const auto processor = processor_or_error(
+        [&] {
+            return config.config->getProcessor(context_of(config, context), from.c_str(),
+                                               to.c_str());
+        },
+        "--colorconvert \"" + from + "\" \"" + to + "\"");
     return make_step(processor, from, to, unpremult);
 }
 
@@ -224,16 +238,19 @@ void check_looks(const ColourConfig& config, const std::string& looks, const std
 
 ColourStep look_conversion(const ColourConfig& config, const std::string& from,
                            const std::string& to, const std::string& looks, bool inverse,
-                           bool unpremult)
+                           const ContextVars& context, bool unpremult)
 {
     check_looks(config, looks, "--ociolook");
     // As oiiotool: inverted, OpenColorIO's transform from `to` to `from` runs backwards, so
     // the pixels still go from `from` to `to`, through the inverse looks.
     const auto processor = processor_or_error(
         [&] {
-            return inverse ? config.config->getProcessor(look_transform(to, from, looks),
+            return inverse ? config.config->getProcessor(context_of(config, context),
+                                                         look_transform(to, from, looks),
                                                          OCIO::TRANSFORM_DIR_INVERSE)
-                           : config.config->getProcessor(look_transform(from, to, looks));
+                           : config.config->getProcessor(context_of(config, context),
+                                                         look_transform(from, to, looks),
+                                                         OCIO::TRANSFORM_DIR_FORWARD);
         },
         "--ociolook \"" + looks + "\"");
     return make_step(processor, from, to, unpremult);
@@ -241,7 +258,7 @@ ColourStep look_conversion(const ColourConfig& config, const std::string& from,
 
 ColourStep display_conversion(const ColourConfig& config, const std::string& from,
                               const std::string& display, const std::string& view,
-                              const std::string& looks, bool unpremult)
+                              const std::string& looks, const ContextVars& context, bool unpremult)
 {
     check_display_view(config, display, view);
     if (!looks.empty())
@@ -253,14 +270,16 @@ ColourStep display_conversion(const ColourConfig& config, const std::string& fro
             transform->setDisplay(display.c_str());
             transform->setView(view.c_str());
             if (looks.empty())
-                return config.config->getProcessor(transform);
+                return config.config->getProcessor(context_of(config, context), transform,
+                                                   OCIO::TRANSFORM_DIR_FORWARD);
             // The given looks replace the view's own, as OpenColorIO 1's setLooksOverride and
             // OpenImageIO's LegacyViewingPipeline do.
             transform->setLooksBypass(true);
             auto group = OCIO::GroupTransform::Create();
             group->appendTransform(look_transform(from, from, looks));
             group->appendTransform(transform);
-            return config.config->getProcessor(group);
+            return config.config->getProcessor(context_of(config, context), group,
+                                               OCIO::TRANSFORM_DIR_FORWARD);
         },
         "--ociodisplay \"" + display + "\" \"" + view + "\"");
     std::string to = config.config->getDisplayViewColorSpaceName(display.c_str(), view.c_str());

@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <string>
+#include <vector>
 
 FPC_NAMESPACE_BEGIN
 namespace oiio {
@@ -67,6 +69,40 @@ bool unpremult(const Command& command)
     return flag(command, "unpremult");
 }
 
+std::vector<std::string> comma_list(const std::string& text)
+{
+    std::vector<std::string> items;
+    size_t start = 0;
+    for (size_t comma = text.find(','); comma != std::string::npos; comma = text.find(',', start)) {
+        items.push_back(text.substr(start, comma - start));
+        start = comma + 1;
+    }
+    items.push_back(text.substr(start));
+    return items;
+}
+
+/// :key=K1,K2:value=V1,V2, oiiotool's OpenColorIO context variables (UsageError unless every key
+/// has a name and a value; oiiotool ignores lists of different lengths).
+ContextVars context_vars(const Command& command)
+{
+    const std::string keys = command.modifier("key"), values = command.modifier("value");
+    if (keys.empty() && values.empty())
+        return {};
+    const std::vector<std::string> k = comma_list(keys), v = comma_list(values);
+    const std::string written = command.name + ":key=" + keys + ":value=" + values;
+    if (keys.empty() || k.size() != v.size())
+        throw UsageError(written + ": expected one value for each key, comma separated (keys: " +
+                         std::to_string(keys.empty() ? 0 : k.size()) +
+                         ", values: " + std::to_string(v.size()) + ")");
+    ContextVars vars;
+    for (size_t i = 0; i < k.size(); ++i) {
+        if (k[i].empty())
+            throw UsageError(written + ": key " + std::to_string(i + 1) + " has no name");
+        vars.emplace_back(k[i], v[i]);
+    }
+    return vars;
+}
+
 /// The colour space named by `key` (:from=, :to=), else `fallback`.
 std::string space_modifier(const Command& command, const std::string& key,
                            const ColourConfig& config, const std::string& fallback)
@@ -82,6 +118,7 @@ void check_colour_command(const Command& command, const Settings& settings)
     try {
         const ColourConfig& config = colour_config(settings.colorconfig);
         unpremult(command);
+        context_vars(command);
         switch (command.id) {
         case CommandId::IsColorSpace:
         case CommandId::ToColorSpace:
@@ -121,20 +158,22 @@ void run_colour_command(StackImage& image, const Command& command, const Setting
     case CommandId::ToColorSpace:
         image.convert_colour(colour_conversion(config, current_colour_space(image, config, what),
                                                colour_space_name(config, command.args[0], what),
-                                               unpremult(command)));
+                                               context_vars(command), unpremult(command)));
         break;
     case CommandId::ColorConvert:
-        image.convert_colour(colour_conversion(
-            config, colour_space_name(config, command.args[0], what),
-            colour_space_name(config, command.args[1], what), unpremult(command)));
+        image.convert_colour(colour_conversion(config,
+                                               colour_space_name(config, command.args[0], what),
+                                               colour_space_name(config, command.args[1], what),
+                                               context_vars(command), unpremult(command)));
         break;
     case CommandId::OcioDisplay: {
         const std::string from = command.modifier("from");
-        image.convert_colour(display_conversion(
-            config,
-            from.empty() ? current_colour_space(image, config, what)
-                         : colour_space_name(config, from, what),
-            command.args[0], command.args[1], command.modifier("looks"), unpremult(command)));
+        image.convert_colour(
+            display_conversion(config,
+                               from.empty() ? current_colour_space(image, config, what)
+                                            : colour_space_name(config, from, what),
+                               command.args[0], command.args[1], command.modifier("looks"),
+                               context_vars(command), unpremult(command)));
         break;
     }
     case CommandId::OcioLook: {
@@ -144,7 +183,8 @@ void run_colour_command(StackImage& image, const Command& command, const Setting
                                      : space_modifier(command, "from", config, "");
         const std::string to = space_modifier(command, "to", config, from);
         image.convert_colour(look_conversion(config, from, to, command.args[0],
-                                             flag(command, "inverse"), unpremult(command)));
+                                             flag(command, "inverse"), context_vars(command),
+                                             unpremult(command)));
         break;
     }
     default: break;

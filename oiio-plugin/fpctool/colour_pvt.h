@@ -22,6 +22,8 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 FPC_NAMESPACE_BEGIN
 namespace oiio {
@@ -39,25 +41,29 @@ struct ColourStep {
     bool linear() const { return matrix.has_value(); }
 };
 
+/// OpenColorIO context variables set for one conversion (oiiotool's :key=K1,K2:value=V1,V2), in
+/// order: a config's `$SHOT` in a FileTransform path resolves to the value given for SHOT.
+using ContextVars = std::vector<std::pair<std::string, std::string>>;
+
 /// The row-major 3x3 product a * b (the conversion b, then a).
 std::array<double, 9> matrix_product(const std::array<double, 9>& a,
                                      const std::array<double, 9>& b);
 
 /// The conversion from colour space `from` to `to` (names as the config knows them).
 ColourStep colour_conversion(const ColourConfig& config, const std::string& from,
-                             const std::string& to, bool unpremult);
+                             const std::string& to, const ContextVars& context, bool unpremult);
 /// The looks `looks` ("a", "a, +b, -c": OpenColorIO's syntax, - for a look's inverse) from
 /// colour space `from` to `to`, or their inverse (oiiotool's --ociolook).
 ColourStep look_conversion(const ColourConfig& config, const std::string& from,
                            const std::string& to, const std::string& looks, bool inverse,
-                           bool unpremult);
+                           const ContextVars& context, bool unpremult);
 /// The display and view transform of `display` and `view`, from colour space `from`, after
 /// `looks` (none when empty) applied from `from` to `from` (what oiiotool's
 /// --ociodisplay:looks= meant with OpenColorIO 1: the looks, in place of the view's own, before
 /// the view's transform; with OpenColorIO 2 oiiotool 2.4 drops them).
 ColourStep display_conversion(const ColourConfig& config, const std::string& from,
                               const std::string& display, const std::string& view,
-                              const std::string& looks, bool unpremult);
+                              const std::string& looks, const ContextVars& context, bool unpremult);
 /// Throws Error(InvalidArgument) unless the config has every look of `looks` (OpenColorIO's
 /// syntax), naming the nearest known look.
 void check_looks(const ColourConfig& config, const std::string& looks, const std::string& what);

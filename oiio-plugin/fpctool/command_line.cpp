@@ -105,18 +105,23 @@ constexpr CommandSpec k_commands[] = {
      "cropping or padding with empty pixels"},
     {CommandId::IsColorSpace, "--iscolorspace", "", "COLORSPACE", "", Section::Colour,
      "say which colour space the top image is in (no pixel changes)"},
-    {CommandId::ToColorSpace, "--tocolorspace", "", "COLORSPACE", "unpremult", Section::Colour,
+    {CommandId::ToColorSpace, "--tocolorspace", "", "COLORSPACE", "key,value,unpremult",
+     Section::Colour,
      "convert the top image from its colour space (the last one set, else the file's "
      "oiio:ColorSpace, else the one its chromaticities name (Rec.709, AP0, AP1), else "
      "scene_linear) to COLORSPACE"},
-    {CommandId::ColorConvert, "--colorconvert", "", "SRC DST", "unpremult", Section::Colour,
-     "convert the top image from colour space SRC to DST"},
-    {CommandId::OcioDisplay, "--ociodisplay", "", "DISPLAY VIEW", "from,looks,unpremult",
+    {CommandId::ColorConvert, "--colorconvert", "", "SRC DST", "key,value,unpremult",
+     Section::Colour,
+     "convert the top image from colour space SRC to DST. On every colour command, "
+     ":key=K1,K2:value=V1,V2 set OpenColorIO context variables for that conversion ($K1 in the "
+     "config's file paths reads V1), as oiiotool's"},
+    {CommandId::OcioDisplay, "--ociodisplay", "", "DISPLAY VIEW", "from,looks,key,value,unpremult",
      Section::Colour,
      "apply an OpenColorIO display and view to the top image (:from= its colour space; "
      ":looks= looks applied in that space before the view, in place of its own, OpenColorIO's "
      "syntax \"a,-b\")"},
-    {CommandId::OcioLook, "--ociolook", "", "LOOKS", "from,to,inverse,unpremult", Section::Colour,
+    {CommandId::OcioLook, "--ociolook", "", "LOOKS", "from,to,inverse,key,value,unpremult",
+     Section::Colour,
      "apply OpenColorIO looks (\"a\", \"a,-b\") to the top image, from its colour space (or "
      ":from=) to :to= (default the same); :inverse=1 undoes them"},
     {CommandId::DataType, "-d", "", "TYPE|CHAN=TYPE", "", Section::Output,

@@ -19,6 +19,7 @@
 #include <cmath>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace {
@@ -595,6 +596,206 @@ TEST(FpctoolColourConfig, UnknownPrimariesDropTheInputsChromaticities)
                                             "b", "--flatten", "-o", dir + "/flat.exr"});
     ASSERT_EQ(run.status, 0) << run.err;
     EXPECT_TRUE(chromaticities(dir + "/flat.exr").empty());
+}
+
+/// A config in dir whose conversions read context variables (default SHOT=s0, SEQ=q0): the
+/// colour space "graded" is the 1D LUT file "$SHOT.spi1d", the look "shot_look" the LUT
+/// "${SEQ}_${SHOT}.spi1d", the view d/shot shows "graded". The LUTs (luts/) scale [0, 1]
+/// linearly: s0 and q0_s0 by 2, s2 by 0.5, q1_s2 by 0.25. Returns the config's path.
+std::string write_context_config(const std::string& dir)
+{
+    fs::create_directories(dir + "/luts");
+    const auto lut = [&](const std::string& name, const char* top) {
+        write_text(dir + "/luts/" + name + ".spi1d",
+                   std::string("Version 1\nFrom 0.0 1.0\nLength 2\nComponents 1\n{\n0.0\n") + top +
+                       "\n}\n");
+    };
+    lut("s0", "2.0");
+    lut("q0_s0", "2.0");
+    lut("s2", "0.5");
+    lut("q1_s2", "0.25");
+    const std::string config = dir + "/context.ocio";
+    write_text(config, R"(ocio_profile_version: 2.1
+search_path: luts
+environment: {SEQ: q0, SHOT: s0}
+roles:
+  default: a
+  scene_linear: a
+displays:
+  d:
+    - !<View> {name: shot, colorspace: graded}
+looks:
+  - !<Look>
+    name: shot_look
+    process_space: a
+    transform: !<FileTransform> {src: "${SEQ}_${SHOT}.spi1d", interpolation: linear}
+colorspaces:
+  - !<ColorSpace>
+    name: a
+  - !<ColorSpace>
+    name: graded
+    from_scene_reference: !<FileTransform> {src: "$SHOT.spi1d", interpolation: linear}
+)");
+    return config;
+}
+
+/// The flat EXR at `path` with OpenColorIO's processor `processor` applied to R, G, B as they
+/// are.
+fpc::FlatImage processed(const std::string& path, const OCIO::ConstProcessorRcPtr& processor)
+{
+    fpc::FlatImage image = fpc::read_flat_exr(path);
+    const OCIO::ConstCPUProcessorRcPtr cpu = processor->getDefaultCPUProcessor();
+    float* rgb[3] = {image.floats(image.find_channel("R")), image.floats(image.find_channel("G")),
+                     image.floats(image.find_channel("B"))};
+    for (int64_t p = 0; p < image.pixel_count(); ++p) {
+        float pixel[3] = {rgb[0][p], rgb[1][p], rgb[2][p]};
+        cpu->applyRGB(pixel);
+        for (int k = 0; k < 3; ++k)
+            rgb[k][p] = pixel[k];
+    }
+    return image;
+}
+
+/// The config's context with `vars` set.
+OCIO::ConstContextRcPtr context_with(const OCIO::ConstConfigRcPtr& config,
+                                     const std::vector<std::pair<const char*, const char*>>& vars)
+{
+    OCIO::ContextRcPtr context = config->getCurrentContext()->createEditableCopy();
+    for (const auto& [key, value] : vars)
+        context->setStringVar(key, value);
+    return context;
+}
+
+TEST(FpctoolColourContext, KeyAndValueSetContextVariablesOfTheConversion)
+{
+    // The same flat pixels (multivariate's flatten: colours in [0, 0.9]) through fpctool with
+    // :key=:value=, through OpenColorIO's processor with that context, through ocioconvert with
+    // the variable in its environment (the config declares SHOT and SEQ), and through oiiotool.
+    const std::string dir = test_dir();
+    const std::string config_path = write_context_config(dir);
+    const std::string input = deep("multivariate.deep.exr");
+    const std::string plain = dir + "/plain.exr";
+    ASSERT_EQ(run_fpctool(dir, {input, "--flatten", "--ch", "R,G,B,A", "-o", plain}).status, 0);
+    const fpc::FlatImage flat = fpc::read_flat_exr(plain);
+    const OCIO::ConstConfigRcPtr config = OCIO::Config::CreateFromFile(config_path.c_str());
+    const auto fpctool_with = [&](const std::vector<std::string>& commands) {
+        std::vector<std::string> all = {"--colorconfig", config_path, "--flatten"};
+        all.insert(all.end(), commands.begin(), commands.end());
+        return fpctool_result(dir, input, all);
+    };
+    const std::vector<std::string> rgba = {"R", "G", "B", "A"};
+
+    const fpc::FlatImage converted =
+        fpctool_with({"--colorconvert:key=SHOT:value=s2", "a", "graded"});
+    const fpc::FlatImage want = processed(
+        plain, config->getProcessor(context_with(config, {{"SHOT", "s2"}}), "a", "graded"));
+    EXPECT_TRUE(fpc_test::flat_near(converted, want, k_float, rgba)) << "OCIO's processor";
+    // The variable matters: without it the default s0 doubles.
+    EXPECT_TRUE(fpc_test::flat_near(fpctool_with({"--colorconvert", "a", "graded"}),
+                                    processed(plain, config->getProcessor("a", "graded")), k_float,
+                                    rgba));
+    EXPECT_FALSE(fpc_test::flat_near(converted, flat, k_float, {"R"}));
+    EXPECT_FALSE(fpc_test::flat_near(converted, fpctool_with({"--colorconvert", "a", "graded"}),
+                                     k_float, {"R"}));
+
+    const RunResult ocio = run_program(
+        dir, "env",
+        {"OCIO=" + config_path, "SHOT=s2", "ocioconvert", plain, "a", dir + "/ocio.exr", "graded"});
+    ASSERT_EQ(ocio.status, 0) << ocio.out << ocio.err;
+    EXPECT_TRUE(
+        fpc_test::flat_near(converted, fpc::read_flat_exr(dir + "/ocio.exr"), k_float, rgba))
+        << "ocioconvert";
+    const RunResult oiiotool =
+        run_oiiotool(dir, {"--colorconfig", config_path, plain, "--colorconvert:key=SHOT:value=s2",
+                           "a", "graded", "-d", "float", "-o", dir + "/oiiotool.exr"});
+    ASSERT_EQ(oiiotool.status, 0) << oiiotool.err;
+    EXPECT_TRUE(
+        fpc_test::flat_near(converted, fpc::read_flat_exr(dir + "/oiiotool.exr"), k_float, rgba))
+        << "oiiotool";
+    EXPECT_TRUE(fpc_test::flat_near(
+        fpctool_with({"--iscolorspace", "a", "--tocolorspace:key=SHOT:value=s2", "graded"}), want,
+        k_float, rgba))
+        << "--tocolorspace";
+}
+
+TEST(FpctoolColourContext, SeveralKeysOnLooksAndDisplays)
+{
+    // Two variables, comma separated as oiiotool takes them: the look reads q1_s2 (x0.25).
+    const std::string dir = test_dir();
+    const std::string config_path = write_context_config(dir);
+    const std::string input = deep("multivariate.deep.exr");
+    const std::string plain = dir + "/plain.exr";
+    ASSERT_EQ(run_fpctool(dir, {input, "--flatten", "--ch", "R,G,B,A", "-o", plain}).status, 0);
+    const fpc::FlatImage flat = fpc::read_flat_exr(plain);
+    const OCIO::ConstConfigRcPtr config = OCIO::Config::CreateFromFile(config_path.c_str());
+    const std::vector<std::string> rgba = {"R", "G", "B", "A"};
+    const auto fpctool_with = [&](const std::vector<std::string>& commands) {
+        std::vector<std::string> all = {"--colorconfig", config_path, "--flatten"};
+        all.insert(all.end(), commands.begin(), commands.end());
+        return fpctool_result(dir, input, all);
+    };
+
+    OCIO::LookTransformRcPtr look = OCIO::LookTransform::Create();
+    look->setSrc("a");
+    look->setDst("a");
+    look->setLooks("shot_look");
+    const fpc::FlatImage looked =
+        fpctool_with({"--ociolook:from=a:key=SEQ,SHOT:value=q1,s2", "shot_look"});
+    EXPECT_TRUE(fpc_test::flat_near(
+        looked,
+        processed(plain, config->getProcessor(context_with(config, {{"SEQ", "q1"}, {"SHOT", "s2"}}),
+                                              look, OCIO::TRANSFORM_DIR_FORWARD)),
+        k_float, rgba))
+        << "OCIO's processor";
+    EXPECT_FALSE(fpc_test::flat_near(looked, flat, k_float, {"R"}));
+    const RunResult oiiotool =
+        run_oiiotool(dir, {"--colorconfig", config_path, plain,
+                           "--ociolook:from=a:to=a:key=SEQ,SHOT:value=q1,s2", "shot_look", "-d",
+                           "float", "-o", dir + "/oiiotool.exr"});
+    ASSERT_EQ(oiiotool.status, 0) << oiiotool.err;
+    EXPECT_TRUE(
+        fpc_test::flat_near(looked, fpc::read_flat_exr(dir + "/oiiotool.exr"), k_float, rgba))
+        << "oiiotool";
+
+    // oiiotool 2.4.7 drops :key=:value= on --ociodisplay (its result is the default s0's), so
+    // the display is checked against OpenColorIO's processor and ocioconvert --view only.
+    OCIO::DisplayViewTransformRcPtr view = OCIO::DisplayViewTransform::Create();
+    view->setSrc("a");
+    view->setDisplay("d");
+    view->setView("shot");
+    const fpc::FlatImage displayed =
+        fpctool_with({"--ociodisplay:from=a:key=SHOT:value=s2", "d", "shot"});
+    EXPECT_TRUE(fpc_test::flat_near(
+        displayed,
+        processed(plain, config->getProcessor(context_with(config, {{"SHOT", "s2"}}), view,
+                                              OCIO::TRANSFORM_DIR_FORWARD)),
+        k_float, rgba))
+        << "OCIO's processor";
+    const RunResult ocio = run_program(dir, "env",
+                                       {"OCIO=" + config_path, "SHOT=s2", "ocioconvert", "--view",
+                                        plain, "a", dir + "/ocio.exr", "d", "shot"});
+    ASSERT_EQ(ocio.status, 0) << ocio.out << ocio.err;
+    EXPECT_TRUE(
+        fpc_test::flat_near(displayed, fpc::read_flat_exr(dir + "/ocio.exr"), k_float, rgba))
+        << "ocioconvert --view";
+}
+
+TEST(FpctoolColourContext, BadKeyValueListsAreUsageErrors)
+{
+    const std::string dir = test_dir();
+    const std::string config = write_context_config(dir);
+    const std::string input = deep("multivariate.deep.exr");
+    const auto run = [&](const std::string& command) {
+        return run_fpctool(dir, {"--colorconfig", config, input, "--flatten", command, "a",
+                                 "graded", "-o", dir + "/x.exr"});
+    };
+    expect_failure(run("--colorconvert:key=SEQ,SHOT:value=q1"), 2,
+                   {"--colorconvert:key=SEQ,SHOT:value=q1", "one value for each key"});
+    expect_failure(run("--colorconvert:value=s2"), 2, {"one value for each key"});
+    expect_failure(run("--colorconvert:key=,SHOT:value=q1,s2"), 2, {"key 1 has no name"});
+    // A value naming no file: OpenColorIO's message, with the file it looked for.
+    expect_failure(run("--colorconvert:key=SHOT:value=s9"), 1, {"--colorconvert", "s9.spi1d"});
+    EXPECT_FALSE(fs::exists(dir + "/x.exr"));
 }
 
 } // namespace
