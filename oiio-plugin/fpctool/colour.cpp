@@ -132,7 +132,8 @@ void convert(const ColourStep& step, bool unpremult, const std::array<float*, 3>
     });
 }
 
-/// The names of the looks of an OpenColorIO look list ("a, +b, -c"), without their signs.
+/// The names in an OpenColorIO look list ("a, +b | -c"), without their signs, for messages
+/// only: OpenColorIO itself decides what the list means.
 std::vector<std::string> look_names(const std::string& looks)
 {
     std::vector<std::string> names;
@@ -213,26 +214,36 @@ void check_display_view(const ColourConfig& config, const std::string& display,
                                                 "); it has " + displays);
 }
 
-void check_looks(const ColourConfig& config, const std::string& looks, const std::string& what)
+void check_looks(const ColourConfig& config, const std::string& looks, const ContextVars& context,
+                 const std::string& what)
 {
-    std::vector<std::string> known;
-    std::string all;
-    for (int i = 0; i < config.config->getNumLooks(); ++i) {
-        known.emplace_back(config.config->getLookNameByIndex(i));
-        all += (all.empty() ? "\"" : ", \"") + known.back() + "\"";
-    }
     const std::vector<std::string> names = look_names(looks);
     if (names.empty())
         throw Error(ErrorCode::InvalidArgument, what + ": no look named");
-    for (const std::string& name : names) {
-        if (config.config->getLook(name.c_str()))
-            continue;
-        const std::string best = nearest_name(name, known, 3);
-        throw Error(ErrorCode::InvalidArgument,
-                    what + ": no look \"" + name + "\" in the OpenColorIO config (" +
-                        config.source + ")" +
-                        (best.empty() ? "." : "; did you mean \"" + best + "\"?") +
-                        (all.empty() ? " It has no looks" : " It has " + all));
+    try {
+        // OpenColorIO resolves the list as its LookTransform does: "a|b" takes the first option
+        // whose looks exist and whose files are found (a missing look ends the search).
+        OCIO::LookTransform::GetLooksResultColorSpace(config.config, context_of(config, context),
+                                                      looks.c_str());
+        return;
+    } catch (const OCIO::Exception& e) {
+        std::vector<std::string> known;
+        std::string all;
+        for (int i = 0; i < config.config->getNumLooks(); ++i) {
+            known.emplace_back(config.config->getLookNameByIndex(i));
+            all += (all.empty() ? "\"" : ", \"") + known.back() + "\"";
+        }
+        for (const std::string& name : names) {
+            if (config.config->getLook(name.c_str()))
+                continue;
+            const std::string best = nearest_name(name, known, 3);
+            throw Error(ErrorCode::InvalidArgument,
+                        what + ": no look \"" + name + "\" in the OpenColorIO config (" +
+                            config.source + ")" +
+                            (best.empty() ? "." : "; did you mean \"" + best + "\"?") +
+                            (all.empty() ? " It has no looks" : " It has " + all));
+        }
+        throw Error(ErrorCode::InvalidArgument, what + " \"" + looks + "\": " + e.what());
     }
 }
 
@@ -240,7 +251,7 @@ ColourStep look_conversion(const ColourConfig& config, const std::string& from,
                            const std::string& to, const std::string& looks, bool inverse,
                            const ContextVars& context, bool unpremult)
 {
-    check_looks(config, looks, "--ociolook");
+    check_looks(config, looks, context, "--ociolook");
     // As oiiotool: inverted, OpenColorIO's transform from `to` to `from` runs backwards, so
     // the pixels still go from `from` to `to`, through the inverse looks.
     const auto processor = processor_or_error(
@@ -262,7 +273,7 @@ ColourStep display_conversion(const ColourConfig& config, const std::string& fro
 {
     check_display_view(config, display, view);
     if (!looks.empty())
-        check_looks(config, looks, "--ociodisplay:looks");
+        check_looks(config, looks, context, "--ociodisplay:looks");
     const auto processor = processor_or_error(
         [&] {
             auto transform = OCIO::DisplayViewTransform::Create();

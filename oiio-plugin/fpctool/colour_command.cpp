@@ -132,10 +132,10 @@ void check_colour_command(const Command& command, const Settings& settings)
             check_display_view(config, command.args[0], command.args[1]);
             space_modifier(command, "from", config, "");
             if (const std::string looks = command.modifier("looks"); !looks.empty())
-                check_looks(config, looks, command.name + ":looks");
+                check_looks(config, looks, context_vars(command), command.name + ":looks");
             break;
         case CommandId::OcioLook:
-            check_looks(config, command.args[0], command.name);
+            check_looks(config, command.args[0], context_vars(command), command.name);
             space_modifier(command, "from", config, "");
             space_modifier(command, "to", config, "");
             flag(command, "inverse");

@@ -52,7 +52,8 @@ std::array<double, 9> matrix_product(const std::array<double, 9>& a,
 /// The conversion from colour space `from` to `to` (names as the config knows them).
 ColourStep colour_conversion(const ColourConfig& config, const std::string& from,
                              const std::string& to, const ContextVars& context, bool unpremult);
-/// The looks `looks` ("a", "a, +b, -c": OpenColorIO's syntax, - for a look's inverse) from
+/// The looks `looks` ("a", "a, +b, -c", "a|b": OpenColorIO's syntax, - for a look's inverse,
+/// | between alternatives) from
 /// colour space `from` to `to`, or their inverse (oiiotool's --ociolook).
 ColourStep look_conversion(const ColourConfig& config, const std::string& from,
                            const std::string& to, const std::string& looks, bool inverse,
@@ -64,9 +65,11 @@ ColourStep look_conversion(const ColourConfig& config, const std::string& from,
 ColourStep display_conversion(const ColourConfig& config, const std::string& from,
                               const std::string& display, const std::string& view,
                               const std::string& looks, const ContextVars& context, bool unpremult);
-/// Throws Error(InvalidArgument) unless the config has every look of `looks` (OpenColorIO's
-/// syntax), naming the nearest known look.
-void check_looks(const ColourConfig& config, const std::string& looks, const std::string& what);
+/// Throws Error(InvalidArgument) unless OpenColorIO can apply `looks` (its syntax: "a, -b",
+/// and "a|b" for the first option whose looks exist and whose files are found) with the
+/// context variables `context`, naming an unknown look and the nearest known one.
+void check_looks(const ColourConfig& config, const std::string& looks, const ContextVars& context,
+                 const std::string& what);
 /// Throws Error(InvalidArgument) unless the config has that display and view.
 void check_display_view(const ColourConfig& config, const std::string& display,
                         const std::string& view);

@@ -798,4 +798,80 @@ TEST(FpctoolColourContext, BadKeyValueListsAreUsageErrors)
     EXPECT_FALSE(fs::exists(dir + "/x.exr"));
 }
 
+TEST(FpctoolColourLooks, AlternativesTakeTheFirstOptionOpenColorIOCanApply)
+{
+    // OpenColorIO's "a|b": the first option whose looks exist and whose files are found
+    // (LookTransform tries each; a missing file moves on, a missing look stops). "lost" reads
+    // a LUT that is not there; "double" and "half" scale R, G, B by 2 and 0.5.
+    const std::string dir = test_dir();
+    fs::create_directories(dir + "/luts");
+    const std::string config_path = dir + "/alternatives.ocio";
+    write_text(config_path, R"(ocio_profile_version: 2.1
+search_path: luts
+roles:
+  default: a
+  scene_linear: a
+displays:
+  d:
+    - !<View> {name: v, colorspace: a}
+looks:
+  - !<Look>
+    name: double
+    process_space: a
+    transform: !<MatrixTransform> {matrix: [2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 1]}
+  - !<Look>
+    name: half
+    process_space: a
+    transform: !<MatrixTransform> {matrix: [0.5, 0, 0, 0, 0, 0.5, 0, 0, 0, 0, 0.5, 0, 0, 0, 0, 1]}
+  - !<Look>
+    name: lost
+    process_space: a
+    transform: !<FileTransform> {src: lost.spi1d}
+colorspaces:
+  - !<ColorSpace>
+    name: a
+)");
+    const OCIO::ConstConfigRcPtr config = OCIO::Config::CreateFromFile(config_path.c_str());
+    const std::string input = deep("multivariate.deep.exr");
+    const std::string plain = dir + "/plain.exr";
+    ASSERT_EQ(run_fpctool(dir, {input, "--flatten", "-o", plain}).status, 0);
+    const std::vector<std::string> rgba = {"R", "G", "B", "A"};
+    const struct {
+        const char* looks;
+        float scale; ///< by hand: the option that applies
+    } cases[] = {{"half|nope", 0.5f},
+                 {"lost|double", 2.0f},
+                 {"lost, half|double", 2.0f},
+                 {"lost|-half", 2.0f},
+                 {"double|lost", 2.0f}};
+    for (const auto& c : cases) {
+        SCOPED_TRACE(c.looks);
+        const fpc::FlatImage got = fpctool_result(
+            dir, input, {"--colorconfig", config_path, "--flatten", "--ociolook:from=a", c.looks});
+        OCIO::LookTransformRcPtr look = OCIO::LookTransform::Create();
+        look->setSrc("a");
+        look->setDst("a");
+        look->setLooks(c.looks);
+        EXPECT_TRUE(
+            fpc_test::flat_near(got, processed(plain, config->getProcessor(look)), k_float, rgba))
+            << "OCIO's LookTransform";
+        fpc::FlatImage scaled = fpc::read_flat_exr(plain);
+        for (const char* name : {"R", "G", "B"}) {
+            float* v = scaled.floats(scaled.find_channel(name));
+            for (int64_t p = 0; p < scaled.pixel_count(); ++p)
+                v[p] *= c.scale;
+        }
+        EXPECT_TRUE(fpc_test::flat_near(got, scaled, k_float, rgba)) << "by hand";
+    }
+    // No option applies: an unknown look first (named, with the nearest known one), or only
+    // missing files (OpenColorIO's message names the file).
+    expect_failure(run_fpctool(dir, {"--colorconfig", config_path, input, "--ociolook:from=a",
+                                     "hlf|double", "--flatten", "-o", dir + "/x.exr"}),
+                   2, {"--ociolook", "\"hlf\"", "did you mean \"half\""});
+    expect_failure(run_fpctool(dir, {"--colorconfig", config_path, input, "--ociolook:from=a",
+                                     "lost", "--flatten", "-o", dir + "/x.exr"}),
+                   2, {"--ociolook", "lost.spi1d"});
+    EXPECT_FALSE(fs::exists(dir + "/x.exr"));
+}
+
 } // namespace
