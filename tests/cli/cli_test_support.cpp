@@ -56,6 +56,18 @@ std::set<std::string> listing(const std::string& dir)
     return names;
 }
 
+bool failed_for_no_cuda_device(const RunResult& run)
+{
+    const std::string prefix = "fpctool: error: --backend cuda: ";
+    const std::string no_backend = prefix + "this build of fpc has no CUDA backend\n";
+    const std::string no_device = prefix + "no usable CUDA device (";
+    const bool one_line = std::count(run.err.begin(), run.err.end(), '\n') == 1;
+    return run.status == 1 && one_line &&
+           (run.err == no_backend ||
+            (run.err.rfind(no_device, 0) == 0 && run.err.size() > no_device.size() + 2 &&
+             run.err.compare(run.err.size() - 2, 2, ")\n") == 0));
+}
+
 void expect_failure(const RunResult& run, int status, std::initializer_list<std::string> mentions)
 {
     EXPECT_EQ(run.status, status) << "stderr: " << run.err;

@@ -37,6 +37,11 @@ fpc::DeepImage small_deep_image();
 /// The files in a folder, by name.
 std::set<std::string> listing(const std::string& dir);
 
+/// Whether a run failed only because the CUDA backend cannot run here: exit status 1 and
+/// fpctool's one-line Error(NoDevice) message for --backend cuda (this build has no CUDA
+/// backend, or no usable CUDA device), nothing else.
+bool failed_for_no_cuda_device(const RunResult& run);
+
 /// Checks a failed run: the expected status, one line "fpctool: error: ..." naming every
 /// `mentions`, no crash and no hang.
 void expect_failure(const RunResult& run, int status, std::initializer_list<std::string> mentions);

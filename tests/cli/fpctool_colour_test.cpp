@@ -352,23 +352,32 @@ TEST(FpctoolColourDeep, ConversionsBeforeFlattenEqualOcioconvertOnTheFlatImage)
     }
 }
 
-TEST(FpctoolColourDeep, MatrixOnTheCudaBackendEqualsTheCpu)
+TEST(FpctoolColourDeep, MatrixOnTheCudaBackendEqualsTheCpuAndOiiotool)
 {
+    // Under --backend cuda the matrix runs on the samples before the CUDA flatten (the CUDA
+    // finish has no colour matrix); under --backend cpu in the CPU's finish. Both must give
+    // oiiotool's conversion of the flat image. Skipped only where fpctool says the CUDA backend
+    // cannot run here.
     const std::string dir = test_dir();
     const std::string input = deep("Balls_LowResLeftView.exr");
-    const std::vector<std::string> convert = {"--colorconvert", "ACEScg", "lin_rec709",
-                                              "--flatten"};
-    std::vector<std::string> cuda = {"--backend", "cuda", input};
-    cuda.insert(cuda.end(), convert.begin(), convert.end());
-    cuda.insert(cuda.end(), {"-o", dir + "/cuda.exr"});
-    const RunResult run = run_fpctool(dir, cuda);
-    if (run.status != 0 && run.err.find("CUDA") != std::string::npos)
-        GTEST_SKIP() << "no CUDA backend here: " << run.err;
-    ASSERT_EQ(run.status, 0) << run.err;
-    EXPECT_TRUE(
-        fpc_test::flat_near(fpc::read_flat_exr(dir + "/cuda.exr"),
-                            oiiotool_result(dir, input, {"--colorconvert", "ACEScg", "lin_rec709"}),
-                            k_float, {"R", "G", "B", "A"}));
+    const auto run_on = [&](const char* backend, const std::string& out) {
+        return run_fpctool(dir, {"--backend", backend, input, "--colorconvert", "ACEScg",
+                                 "lin_rec709", "--flatten", "-o", out});
+    };
+    const RunResult cuda = run_on("cuda", dir + "/cuda.exr");
+    if (failed_for_no_cuda_device(cuda))
+        GTEST_SKIP() << "no CUDA backend here: " << cuda.err;
+    ASSERT_EQ(cuda.status, 0) << cuda.err;
+    const RunResult cpu = run_on("cpu", dir + "/cpu.exr");
+    ASSERT_EQ(cpu.status, 0) << cpu.err;
+    const fpc::FlatImage got = fpc::read_flat_exr(dir + "/cuda.exr");
+    EXPECT_TRUE(fpc_test::flat_near(got, fpc::read_flat_exr(dir + "/cpu.exr"), k_float,
+                                    {"R", "G", "B", "A"}))
+        << "the CPU";
+    EXPECT_TRUE(fpc_test::flat_near(
+        got, oiiotool_result(dir, input, {"--colorconvert", "ACEScg", "lin_rec709"}), k_float,
+        {"R", "G", "B", "A"}))
+        << "oiiotool";
 }
 
 TEST(FpctoolColourDeep, CurvesOnUnpremultipliedSamples)

@@ -1,7 +1,8 @@
 // fpctool's deep commands (--deepmerge, --tidy): the binary's results against the core's
 // deep_merge, tidy and flatten called here on the same files (the core's own tests check those
 // against the reference and OpenImageIO), plus what must hold whatever the core does. Files
-// with OpenDCX subpixel masks: --flatten against OpenDCX's flattener written out literally.
+// with OpenDCX subpixel masks: --flatten against fpc's reference flatten of every subpixel,
+// averaged as OpenDCX does.
 #include "cli_test_support.h"
 #include "subpixel_samples.h"
 #include "test_support.h"
@@ -200,8 +201,8 @@ TEST(FpctoolSubpixelMasks, FlattenCompositesEverySubpixel)
     EXPECT_NE((run.out + run.err).find("per subpixel"), std::string::npos) << run.out << run.err;
     const fpc::FlatImage got = fpc::read_flat_exr(dir + "/flat.exr");
     EXPECT_LT(got.find_channel("deepabuf.sp1"), 0);
-    EXPECT_TRUE(fpc_test::flat_near(got, fpc_test::per_subpixel_reference(image), {2e-6, 1e-6},
-                                    {"R", "G", "B", "A"}));
+    EXPECT_TRUE(fpc_test::flat_near(got, fpc_test::flatten_reference_per_subpixel(image),
+                                    {2e-6, 1e-6}, {"R", "G", "B", "A"}));
 }
 
 TEST(FpctoolSubpixelMasks, InfoNamesTheMaskAndFlagChannels)
@@ -237,7 +238,7 @@ TEST(FpctoolSubpixelMasks, ResolutionModifierFiltersTheSubpixels)
     const RunResult run =
         run_fpctool(dir, {dir + "/masked.exr", "--flatten:res=50%", "-o", dir + "/half.exr"});
     ASSERT_EQ(run.status, 0) << run.err;
-    const fpc::FlatImage full = fpc_test::per_subpixel_reference(image);
+    const fpc::FlatImage full = fpc_test::flatten_reference_per_subpixel(image);
     fpc::FlatImage want(fpc::Box2i{0, 0, 2, 1}, fpc::Box2i{0, 0, 2, 1}, full.channels());
     for (int c = 0; c < 4; ++c)
         for (int y = 0; y < 2; ++y)

@@ -1,5 +1,5 @@
 // OpenDCX subpixel masks: hand-computed pixels, the mask layout, and a per-subpixel reference
-// (the reference flatten of each subpixel's samples, averaged as OpenDCX's flattener does).
+// (fpc's reference flatten of each subpixel's samples, averaged as OpenDCX's flattener does).
 #include "subpixel_samples.h"
 #include "test_support.h"
 
@@ -23,8 +23,8 @@ using fpc::DeepImage;
 using fpc::FlatImage;
 
 using Sample = fpc_test::MaskedSample;
+using fpc_test::flatten_reference_per_subpixel;
 using fpc_test::masked_image;
-using fpc_test::per_subpixel_reference;
 
 constexpr uint64_t k_left_half = 0x0f0f0f0f0f0f0f0full; // columns 0..3 of every row
 constexpr uint64_t k_bottom_row = 0xffull;              // OpenDCX row 0: the pixel's bottom
@@ -154,7 +154,7 @@ TEST(SubpixelMask, PlainFlattenLeavesTheMaskChannelsOut)
     }
 }
 
-TEST(SubpixelMask, BoxFlattenEqualsPerSubpixelReference)
+TEST(SubpixelMask, BoxFlattenEqualsFlattenReferencePerSubpixel)
 {
     std::mt19937_64 rng(3);
     std::uniform_real_distribution<float> unit(0.0f, 1.0f);
@@ -171,7 +171,7 @@ TEST(SubpixelMask, BoxFlattenEqualsPerSubpixelReference)
     }
     const DeepImage image = masked_image(pixels);
     const FlatImage got = fpc::flatten_subpixel_masks(image, {}, {}, {fpc::Backend::Cpu});
-    EXPECT_TRUE(fpc_test::flat_near(got, per_subpixel_reference(image), {2e-6, 1e-6},
+    EXPECT_TRUE(fpc_test::flat_near(got, flatten_reference_per_subpixel(image), {2e-6, 1e-6},
                                     {"R", "G", "B", "A"}));
 }
 

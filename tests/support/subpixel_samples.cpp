@@ -56,7 +56,7 @@ fpc::DeepImage masked_image(const std::vector<std::vector<MaskedSample>>& pixels
     return image;
 }
 
-fpc::FlatImage per_subpixel_reference(const fpc::DeepImage& masked)
+fpc::FlatImage flatten_reference_per_subpixel(const fpc::DeepImage& masked)
 {
     const auto out_channels = fpc::make_channel_table({{"R"}, {"G"}, {"B"}, {"A"}, {"Z"}});
     fpc::FlatImage result(masked.data_window(), masked.display_window(), out_channels);

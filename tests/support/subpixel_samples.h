@@ -1,5 +1,6 @@
-// Deep images with OpenDCX subpixel masks for the tests, and OpenDCX's flattener written out
-// literally as their reference.
+// Deep images with OpenDCX subpixel masks for the tests, and their reference: fpc's
+// flatten_reference run on each subpixel's samples, averaged over the 64 subpixels (the rule
+// OpenDCX's flattener follows; not OpenDCX's code).
 #pragma once
 
 #include <fpc/deep_image.h>
@@ -22,9 +23,10 @@ struct MaskedSample {
 /// channels R G B A Z deepabuf.sp1 deepabuf.sp2 deepmeta.flags.
 fpc::DeepImage masked_image(const std::vector<std::vector<MaskedSample>>& pixels, int width = 0);
 
-/// OpenDCX's flattener, literally: for each of the 64 subpixels of a pixel, the reference
-/// flatten of the samples that cover it; the pixel's R, G, B, A are their mean. The flags are
+/// For each of the 64 subpixels of a pixel, fpc's flatten_reference of the samples that cover
+/// it; the pixel's R, G, B, A are their mean (the mean of subpixel composites, as OpenDCX
+/// flattens, computed by fpc's reference rather than by OpenDCX). The flags are
 /// not read: for images whose flags are all 0.
-fpc::FlatImage per_subpixel_reference(const fpc::DeepImage& masked);
+fpc::FlatImage flatten_reference_per_subpixel(const fpc::DeepImage& masked);
 
 } // namespace fpc_test
