@@ -16,7 +16,7 @@ namespace {
 std::string input_name(const MergeOptions& options, size_t k)
 {
     if (k < options.names.size() && !options.names[k].empty())
-        return "\"" + options.names[k] + "\"";
+        return options.names[k];
     return "input " + std::to_string(k);
 }
 

@@ -66,7 +66,7 @@ StackImage merge_images(std::vector<StackImage>& inputs, int threads)
     std::string label = "deep merge of";
     for (StackImage& input : inputs) {
         images.push_back(&input.deep(threads));
-        options.names.push_back(input.label());
+        options.names.push_back(input.source());
         label += (images.size() == 1 ? " " : ", ") + input.label();
     }
     DeepImage merged = deep_merge(images, options, Exec{Backend::Cpu, threads});
@@ -76,9 +76,16 @@ StackImage merge_images(std::vector<StackImage>& inputs, int threads)
 StackImage hold_out(StackImage& image, StackImage& holdout, int threads)
 {
     const std::string label = image.label() + " held out by " + holdout.label();
-    DeepImage result =
-        deep_holdout(image.deep(threads), holdout.deep(threads), Exec{Backend::Cpu, threads});
-    return StackImage::derived(label, image.header(), std::move(result));
+    const DeepImage& samples = image.deep(threads);
+    const DeepImage& holdout_samples = holdout.deep(threads);
+    try {
+        DeepImage result = deep_holdout(samples, holdout_samples, Exec{Backend::Cpu, threads});
+        return StackImage::derived(label, image.header(), std::move(result));
+    } catch (const Error& e) {
+        // The core says "the main image" and "the holdout image": name both.
+        throw Error(e.code(),
+                    image.source() + " held out by " + holdout.source() + ": " + e.what());
+    }
 }
 
 void tidy_image(StackImage& image, const Command& command, int threads)

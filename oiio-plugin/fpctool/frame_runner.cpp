@@ -29,6 +29,21 @@ bool is_step(CommandId id)
     }
 }
 
+/// Commands whose errors concern the samples or pixels of the image they work on: the core's
+/// messages about them get the image's source (-o, --heatmap and --histogram name their file,
+/// colour commands their conversion).
+bool names_its_image(CommandId id)
+{
+    switch (id) {
+    case CommandId::Flatten:
+    case CommandId::Tidy:
+    case CommandId::Resize:
+    case CommandId::Channels:
+    case CommandId::Crop: return true;
+    default: return false;
+    }
+}
+
 class FrameRunner {
 public:
     FrameRunner(const Settings& settings, std::ostream& out, const LineProgress& progress,
@@ -81,6 +96,18 @@ public:
             return;
         }
         StackImage& image = top();
+        try {
+            run_on(image, command);
+        } catch (const Error& e) {
+            if (!names_its_image(command.id))
+                throw;
+            throw image.named(e);
+        }
+    }
+
+    /// Runs a command on the image on top of the stack.
+    void run_on(StackImage& image, const Command& command)
+    {
         const int threads = m_settings.threads;
         switch (command.id) {
         case CommandId::Flatten: flatten_image(image, command, m_settings, m_rows, m_out); break;

@@ -41,6 +41,34 @@ std::string StackImage::label() const
     return label;
 }
 
+namespace {
+
+/// "\"in.exr\" part 1 (\"right\")": a part as flatten_exr_file and the reader name it.
+std::string part_source(const std::string& path, const ExrPartInfo& info)
+{
+    std::string source = "\"" + path + "\" part " + std::to_string(info.index);
+    if (!info.name.empty())
+        source += " (\"" + info.name + "\")";
+    return source;
+}
+
+} // namespace
+
+std::string StackImage::source() const
+{
+    return m_source.empty() ? label() : m_source;
+}
+
+Error StackImage::named(const Error& error) const
+{
+    const std::string message = error.what();
+    const bool names_it = message.rfind(source(), 0) == 0 ||
+                          (!m_path.empty() && message.rfind("\"" + m_path + "\"", 0) == 0);
+    // A device's failure is not the image's.
+    const bool device = error.code() == ErrorCode::NoDevice || error.code() == ErrorCode::Device;
+    return names_it || device ? error : Error(error.code(), source() + ": " + message);
+}
+
 void StackImage::select_part(const std::string& index_or_name)
 {
     if (m_kind != Kind::DeepFile)
@@ -124,11 +152,9 @@ DeepImage& StackImage::deep_samples(int threads)
         DeepExrReader reader = open_reader(threads);
         m_header = reader.info().header;
         m_have_header = true;
+        m_source = part_source(m_path, reader.info());
         DeepImage image = reader.read_all();
-        std::string where = "\"" + m_path + "\" part " + std::to_string(reader.info().index);
-        if (!reader.info().name.empty())
-            where += " (\"" + reader.info().name + "\")";
-        apply_invalid_policy(image, m_invalid, where);
+        apply_invalid_policy(image, m_invalid, m_source);
         m_deep = std::move(image);
         m_kind = Kind::Deep;
     }
@@ -138,7 +164,9 @@ DeepImage& StackImage::deep_samples(int threads)
 const ExrHeader& StackImage::header()
 {
     if (!m_have_header) {
-        m_header = open_reader(1).info().header;
+        const DeepExrReader reader = open_reader(1);
+        m_header = reader.info().header;
+        m_source = part_source(m_path, reader.info());
         m_have_header = true;
     }
     return m_header;

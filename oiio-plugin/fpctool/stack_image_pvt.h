@@ -9,6 +9,7 @@
 #include <fpc/colour_matrix.h>
 #include <fpc/config.h>
 #include <fpc/deep_image.h>
+#include <fpc/error.h>
 #include <fpc/exr_header.h>
 #include <fpc/exr_reader.h>
 #include <fpc/flat_image.h>
@@ -38,6 +39,13 @@ public:
     const std::string& path() const { return m_path; }
     /// "\"in.exr\"" or "\"in.exr\" part 1 (\"right\")", for messages.
     std::string label() const;
+    /// Where the samples came from, as the reader and the invalid-input policy name it in their
+    /// errors ("\"in.exr\" part 0", "\"in.exr\" part 1 (\"right\")") once the part has been
+    /// opened; label() before that and for a derived image.
+    std::string source() const;
+    /// `error` with source() before its message, unless the message names the image already or
+    /// is about the CUDA device.
+    Error named(const Error& error) const;
 
     /// Chooses the part of an input that has not been read yet (an index or a name).
     void select_part(const std::string& index_or_name);
@@ -89,7 +97,8 @@ public:
 private:
     Kind m_kind = Kind::DeepFile;
     std::string m_path;
-    std::string m_label; ///< a derived image's name
+    std::string m_label;  ///< a derived image's name
+    std::string m_source; ///< the opened part, as its reader names it
     InvalidPolicy m_invalid = InvalidPolicy::Error;
     int m_part = 0;
     std::string m_part_name;

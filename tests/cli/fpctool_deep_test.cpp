@@ -2,7 +2,7 @@
 // deep_merge, tidy and flatten called here on the same files (the core's own tests check those
 // against the reference and OpenImageIO), plus what must hold whatever the core does. Files
 // with OpenDCX subpixel masks: --flatten against fpc's reference flatten of every subpixel,
-// averaged as OpenDCX does.
+// averaged as OpenDCX does; their errors name the file and part.
 #include "cli_test_support.h"
 #include "subpixel_samples.h"
 #include "test_support.h"
@@ -15,6 +15,7 @@
 #include <fpc/flat_image.h>
 #include <fpc/flatten.h>
 #include <fpc/holdout.h>
+#include <fpc/subpixel_mask.h>
 #include <fpc/tidy.h>
 #include <fpc/validate.h>
 
@@ -23,6 +24,7 @@
 #include <filesystem>
 #include <limits>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -251,6 +253,88 @@ TEST(FpctoolSubpixelMasks, ResolutionModifierFiltersTheSubpixels)
             }
     EXPECT_TRUE(fpc_test::flat_near(fpc::read_flat_exr(dir + "/half.exr"), want, {2e-6, 1e-6},
                                     {"R", "G", "B", "A"}));
+}
+
+/// A 2 x 1 image with channels `specs`: 1 and 2 samples, every value 0.25 but Z (1, 2) and
+/// UINT channels (0); OpenDCX mask channels hold 0 (legacy samples: the whole pixel).
+fpc::DeepImage masked_with_channels(const std::vector<fpc::ChannelSpec>& specs)
+{
+    const fpc::Box2i window{0, 0, 1, 0};
+    fpc::DeepImage image(window, window, fpc::make_channel_table(specs));
+    const uint32_t counts[] = {1, 2};
+    image.set_sample_counts(counts);
+    for (int c = 0; c < image.channel_count(); ++c) {
+        const fpc::Channel& channel = image.channels()[size_t(c)];
+        for (uint64_t s = 0; s < image.sample_count(); ++s) {
+            if (channel.type == fpc::PixelType::Uint)
+                image.uints(c)[s] = 0;
+            else if (channel.name == "Z")
+                image.floats(c)[s] = 1.0f + float(s);
+            else
+                image.floats(c)[s] = fpc::is_subpixel_mask_channel(channel.name) ? 0.0f : 0.25f;
+        }
+    }
+    return image;
+}
+
+TEST(FpctoolSubpixelMasks, ErrorsNameTheFileAndPart)
+{
+    // Bad files with OpenDCX masks, made here: every error is one line naming the file and
+    // part as the reader does ("in.exr" part 0), and the channel where the core names one.
+    const std::string dir = test_dir();
+    using fpc::PixelType;
+    const std::string no_alpha = dir + "/no_alpha.exr", half_mask = dir + "/half_mask.exr",
+                      uint_flags = dir + "/uint_flags.exr", bad_alpha = dir + "/bad_alpha.exr",
+                      good = dir + "/good.exr";
+    fpc::write_deep_exr(
+        no_alpha,
+        masked_with_channels({{"R"}, {"G"}, {"B"}, {"Z"}, {"deepabuf.sp1"}, {"deepabuf.sp2"}}));
+    fpc::write_deep_exr(half_mask, masked_with_channels({{"R"},
+                                                         {"G"},
+                                                         {"B"},
+                                                         {"A"},
+                                                         {"Z"},
+                                                         {"deepabuf.sp1", PixelType::Half},
+                                                         {"deepabuf.sp2"}}));
+    fpc::write_deep_exr(uint_flags, masked_with_channels({{"R"},
+                                                          {"G"},
+                                                          {"B"},
+                                                          {"A"},
+                                                          {"Z"},
+                                                          {"deepabuf.sp1"},
+                                                          {"deepabuf.sp2"},
+                                                          {"deepmeta.flags", PixelType::Uint}}));
+    fpc::write_deep_exr(good, fpc_test::masked_image({{{0.25f, 0.25f, 0.25f, 0.5f, 1.0f, 0}},
+                                                      {{0.25f, 0.25f, 0.25f, 0.5f, 1.0f, 0}}}));
+    fpc::write_deep_exr(bad_alpha,
+                        fpc_test::masked_image({{{0.25f, 0.25f, 0.25f, 0.5f, 1.0f, 0}},
+                                                {{0.25f, 0.25f, 0.25f, 0.5f, 1.0f, 0},
+                                                 {0.25f, 0.25f, 0.25f, 1.5f, 2.0f, 0}}}));
+    const auto part0 = [](const std::string& path) { return "\"" + path + "\" part 0"; };
+    const std::set<std::string> inputs = listing(dir);
+    const std::string out = dir + "/out.exr";
+
+    expect_failure(run_fpctool(dir, {no_alpha, "--flatten", "-o", out}), 1,
+                   {part0(no_alpha) + ": ", "no associated alpha"});
+    expect_failure(run_fpctool(dir, {no_alpha, "--tidy", "-o", out}), 1,
+                   {part0(no_alpha) + ": ", "no alpha channel"});
+    expect_failure(
+        run_fpctool(dir, {good, no_alpha, "--deepholdout", "-o", out}), 1,
+        {part0(good) + " held out by " + part0(no_alpha) + ": ", "holdout image has no alpha"});
+    expect_failure(
+        run_fpctool(dir, {no_alpha, good, "--deepholdout", "-o", out}), 1,
+        {part0(no_alpha) + " held out by " + part0(good) + ": ", "main image has no alpha"});
+    const RunResult merge = run_fpctool(dir, {good, no_alpha, "--deepmerge", "-o", out});
+    expect_failure(merge, 1, {part0(no_alpha) + " has no alpha channel"});
+    EXPECT_EQ(merge.err.find("\"\""), std::string::npos) << merge.err;
+    expect_failure(run_fpctool(dir, {half_mask, "--flatten", "-o", out}), 1,
+                   {part0(half_mask) + ": ", "\"deepabuf.sp1\"", "float"});
+    expect_failure(run_fpctool(dir, {uint_flags, "--flatten", "-o", out}), 1,
+                   {part0(uint_flags) + ": ", "\"deepmeta.flags\""});
+    // The invalid-input policy names pixel, sample and channel (SPEC.md section 7).
+    expect_failure(run_fpctool(dir, {bad_alpha, "--flatten", "-o", out}), 1,
+                   {part0(bad_alpha) + ": ", "pixel (1, 0)", "sample 1", "\"A\""});
+    EXPECT_EQ(listing(dir), inputs);
 }
 
 } // namespace

@@ -107,12 +107,12 @@ TEST(DeepMerge, InputWithoutAlphaIsAnErrorUnlessOneIsSupplied)
         make_deep({{"R", PixelType::Float}, {"A", PixelType::Float}}, {{{0.1, 0.5}}});
     const DeepImage b = make_deep({{"R", PixelType::Float}, {"Z", PixelType::Float}}, {{{0.3, 2}}});
     MergeOptions o;
-    o.names = {"a.exr", "b.exr"};
+    o.names = {"\"a.exr\"", "\"b.exr\" part 0"};
     const Error e = error_of([&] { deep_merge({&a, &b}, o); });
     EXPECT_EQ(e.code(), ErrorCode::MissingChannel);
     EXPECT_EQ(std::string(e.what()),
-              "deep_merge: \"b.exr\" has no alpha channel (supply one with the missing alpha "
-              "option)");
+              "deep_merge: \"b.exr\" part 0 has no alpha channel (supply one with the missing "
+              "alpha option)");
     o.missing_alpha = 1.0f;
     const DeepImage m = deep_merge({&a, &b}, o);
     EXPECT_EQ(value(m, 0, 1, "A"), 1.0);

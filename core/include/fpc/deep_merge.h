@@ -12,8 +12,8 @@
 FPC_NAMESPACE_BEGIN
 
 struct MergeOptions {
-    /// Names of the inputs for error messages (file names, say), by input index; inputs without
-    /// one are called "input k" (k from 0).
+    /// Names of the inputs for error messages, by input index, used as given (so quote file
+    /// names: "\"a.exr\" part 0"); inputs without one are called "input k" (k from 0).
     std::vector<std::string> names;
     /// Alpha read by an input for an output alpha channel it cannot supply (see deep_merge).
     /// Unset: such an input is an error.
