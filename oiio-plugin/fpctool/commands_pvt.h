@@ -73,12 +73,13 @@ void check_colour_command(const Command& command, const Settings& settings);
 /// --deepmerge[:n=N]: how many images it merges (2 by default); UsageError below 2.
 int merge_count(const Command& command);
 /// Merges deep images (deep_merge.h), the first one lowest on the stack; the result carries
-/// the first one's header.
-StackImage merge_images(std::vector<StackImage>& inputs, int threads);
+/// the first one's header. Merge, holdout and tidy run on settings.backend as the core does
+/// (auto: the CPU); --backend cuda without a usable device is Error(NoDevice).
+StackImage merge_images(std::vector<StackImage>& inputs, const Settings& settings);
 /// --deepholdout: `image` held out by `holdout` (holdout.h); the result keeps image's header.
-StackImage hold_out(StackImage& image, StackImage& holdout, int threads);
+StackImage hold_out(StackImage& image, StackImage& holdout, const Settings& settings);
 /// --tidy[:transparent=1:occluded=1:threshold=T] (tidy.h).
-void tidy_image(StackImage& image, const Command& command, int threads);
+void tidy_image(StackImage& image, const Command& command, const Settings& settings);
 /// Checks --tidy's modifiers (UsageError).
 void check_tidy(const Command& command);
 

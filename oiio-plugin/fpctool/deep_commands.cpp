@@ -2,6 +2,7 @@
 
 #include <fpc/deep_merge.h>
 #include <fpc/error.h>
+#include <fpc/exec.h>
 #include <fpc/holdout.h>
 #include <fpc/tidy.h>
 
@@ -44,6 +45,18 @@ TidyOptions tidy_options(const Command& command)
     return options;
 }
 
+/// The core's deep operations take the user's --backend as --flatten does: auto stays on the
+/// CPU (the core runs them there under Backend::Auto), cuda asks the core for the GPU. The
+/// device is checked here, so that --backend cuda without one is Error(NoDevice) before the
+/// images are read, whichever operations the core has for CUDA (main's core has none: it runs
+/// merge, holdout and tidy on the CPU under every backend).
+Exec deep_exec(const Settings& settings)
+{
+    if (settings.backend == Backend::Cuda)
+        resolve_backend(Backend::Cuda);
+    return Exec{settings.backend, settings.threads};
+}
+
 } // namespace
 
 int merge_count(const Command& command)
@@ -59,27 +72,29 @@ void check_tidy(const Command& command)
     tidy_options(command);
 }
 
-StackImage merge_images(std::vector<StackImage>& inputs, int threads)
+StackImage merge_images(std::vector<StackImage>& inputs, const Settings& settings)
 {
+    const Exec exec = deep_exec(settings);
     std::vector<const DeepImage*> images;
     MergeOptions options;
     std::string label = "deep merge of";
     for (StackImage& input : inputs) {
-        images.push_back(&input.deep(threads));
+        images.push_back(&input.deep(settings.threads));
         options.names.push_back(input.source());
         label += (images.size() == 1 ? " " : ", ") + input.label();
     }
-    DeepImage merged = deep_merge(images, options, Exec{Backend::Cpu, threads});
+    DeepImage merged = deep_merge(images, options, exec);
     return StackImage::derived(label, inputs.front().header(), std::move(merged));
 }
 
-StackImage hold_out(StackImage& image, StackImage& holdout, int threads)
+StackImage hold_out(StackImage& image, StackImage& holdout, const Settings& settings)
 {
+    const Exec exec = deep_exec(settings);
     const std::string label = image.label() + " held out by " + holdout.label();
-    const DeepImage& samples = image.deep(threads);
-    const DeepImage& holdout_samples = holdout.deep(threads);
+    const DeepImage& samples = image.deep(settings.threads);
+    const DeepImage& holdout_samples = holdout.deep(settings.threads);
     try {
-        DeepImage result = deep_holdout(samples, holdout_samples, Exec{Backend::Cpu, threads});
+        DeepImage result = deep_holdout(samples, holdout_samples, exec);
         return StackImage::derived(label, image.header(), std::move(result));
     } catch (const Error& e) {
         // The core says "the main image" and "the holdout image": name both.
@@ -88,9 +103,10 @@ StackImage hold_out(StackImage& image, StackImage& holdout, int threads)
     }
 }
 
-void tidy_image(StackImage& image, const Command& command, int threads)
+void tidy_image(StackImage& image, const Command& command, const Settings& settings)
 {
-    image.set_deep(tidy(image.deep(threads), tidy_options(command), Exec{Backend::Cpu, threads}));
+    const Exec exec = deep_exec(settings);
+    image.set_deep(tidy(image.deep(settings.threads), tidy_options(command), exec));
 }
 
 } // namespace oiio

@@ -112,7 +112,7 @@ public:
         switch (command.id) {
         case CommandId::Flatten: flatten_image(image, command, m_settings, m_rows, m_out); break;
         case CommandId::Resize: resize_image(image, command, threads); break;
-        case CommandId::Tidy: tidy_image(image, command, threads); break;
+        case CommandId::Tidy: tidy_image(image, command, m_settings); break;
         case CommandId::Channels: select_channels(image, command.args[0], threads); break;
         case CommandId::Crop: crop_image(image, command.args[0], threads); break;
         case CommandId::Heatmap: write_heatmap(image, command, threads); break;
@@ -157,7 +157,7 @@ private:
         StackImage holdout = std::move(m_stack.back().image);
         m_stack.pop_back();
         StackImage image = std::move(m_stack.back().image);
-        m_stack.back().image = hold_out(image, holdout, m_settings.threads);
+        m_stack.back().image = hold_out(image, holdout, m_settings);
     }
 
     /// --deepmerge: replaces the top N images with their merge.
@@ -168,7 +168,7 @@ private:
         for (size_t i = m_stack.size() - n; i < m_stack.size(); ++i)
             inputs.push_back(std::move(m_stack[i].image));
         m_stack.erase(m_stack.end() - std::ptrdiff_t(n), m_stack.end());
-        m_stack.push_back({merge_images(inputs, m_settings.threads), true});
+        m_stack.push_back({merge_images(inputs, m_settings), true});
     }
 
     OutputTypes types_for(const Command& output) const

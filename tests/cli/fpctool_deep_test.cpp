@@ -173,6 +173,57 @@ TEST(FpctoolInvalid, ClampAndDropRepairAsTheCoreDoes)
     EXPECT_FALSE(fs::exists(dir + "/x.exr"));
 }
 
+TEST(FpctoolDeepBackend, TidyHoldoutAndMergeTakeTheBackendSetting)
+{
+    // --backend cpu and the default (auto, which keeps these on the CPU) write the samples the
+    // core's CPU operations make here; --backend cuda runs where a device is usable and is
+    // fpctool's one-line no-device error otherwise, before any output is written.
+    const std::string dir = test_dir();
+    const std::string a = deep("input-crop.deep.exr"); // volumes and overlaps
+    const std::string b = deep("Balls_LowResLeftView.exr");
+    const std::string c = deep("Trunks_LowResLeftView.exr");
+    const fpc::DeepImage ia = fpc::DeepExrReader(a).read_all();
+    const fpc::DeepImage ib = fpc::DeepExrReader(b).read_all();
+    const fpc::DeepImage ic = fpc::DeepExrReader(c).read_all();
+    const struct {
+        const char* name;
+        std::vector<std::string> commands;
+        fpc::DeepImage want;
+    } lines[] = {
+        {"tidy", {a, "--tidy"}, fpc::tidy(ia, {}, k_cpu)},
+        {"holdout", {b, c, "--deepholdout"}, fpc::deep_holdout(ib, ic, k_cpu)},
+        {"merge", {b, c, "--deepmerge"}, fpc::deep_merge({&ib, &ic}, {}, k_cpu)},
+    };
+    for (const auto& line : lines) {
+        SCOPED_TRACE(line.name);
+        const auto run_on = [&](const std::vector<std::string>& backend, const std::string& out) {
+            std::vector<std::string> args = backend;
+            args.insert(args.end(), line.commands.begin(), line.commands.end());
+            args.insert(args.end(), {"-d", "float", "-o", out});
+            return run_fpctool(dir, args);
+        };
+        for (const auto& backend : std::vector<std::vector<std::string>>{
+                 {}, {"--backend", "cpu"}, {"--backend", "auto"}}) {
+            const std::string out = dir + "/out.exr";
+            const RunResult run = run_on(backend, out);
+            ASSERT_EQ(run.status, 0) << run.err;
+            expect_same_samples(fpc::DeepExrReader(out).read_all(), line.want);
+            fs::remove(out);
+        }
+        const std::string out = dir + "/cuda.exr";
+        const RunResult cuda = run_on({"--backend", "cuda"}, out);
+        if (fpc::cuda_available()) {
+            ASSERT_EQ(cuda.status, 0) << cuda.err;
+            EXPECT_TRUE(fpc_test::flat_near(flattened(fpc::DeepExrReader(out).read_all()),
+                                            flattened(line.want), {1e-5, 1e-5}));
+            fs::remove(out);
+        } else {
+            EXPECT_TRUE(failed_for_no_cuda_device(cuda)) << cuda.status << ": " << cuda.err;
+            EXPECT_FALSE(fs::exists(out));
+        }
+    }
+}
+
 /// A 6 x 4 image with random masks: legacy (0), full, sparse and dense ones, 0 to 4 samples a
 /// pixel.
 fpc::DeepImage random_masked_image()
