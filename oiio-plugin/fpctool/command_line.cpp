@@ -114,9 +114,9 @@ constexpr CommandSpec k_commands[] = {
      "scene_linear) to COLORSPACE"},
     {CommandId::ColorConvert, "--colorconvert", "", "SRC DST", "key,value,unpremult",
      Section::Colour,
-     "convert the top image from colour space SRC to DST. On every colour command, "
-     ":key=K1,K2:value=V1,V2 set OpenColorIO context variables for that conversion ($K1 in the "
-     "config's file paths reads V1), as oiiotool's"},
+     "convert the top image from colour space SRC to DST. Here and on --tocolorspace, --ociolook "
+     "and --ociodisplay, :key=K1,K2:value=V1,V2 set OpenColorIO context variables for that "
+     "conversion ($K1 in the config's file paths reads V1), as oiiotool's"},
     {CommandId::OcioDisplay, "--ociodisplay", "", "DISPLAY VIEW", "from,looks,key,value,unpremult",
      Section::Colour,
      "apply an OpenColorIO display and view to the top image (:from= its colour space; "
@@ -124,8 +124,9 @@ constexpr CommandSpec k_commands[] = {
      "syntax \"a,-b\")"},
     {CommandId::OcioLook, "--ociolook", "", "LOOKS", "from,to,inverse,key,value,unpremult",
      Section::Colour,
-     "apply OpenColorIO looks (\"a\", \"a,-b\") to the top image, from its colour space (or "
-     ":from=) to :to= (default the same); :inverse=1 undoes them"},
+     "apply OpenColorIO looks (\"a\", \"a,-b\", \"a|b\": the first option that applies) to the "
+     "top image, from its colour space (or :from=) to :to= (default the same); :inverse=1 "
+     "undoes them"},
     {CommandId::DataType, "-d", "", "TYPE|CHAN=TYPE", "", Section::Output,
      "pixel type of later outputs, of every channel or of one (half, float; uint8, uint16, ... "
      "for other formats). EXR default: float (the composite is computed in double and half "
