@@ -230,6 +230,23 @@ ExrHeader ExrHeader::without_attribute(const std::string& name) const
     return detail::make_exr_header(header);
 }
 
+float ExrHeader::pixel_aspect() const
+{
+    if (!m_impl)
+        return 1.0f;
+    // OpenEXR reads the attribute as a float or refuses the file.
+    const auto* aspect = m_impl->header.findTypedAttribute<Imf::FloatAttribute>("pixelAspectRatio");
+    return aspect ? aspect->value() : 1.0f;
+}
+
+ExrHeader ExrHeader::with_pixel_aspect(float aspect) const
+{
+    Imf::Header header = m_impl ? m_impl->header : Imf::Header();
+    header.erase("pixelAspectRatio");
+    header.insert("pixelAspectRatio", Imf::FloatAttribute(aspect));
+    return detail::make_exr_header(header);
+}
+
 namespace detail {
 
 ExrHeader make_exr_header(const Imf::Header& header)

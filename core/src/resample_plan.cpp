@@ -131,9 +131,28 @@ Box2i resampled_data_window(const Box2i& input_data, const Box2i& input_display,
     return {x0, y0, x0 + w - 1, y0 + h - 1};
 }
 
+namespace {
+
+/// Whether `output` has the size that one scale s of `input` gives on both axes, each rounded
+/// as parse_resolution (oiiotool) rounds it: int(n * s + 0.5) == g holds for
+/// (g - 0.5) / n <= s < (g + 0.5) / n, so the two axes' ranges of s must overlap.
+bool is_uniform_scale(const Box2i& input, const Box2i& output)
+{
+    const auto lowest = [](int in, int out) { return (double(out) - 0.5) / double(in); };
+    const auto beyond = [](int in, int out) { return (double(out) + 0.5) / double(in); };
+    return std::max(lowest(input.width(), output.width()),
+                    lowest(input.height(), output.height())) <
+           std::min(beyond(input.width(), output.width()), beyond(input.height(), output.height()));
+}
+
+} // namespace
+
 float resampled_pixel_aspect(float input_aspect, const Box2i& input_display,
                              const Box2i& output_display)
 {
+    if (input_display.empty() || output_display.empty() ||
+        is_uniform_scale(input_display, output_display))
+        return input_aspect;
     const double sx = double(input_display.width()) / double(output_display.width());
     const double sy = double(input_display.height()) / double(output_display.height());
     return float(double(input_aspect) * sx / sy);

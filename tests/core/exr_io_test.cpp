@@ -807,6 +807,22 @@ TEST(ExrFlatWrite, EveryAttributeButStorageSurvives)
     EXPECT_TRUE(fpc_test::flat_near(read_flat_exr(dir + "/out.exr"), image, {}));
 }
 
+TEST(ExrFlatWrite, PixelAspectIsReadAndReplaced)
+{
+    const std::string dir = fpc_test::scratch_dir("ExrPixelAspect");
+    write_bytes(dir + "/rich.exr", rich_flat_exr()); // pixelAspectRatio 1.25
+    const ExrPartInfo in = read_exr_parts(dir + "/rich.exr").at(0);
+    EXPECT_EQ(in.header.pixel_aspect(), 1.25f);
+    EXPECT_EQ(ExrHeader().pixel_aspect(), 1.0f);
+    const ExrHeader changed = in.header.with_pixel_aspect(0.5f);
+    EXPECT_EQ(changed.pixel_aspect(), 0.5f);
+    EXPECT_EQ(in.header.pixel_aspect(), 1.25f); // the original is unchanged
+    write_flat_exr(dir + "/out.exr", read_flat_exr(dir + "/rich.exr"), &changed);
+    const auto after = attributes_of(read_exr_parts(dir + "/out.exr").at(0).header);
+    EXPECT_EQ(after.at("pixelAspectRatio"), "float: 0.5");
+    EXPECT_EQ(after.at("owner"), "string: \"Test Owner\""); // the rest is kept
+}
+
 TEST(ExrFlatWrite, DeepOnlyAttributesAreDropped)
 {
     const std::string dir = fpc_test::scratch_dir("ExrFlatFromDeep");

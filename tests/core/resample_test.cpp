@@ -380,6 +380,37 @@ TEST(Resolution, PixelAspectKeepsThePictureShape)
                     2.0f);
     EXPECT_FLOAT_EQ(fpc::resampled_pixel_aspect(2.0f, box(0, 0, 100, 100), box(0, 0, 50, 50)),
                     2.0f);
+    // A 2:1 anamorphic 1024x858 desqueezed to 2048x858: 2 * (1024/2048) / (858/858) = 1.
+    EXPECT_FLOAT_EQ(fpc::resampled_pixel_aspect(2.0f, box(0, 0, 1024, 858), box(0, 0, 2048, 858)),
+                    1.0f);
+    // 1920x1080 of aspect 1 to 640x480: (1920/640) / (1080/480) = 3 / 2.25 = 4/3.
+    EXPECT_FLOAT_EQ(fpc::resampled_pixel_aspect(1.0f, box(0, 0, 1920, 1080), box(0, 0, 640, 480)),
+                    4.0f / 3.0f);
+    // The origin does not matter, only the sizes: 2 * (10/20) / (10/10) = 1.
+    EXPECT_FLOAT_EQ(fpc::resampled_pixel_aspect(2.0f, box(-5, 7, 10, 10), box(3, -2, 20, 10)),
+                    1.0f);
+}
+
+TEST(Resolution, PixelAspectOfAUniformScaleRoundedToWholePixelsIsKept)
+{
+    // 65x43 at 50%: int(32.5 + 0.5) x int(21.5 + 0.5) = 33x22. The sides differ from half the
+    // input by rounding only, so the aspect stays 2 (the ratio of the grids would be
+    // 2 * (65/33) / (43/22) = 2.0155).
+    EXPECT_FLOAT_EQ(fpc::resampled_pixel_aspect(2.0f, box(0, 0, 65, 43), box(0, 0, 33, 22)), 2.0f);
+    // 1024x576 to 1000x0: 1000 x int(562.5 + 0.5) = 1000x563, the scale 1000/1024 on both sides.
+    EXPECT_FLOAT_EQ(fpc::resampled_pixel_aspect(2.0f, box(0, 0, 1024, 576), box(0, 0, 1000, 563)),
+                    2.0f);
+    // 3x3 to 2x1 is no scale of 3x3 (s in [0.5, 0.833) for the width, [0.167, 0.5) for the
+    // height): 1 * (3/2) / (3/1) = 0.5.
+    EXPECT_FLOAT_EQ(fpc::resampled_pixel_aspect(1.0f, box(0, 0, 3, 3), box(0, 0, 2, 1)), 0.5f);
+    // 2x1 to 3x2 is 150% (3 = int(3 + 0.5), 2 = int(1.5 + 0.5)): kept.
+    EXPECT_FLOAT_EQ(fpc::resampled_pixel_aspect(1.5f, box(0, 0, 2, 1), box(0, 0, 3, 2)), 1.5f);
+    // The sizes parse_resolution gives for S% and Wx0 always keep it.
+    const fpc::Box2i plate = box(0, 0, 1023, 857);
+    for (const char* res : {"50%", "33.3%", "17%", "1000x0", "0x500", "2048x0"})
+        EXPECT_FLOAT_EQ(fpc::resampled_pixel_aspect(2.0f, plate, fpc::parse_resolution(res, plate)),
+                        2.0f)
+            << res;
 }
 
 TEST(Resample, EmptyDisplayWindowIsRejected)

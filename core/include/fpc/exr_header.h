@@ -33,6 +33,11 @@ public:
     /// A copy without the attribute `name` (unchanged when it has none), e.g. chromaticities
     /// that a conversion made wrong.
     ExrHeader without_attribute(const std::string& name) const;
+    /// The width / height of a pixel: the pixelAspectRatio attribute, 1 when there is none.
+    float pixel_aspect() const;
+    /// A copy whose pixelAspectRatio is the float `aspect` (replacing any it had), e.g. after a
+    /// resample to another pixel grid (resampled_pixel_aspect in resample.h).
+    ExrHeader with_pixel_aspect(float aspect) const;
 
     struct Impl;
     explicit ExrHeader(std::shared_ptr<const Impl> impl);

@@ -73,9 +73,16 @@ Box2i parse_resolution(std::string_view text, const Box2i& input_display);
 Box2i resampled_data_window(const Box2i& input_data, const Box2i& input_display,
                             const Box2i& output_display);
 
-/// The pixel aspect ratio (width / height of a pixel) that keeps the picture's shape when an
-/// image of `input_aspect` is resampled from `input_display` to `output_display`:
-/// input_aspect * (fw / gw) / (fh / gh). oiiotool keeps the input's ratio (it stretches).
+/// The pixel aspect ratio (width / height of a pixel) that keeps the picture's shape on screen
+/// when an image of `input_aspect` is resampled from `input_display` to `output_display`:
+/// - a uniform scale keeps `input_aspect` (a 2:1 anamorphic plate at 50% stays 2:1). A size
+///   counts as uniform when one scale s gives both of its sides as parse_resolution rounds them,
+///   int(fw * s + 0.5) == gw and int(fh * s + 0.5) == gh ("S%", "Wx0" and "0xH" always are):
+///   the sides then differ from s * input by rounding to whole pixels, not by a new shape;
+/// - any other size is a new pixel grid: input_aspect * (fw / gw) / (fh / gh), e.g. a 2:1
+///   1024x858 desqueezed to 2048x858 gives 1.
+/// Empty windows keep `input_aspect`. oiiotool 2.4 keeps the input's ratio in every case, so it
+/// stretches the picture when the grid changes shape.
 float resampled_pixel_aspect(float input_aspect, const Box2i& input_display,
                              const Box2i& output_display);
 
