@@ -56,7 +56,7 @@ if(TARGET fpctool)
     OIIOTOOL_PATH="$<TARGET_FILE:OpenImageIO::oiiotool>")
   fpc_set_warnings(fpc_cli_test_support)
   foreach(_cli_test fpctool_test fpctool_commands_test fpctool_pictures_test fpctool_colour_test
-    fpctool_deep_test)
+    fpctool_deep_test fpctool_aspect_test)
     fpc_add_test(${_cli_test} SOURCES cli/${_cli_test}.cpp
       LIBS fpc_cli_test_support OpenImageIO::OpenImageIO)
     add_dependencies(${_cli_test} fpctool)

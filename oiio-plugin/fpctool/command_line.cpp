@@ -77,7 +77,8 @@ constexpr CommandSpec k_commands[] = {
      "sample); :policy=GLOB=POLICY,... per channel (composite, front, min, max, depth; "
      "\"P.*=front,N.*=front\"); :filter=NAME|FILE :width=W :res=WxH|S% composite and filter "
      "to a resolution in one step (OpenImageIO's filter names and widths; a FILE is an "
-     "fpc-filter table). Images with OpenDCX subpixel masks (deepabuf.sp1/sp2) composite per "
+     "fpc-filter table; the pixel aspect keeps the picture's shape, as for --resize). Images with "
+     "OpenDCX subpixel masks (deepabuf.sp1/sp2) composite per "
      "subpixel, then filter (default: a box over each pixel's 64 subpixels, as OpenDCX)"},
     {CommandId::DeepMerge, "--deepmerge", "", "", "n", Section::Deep,
      "merge the top two deep images (:n=N the top N) into one holding every sample of each, "
@@ -97,7 +98,10 @@ constexpr CommandSpec k_commands[] = {
      "samples, on a log axis"},
     {CommandId::Resize, "--resize", "", "GEOM", "filter,width", Section::Flat,
      "resize the flat image on top to GEOM (640x480, 50%) as oiiotool --resize does (default "
-     "filter blackman-harris when enlarging, else lanczos3); Z takes the front tap's depth"},
+     "filter blackman-harris when enlarging, else lanczos3); Z takes the front tap's depth. "
+     "The output's pixelAspectRatio keeps the picture's shape: a uniform scale (50%, Wx0, "
+     "0xH) keeps the input's, another grid gets the one that keeps the shape (a 2:1 "
+     "1024x858 to 2048x858: 1); oiiotool keeps the input's and stretches"},
     {CommandId::Channels, "--ch", "", "CHANLIST", "", Section::Flat,
      "keep, reorder or rename channels of the top image, deep or flat: \"R,G,B,A\", "
      "\"A,Z\", \"red=R\" (names or indices); keep Z on a deep image, or its samples lose their "
@@ -396,7 +400,8 @@ std::string help_text()
           "        (clamping to [0, 1] for 8/16-bit files) and un-premultiplies for formats\n"
           "        that store unassociated alpha (PNG). Formats without display windows get the\n"
           "        display window (empty pixels are transparent black); formats without alpha\n"
-          "        (JPEG) get R, G, B only.\n"
+          "        (JPEG) get R, G, B only. The pixel aspect goes in OpenImageIO's\n"
+          "        PixelAspectRatio (TIFF resolutions, PNG pHYs, ...).\n"
           "  Every output is written to a temporary file in the same folder and renamed, so a\n"
           "  failed run leaves no file behind and an existing file unchanged. fpctool never\n"
           "  writes over one of its inputs.\n\n"

@@ -38,7 +38,8 @@ void flatten_image(StackImage& image, const Command& command, const Settings& se
 void check_flatten_modifiers(const Command& command, const Settings& settings);
 
 /// --resize GEOM[:filter=NAME:width=W]: resamples a flat image to GEOM ("640x480", "50%") as
-/// oiiotool --resize does (resample.h).
+/// oiiotool --resize does (resample.h), with the pixel aspect that keeps the picture's shape
+/// (StackImage::set_resampled; oiiotool keeps the input's).
 void resize_image(StackImage& image, const Command& command, int threads);
 /// Checks --resize's geometry and modifiers (UsageError).
 void check_resize(const Command& command);

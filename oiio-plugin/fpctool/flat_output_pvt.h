@@ -24,8 +24,9 @@ void check_output_path(const std::string& path);
 
 /// How an output is written.
 struct OutputSettings {
-    OutputTypes types;      ///< -d
-    std::string colorspace; ///< the pixels' colour space, recorded in the file; empty: unknown
+    OutputTypes types;         ///< -d
+    std::string colorspace;    ///< the pixels' colour space, recorded in the file; empty: unknown
+    float pixel_aspect = 1.0f; ///< width / height of a pixel, recorded as PixelAspectRatio
 };
 
 /// What write_flat_output wrote, for -v.
@@ -43,7 +44,8 @@ struct OutputReport {
 ///   half and float channels as -d says (float by default), UINT channels as UINT.
 /// - any other extension: R, G, B, A (those present) through an OpenImageIO ImageOutput, linear
 ///   premultiplied floats converted by OpenImageIO to -d's type or the format's default; formats
-///   without display windows get the display window, formats without alpha lose A.
+///   without display windows get the display window, formats without alpha lose A; the pixel
+///   aspect goes in OpenImageIO's "PixelAspectRatio" (TIFF resolutions, PNG pHYs, ...).
 /// Throws Error(Io) naming the file.
 OutputReport write_flat_output(const std::string& path, const FlatImage& image,
                                const ExrHeader& header, const OutputSettings& settings);

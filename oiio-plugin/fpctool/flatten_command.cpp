@@ -131,9 +131,9 @@ void flatten_image(StackImage& image, const Command& command, const Settings& se
         // OpenDCX masks: composite per subpixel, then filter (box by default) to the output.
         const DeepImage& deep = image.deep_samples(settings.threads);
         backend = Backend::Cpu; // flatten_subpixel_masks runs on the CPU
-        image.set_flat(flatten_subpixel_masks(deep,
-                                              resample_options(command, deep.display_window()),
-                                              options, Exec{Backend::Cpu, settings.threads}));
+        image.set_resampled(flatten_subpixel_masks(deep,
+                                                   resample_options(command, deep.display_window()),
+                                                   options, Exec{Backend::Cpu, settings.threads}));
     } else if (image.kind() == StackImage::Kind::DeepFile && !is_filtered(command)) {
         FlattenFileOptions file_options;
         file_options.part = image.part();
@@ -149,8 +149,8 @@ void flatten_image(StackImage& image, const Command& command, const Settings& se
     } else if (is_filtered(command)) {
         const DeepImage& deep = image.deep_samples(settings.threads);
         backend = Backend::Cpu; // resample and the merged form run on the CPU
-        image.set_flat(flatten_filtered(deep, resample_options(command, deep.display_window()),
-                                        options, Exec{Backend::Cpu, settings.threads}));
+        image.set_resampled(flatten_filtered(deep, resample_options(command, deep.display_window()),
+                                             options, Exec{Backend::Cpu, settings.threads}));
     } else {
         const DeepImage& deep = image.deep_samples(settings.threads);
         FlatImage flat = make_flat_image(deep, options);
@@ -185,7 +185,7 @@ void resize_image(StackImage& image, const Command& command, int threads)
     const FlatImage& flat = image.flat();
     ResampleOptions options = resample_options(command, flat.display_window());
     options.display_window = parse_resolution(command.args[0], flat.display_window());
-    image.set_flat(resample(flat, options, Exec{Backend::Cpu, threads}));
+    image.set_resampled(resample(flat, options, Exec{Backend::Cpu, threads}));
 }
 
 } // namespace oiio

@@ -118,6 +118,7 @@ OutputReport write_with_oiio(const std::string& path, const FlatImage& image,
     spec.alpha_channel = alpha;
     spec.attribute("oiio:ColorSpace",
                    settings.colorspace.empty() ? std::string("Linear") : settings.colorspace);
+    spec.attribute("PixelAspectRatio", settings.pixel_aspect);
     spec.attribute("Software", "fpctool " FPC_VERSION_STRING);
 
     std::vector<float> pixels(size_t(w.area()) * size_t(nch), 0.0f);

@@ -92,6 +92,7 @@ void write_image(StackImage& image, const std::string& path, const OutputTypes& 
         OutputSettings output;
         output.types = types;
         output.colorspace = image.colorspace();
+        output.pixel_aspect = header.pixel_aspect();
         report = write_flat_output(path, image.flat(), header, output);
     }
     if (!settings.verbose)

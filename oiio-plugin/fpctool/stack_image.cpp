@@ -2,6 +2,7 @@
 
 #include <fpc/error.h>
 #include <fpc/exr_reader.h>
+#include <fpc/resample.h>
 #include <fpc/validate.h>
 
 #include <algorithm>
@@ -187,6 +188,24 @@ void StackImage::set_flat(FlatImage image)
     for (const ColourStep& step : m_waiting_colour)
         apply_colour(m_flat, step, label());
     m_waiting_colour.clear();
+}
+
+void StackImage::set_resampled(FlatImage image)
+{
+    const float aspect =
+        resampled_pixel_aspect(header().pixel_aspect(), display_window(), image.display_window());
+    set_header(header().with_pixel_aspect(aspect));
+    set_flat(std::move(image));
+}
+
+Box2i StackImage::display_window() const
+{
+    switch (m_kind) {
+    case Kind::Flat: return m_flat.display_window();
+    case Kind::Deep: return m_deep.display_window();
+    case Kind::DeepFile: break;
+    }
+    return open_reader(1).info().display_window;
 }
 
 void StackImage::convert_colour(const ColourStep& step)

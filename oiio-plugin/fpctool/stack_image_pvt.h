@@ -82,6 +82,12 @@ public:
     void set_deep(DeepImage image);
     /// Makes the image flat; the colour conversions that were waiting run on it now.
     void set_flat(FlatImage image);
+    /// set_flat for the result of resampling this image (--resize, --flatten:res=/:filter=):
+    /// the header's pixelAspectRatio becomes the one that keeps the picture's shape from the
+    /// image's display window to the result's (resampled_pixel_aspect).
+    void set_resampled(FlatImage image);
+    /// The display window of the image as it is now (the file's while it has not been read).
+    Box2i display_window() const;
     /// Sets the header an input's part had, when a command read it another way.
     void set_header(ExrHeader header);
 
