@@ -175,7 +175,8 @@ SortTimes time_sorts(const fpc::DeepImage& image, int reps)
                 continue;
             for (uint32_t i = off[size_t(p)] + 1; i < off[size_t(p) + 1] && ok; ++i)
                 ok = order[i] >= off[size_t(p)] && order[i] < off[size_t(p) + 1] &&
-                     z[order[i - 1]] <= z[order[i]];
+                     (z[order[i - 1]] < z[order[i]] ||
+                      (z[order[i - 1]] == z[order[i]] && order[i - 1] < order[i])); // stable
         }
         out.binned_ok = ok;
     }

@@ -358,28 +358,61 @@ TEST(CudaFlatten, MaskChannelsAreLeftOut)
         EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
 }
 
-/// Unsorted pixels in every sort class, mostly of 33 to 128 samples (the class CUB's segmented
-/// sort takes when it holds a good share of the band), at the class edges too, with repeated
-/// depths (stable ties) in some pixels.
-TEST(CudaFlatten, UnsortedPixelsOfEverySortClassEqualReference)
+/// `image` with a ZBack channel equal to Z (point samples): the sorts then take (Z, ZBack) keys.
+DeepImage with_point_zback(const DeepImage& image)
 {
-    FPC_REQUIRE_CUDA();
+    std::vector<Channel> channels = image.channels();
+    channels.push_back({"ZBack", PixelType::Float, ChannelRole::ZBack, -1});
+    DeepImage out(image.data_window(), image.display_window(), channels);
+    std::vector<uint32_t> counts(size_t(image.pixel_count()));
+    for (int64_t p = 0; p < image.pixel_count(); ++p)
+        counts[size_t(p)] = image.samples_in_pixel(p);
+    out.set_sample_counts(counts.data());
+    const int z = image.find_channel("Z");
+    for (int c = 0; c < image.channel_count(); ++c)
+        std::copy(image.floats(c), image.floats(c) + image.sample_count(), out.floats(c));
+    std::copy(image.floats(z), image.floats(z) + image.sample_count(),
+              out.floats(image.channel_count()));
+    return out;
+}
+
+/// Unsorted pixels in every sort class, mostly of 33 to 128 samples (the class CUB's segmented
+/// sort takes when it holds a good share of the band), at every class edge too, with repeated
+/// depths (stable ties) in some pixels; without and with a ZBack channel (32- and 64-bit keys).
+void check_every_sort_class(bool zback)
+{
     const int width = 64, height = 16;
     std::mt19937_64 rng(405);
     std::vector<uint32_t> counts(size_t(width * height));
-    const uint32_t edges[] = {0, 1, 2, 32, 33, 128, 129, 1024, 1025};
+    const uint32_t edges[] = {0,   1,   2,   32,   33,   128,  129,  256,  257,
+                              512, 513, 1024, 1025, 2048, 2049, 4096, 4097, 8192, 8193};
+    const size_t nedges = sizeof(edges) / sizeof(edges[0]);
     for (size_t p = 0; p < counts.size(); ++p)
-        counts[p] = p < 9         ? edges[p]
+        counts[p] = p < nedges    ? edges[p]
                     : p % 7 == 0  ? uint32_t(2 + rng() % 31)
                     : p % 11 == 0 ? uint32_t(129 + rng() % 400)
+                    : p % 61 == 0 ? uint32_t(1025 + rng() % 3000)
                                   : uint32_t(33 + rng() % 96);
     DeepImage deep = points_image(width, height, counts, 406, true, 0.05f);
     for (int64_t p = 0; p < deep.pixel_count(); p += 13) // ties: equal Z, stored order decides
         for (uint64_t i = deep.offsets()[p] + 1; i < deep.offsets()[p + 1]; i += 2)
             deep.floats(4)[i] = deep.floats(4)[i - 1];
+    if (zback)
+        deep = with_point_zback(deep);
     const FlatImage ref = fpc_test::reference_of(deep);
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment})
         EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
+}
+
+TEST(CudaFlatten, UnsortedPixelsOfEverySortClassEqualReference)
+{
+    FPC_REQUIRE_CUDA();
+    check_every_sort_class(false);
+}
+TEST(CudaFlatten, UnsortedPixelsOfEverySortClassWithZBackEqualReference)
+{
+    FPC_REQUIRE_CUDA();
+    check_every_sort_class(true);
 }
 
 TEST(CudaFlattenLarge, PixelsOf1To100000SamplesUnsorted)

@@ -33,12 +33,15 @@ constexpr int kPassColours = 4;
 /// counts the keys before it, a memory-speed sort for shallow pixels); without ZBack, pixels of
 /// up to kSegmentSort samples go to CUB's segmented sort on 32-bit keys when they hold a good
 /// share of the band (CUB sorts such short segments in registers); <= kSmallSort samples are
-/// packed into tiles of that many samples and merge-sorted per tile; then one block per pixel up
-/// to the bin limits below; above the last, CUB's segmented sort on 64-bit keys.
+/// packed into tiles of that many samples and merge-sorted per tile; then one block per pixel,
+/// radix-sorted in shared memory, binned by size up to kBlockSortMax; above it, CUB's segmented
+/// sort on 64-bit keys.
 constexpr uint32_t kRankSort = 32;
 constexpr uint32_t kSegmentSort = 128;
-constexpr uint32_t kSmallSort = 1024;
-constexpr int kSortBins = 4; ///< (1024, 2048], (2048, 4096], (4096, 8192], above 8192
+constexpr uint32_t kSmallSort = 128;
+constexpr uint32_t kBlockSortMax = 8192;
+/// (128, 256], (256, 512], ... (4096, 8192], above 8192.
+constexpr int kSortBins = 7;
 
 /// A band on the device: offsets rebased to the band (npix + 1 values), planar channels.
 struct BandView {
@@ -49,6 +52,10 @@ struct BandView {
     const float* zback = nullptr; ///< nullptr: ZBack = Z
     uint32_t* flags = nullptr;    ///< npix class bits
     uint32_t* order = nullptr;    ///< nsamp: sorted position -> stored index (kUnsorted pixels)
+    /// Per tile of kTile (composite_pvt.cuh) samples: the pixels holding its first and its last
+    /// sample (tile_map_kernel).
+    int* tile_first = nullptr;
+    int* tile_last = nullptr;
 };
 
 /// One compositing pass: an alpha group and up to kPassColours of its colour channels.
@@ -76,11 +83,15 @@ struct DevStats {
     unsigned long long general_samples;
 };
 
-/// Bin of an unsorted pixel of n > kSmallSort samples.
+/// Bin of an unsorted pixel of n > kSmallSort samples: bin k holds (2^(k+7), 2^(k+8)].
 __host__ __device__ inline int sort_bin(uint32_t n)
 {
-    return n <= 2048u ? 0 : n <= 4096u ? 1 : n <= 8192u ? 2 : 3;
+    int bin = 0;
+    for (uint32_t top = 2 * kSmallSort; bin < kSortBins - 1 && n > top; top *= 2)
+        ++bin;
+    return bin;
 }
+static_assert(kSmallSort << (kSortBins - 1) == kBlockSortMax, "the block-sorted bins end at kBlockSortMax");
 
 #if defined(__CUDACC__)
 

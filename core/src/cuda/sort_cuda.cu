@@ -5,6 +5,7 @@
 #include "cuda/workspace_pvt.cuh"
 
 #include <cub/block/block_merge_sort.cuh>
+#include <cub/block/block_radix_sort.cuh>
 #include <cub/device/device_scan.cuh>
 #include <cub/device/device_segmented_sort.cuh>
 
@@ -32,18 +33,6 @@ struct TileKeyLess {
         if (a.zkey != b.zkey)
             return a.zkey < b.zkey;
         return a.idx < b.idx;
-    }
-};
-
-/// A sample of one pixel: (Z, ZBack), then stored index.
-struct PixelKey {
-    uint64_t zkey;
-    uint32_t idx;
-};
-struct PixelKeyLess {
-    __device__ __forceinline__ bool operator()(const PixelKey& a, const PixelKey& b) const
-    {
-        return a.zkey != b.zkey ? a.zkey < b.zkey : a.idx < b.idx;
     }
 };
 
@@ -131,8 +120,8 @@ __global__ void __launch_bounds__(kRankThreads) rank_sort_kernel(BandView b)
 
 // ---- small pixels: tiles of kSmallSort samples -------------------------------------------
 
-constexpr int kTileThreads = 256;
-constexpr int kTileItems = 8; // capacity 2048 = 2 * kSmallSort (see below)
+constexpr int kTileThreads = 64;
+constexpr int kTileItems = 4; // capacity 256 = 2 * kSmallSort (see below)
 static_assert(kTileThreads * kTileItems >= 2 * int(kSmallSort), "tile capacity");
 
 /// Tile keys: pixel first, then (Z, ZBack), then stored index (which makes every key distinct,
@@ -229,48 +218,116 @@ __global__ void __launch_bounds__(kTileThreads) tile_sort_kernel(BandView b, uin
             b.order[i0 + k] = Keys::index(keys[k], r0);
 }
 
-// ---- medium pixels: one block per pixel ---------------------------------------------------
+// ---- medium pixels: one block per pixel, radix-sorted in shared memory --------------------
 
-template <int THREADS, int ITEMS>
-__global__ void __launch_bounds__(THREADS) pixel_sort_kernel(BandView b, const uint32_t* list)
+/// The radix key of a sample: Z alone without a ZBack channel, else (Z, ZBack).
+template <class Key>
+__device__ __forceinline__ Key radix_key(const BandView& b, uint32_t i);
+template <>
+__device__ __forceinline__ uint32_t radix_key<uint32_t>(const BandView& b, uint32_t i)
 {
-    using Sort = cub::BlockMergeSort<PixelKey, THREADS, ITEMS>;
+    return order_key(b.z[i]);
+}
+template <>
+__device__ __forceinline__ uint64_t radix_key<uint64_t>(const BandView& b, uint32_t i)
+{
+    return sample_key(b, i);
+}
+
+__device__ __forceinline__ void shared_or(uint32_t* to, uint32_t v) { atomicOr(to, v); }
+__device__ __forceinline__ void shared_or(uint64_t* to, uint64_t v)
+{
+    atomicOr(reinterpret_cast<unsigned long long*>(to), static_cast<unsigned long long>(v));
+}
+/// The lowest set bit and one past the highest of v != 0.
+__device__ __forceinline__ int lowest_bit(uint32_t v) { return __ffs(int(v)) - 1; }
+__device__ __forceinline__ int lowest_bit(uint64_t v) { return __ffsll((long long)v) - 1; }
+__device__ __forceinline__ int bit_width(uint32_t v) { return 32 - __clz(int(v)); }
+__device__ __forceinline__ int bit_width(uint64_t v) { return 64 - __clzll((long long)v); }
+
+/// One block sorts one pixel of at most THREADS * ITEMS samples. CUB's block radix sort is
+/// stable for a blocked arrangement, so loading the samples in stored order keeps ties in
+/// stored order without an index in the key; the value is the sample's position in its pixel.
+/// Only the bits in which the pixel's keys differ are sorted (real depths share their high
+/// bits: a shot's depths between 5 and 6 differ in the low 23 only). Padding keys are the
+/// largest and come last in the blocked order, so they stay behind every real key.
+template <class Key, int THREADS, int ITEMS>
+__global__ void __launch_bounds__(THREADS) pixel_radix_sort_kernel(BandView b, const uint32_t* list)
+{
+    using Sort = cub::BlockRadixSort<Key, THREADS, ITEMS, uint16_t>;
+    static_assert(THREADS * ITEMS <= 65536, "positions in a pixel are 16-bit");
     extern __shared__ __align__(16) unsigned char smem[];
     auto& temp = *reinterpret_cast<typename Sort::TempStorage*>(smem);
+    __shared__ Key s_first, s_diff;
 
     const int p = int(list[blockIdx.x]);
     const uint32_t base = b.off[p];
     const uint32_t n = b.off[p + 1] - base;
-    PixelKey keys[ITEMS];
-#pragma unroll
-    for (int k = 0; k < ITEMS; ++k) {
-        const uint32_t j = threadIdx.x * ITEMS + k;
-        keys[k] = j < n ? PixelKey{sample_key(b, base + j), base + j} : PixelKey{~0ull, UINT_MAX};
+    if (threadIdx.x == 0) {
+        s_first = radix_key<Key>(b, base);
+        s_diff = 0;
     }
-    Sort(temp).Sort(keys, PixelKeyLess());
+    __syncthreads();
+    Key keys[ITEMS];
+    uint16_t pos[ITEMS];
+    Key diff = 0;
 #pragma unroll
     for (int k = 0; k < ITEMS; ++k) {
         const uint32_t j = threadIdx.x * ITEMS + k;
+        keys[k] = j < n ? radix_key<Key>(b, base + j) : ~Key(0);
+        pos[k] = uint16_t(j);
+        diff |= j < n ? keys[k] ^ s_first : Key(0);
+    }
+    if (diff)
+        shared_or(&s_diff, diff);
+    __syncthreads();
+    const Key all = s_diff;
+    if (all == 0) { // every key equal: the stored order is the sorted one
+        for (uint32_t j = threadIdx.x; j < n; j += THREADS)
+            b.order[base + j] = base + j;
+        return;
+    }
+    Sort(temp).SortBlockedToStriped(keys, pos, lowest_bit(all), bit_width(all));
+#pragma unroll
+    for (int k = 0; k < ITEMS; ++k) {
+        const uint32_t j = uint32_t(k) * THREADS + threadIdx.x;
         if (j < n)
-            b.order[base + j] = keys[k].idx;
+            b.order[base + j] = base + pos[k];
     }
 }
 
-template <int THREADS, int ITEMS>
+template <class Key, int THREADS, int ITEMS>
 void launch_pixel_sort(const BandView& b, const uint32_t* list, uint64_t count, cudaStream_t stream)
 {
-    using Sort = cub::BlockMergeSort<PixelKey, THREADS, ITEMS>;
+    using Sort = cub::BlockRadixSort<Key, THREADS, ITEMS, uint16_t>;
     const size_t smem = sizeof(typename Sort::TempStorage);
     // Once per process (the attribute belongs to the function); thread-safe static init.
     static const bool configured = [smem] {
-        FPC_CUDA_CHECK(cudaFuncSetAttribute(pixel_sort_kernel<THREADS, ITEMS>,
+        FPC_CUDA_CHECK(cudaFuncSetAttribute(pixel_radix_sort_kernel<Key, THREADS, ITEMS>,
                                             cudaFuncAttributeMaxDynamicSharedMemorySize,
                                             int(smem)));
         return true;
     }();
     (void)configured;
-    pixel_sort_kernel<THREADS, ITEMS><<<unsigned(count), THREADS, smem, stream>>>(b, list);
-    FPC_CUDA_CHECK_LAUNCH(pixel_sort_kernel);
+    pixel_radix_sort_kernel<Key, THREADS, ITEMS><<<unsigned(count), THREADS, smem, stream>>>(b, list);
+    FPC_CUDA_CHECK_LAUNCH(pixel_radix_sort_kernel);
+}
+
+/// The block-sorted bins, (128, 256] up to (4096, 8192] samples.
+template <class Key>
+void run_pixel_sorts(const BandView& b, const SortPlan& plan, cudaStream_t stream)
+{
+    static_assert(kSortBins == 7, "one launch per block-sorted bin");
+    auto bin = [&](int k, auto launch) {
+        if (plan.bin_count[k] > 0)
+            launch(b, plan.bin_list[k], plan.bin_count[k], stream);
+    };
+    bin(0, launch_pixel_sort<Key, 64, 4>);
+    bin(1, launch_pixel_sort<Key, 128, 4>);
+    bin(2, launch_pixel_sort<Key, 256, 4>);
+    bin(3, launch_pixel_sort<Key, 256, 8>);
+    bin(4, launch_pixel_sort<Key, 512, 8>);
+    bin(5, launch_pixel_sort<Key, 512, 16>);
 }
 
 // ---- short pixels without ZBack: CUB's segmented sort on 32-bit keys ----------------------
@@ -426,12 +483,10 @@ void run_sort(const BandView& b, const SortPlan& plan, void* workspace, cudaStre
             tile_sort_kernel<PackedTileKeys><<<tiles, kTileThreads, 0, stream>>>(b, tile_lo);
         FPC_CUDA_CHECK_LAUNCH(tile_sort_kernel);
     }
-    if (plan.bin_count[0] > 0)
-        launch_pixel_sort<256, 8>(b, plan.bin_list[0], plan.bin_count[0], stream);
-    if (plan.bin_count[1] > 0)
-        launch_pixel_sort<512, 8>(b, plan.bin_list[1], plan.bin_count[1], stream);
-    if (plan.bin_count[2] > 0)
-        launch_pixel_sort<512, 16>(b, plan.bin_list[2], plan.bin_count[2], stream);
+    if (b.zback)
+        run_pixel_sorts<uint64_t>(b, plan, stream);
+    else
+        run_pixel_sorts<uint32_t>(b, plan, stream);
     const uint64_t nbig = plan.bin_count[kSortBins - 1];
     if (nbig == 0)
         return;

@@ -32,7 +32,8 @@ size_t sort_workspace_bytes(const SortPlan& plan);
 /// Writes, for every pixel with kUnsorted, order[off[p] + k] = stored index of its k-th sample
 /// in (Z, ZBack) order, ties in stored order. The shallowest pixels are ranked in shared memory,
 /// then (plan.segment_pixels) CUB's segmented sort on Z, small ones merge-sorted in shared
-/// memory tiles, medium ones one block per pixel, the largest with cub::DeviceSegmentedSort.
+/// memory tiles, medium ones radix-sorted one block per pixel, the largest with
+/// cub::DeviceSegmentedSort.
 void run_sort(const BandView& band, const SortPlan& plan, void* workspace, cudaStream_t stream);
 
 } // namespace detail
