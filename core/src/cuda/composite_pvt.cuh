@@ -25,7 +25,6 @@ struct FpcPartials {
     double* tail_t = nullptr; ///< [tile]: pixel that begins here and continues
     double* head_c = nullptr; ///< [tile * kPassColours + c]
     double* tail_c = nullptr;
-    int* last_pixel = nullptr; ///< [tile]: pixel of the tile's last sample
 };
 
 __device__ __forceinline__ uint32_t global_thread()
@@ -33,15 +32,30 @@ __device__ __forceinline__ uint32_t global_thread()
     return blockIdx.x * blockDim.x + threadIdx.x;
 }
 
-/// Pixels of the tile [s0, s1): the ones that hold s0 and s1 - 1.
-__device__ __forceinline__ void tile_pixels(const BandView& b, uint32_t s0, uint32_t s1, int* s_pf,
-                                            int* s_pl)
+/// BandView::tile_first and tile_last, written by the pixels that hold those samples (find_pixel's
+/// answers): one pass over the offsets, where each tiled kernel's block would otherwise search
+/// the whole band twice, a chain of ~log2(npix) dependent loads before its first useful one.
+__global__ void tile_map_kernel(BandView b)
 {
-    if (threadIdx.x == 0)
-        *s_pf = find_pixel(b.off, 0, b.npix - 1, s0);
-    if (threadIdx.x == 32)
-        *s_pl = find_pixel(b.off, 0, b.npix - 1, s1 - 1);
-    __syncthreads();
+    const uint32_t p = global_thread();
+    if (p >= uint32_t(b.npix))
+        return;
+    const uint32_t s = b.off[p], e = b.off[p + 1];
+    if (s == e)
+        return;
+    for (uint32_t t = (s + kTile - 1) / kTile; t * kTile < e; ++t)
+        b.tile_first[t] = int(p);
+    // Tile t ends at min(nsamp, (t + 1) * kTile) - 1; the tiles ending in [s, e) are p's.
+    const uint32_t last_tile = (b.nsamp - 1) / kTile;
+    for (uint32_t t = s / kTile; t <= last_tile && min(b.nsamp, (t + 1) * kTile) - 1 < e; ++t)
+        b.tile_last[t] = int(p);
+}
+
+/// Pixels of the block's tile: the ones that hold its first and last samples.
+__device__ __forceinline__ void tile_pixels(const BandView& b, int* pf, int* pl)
+{
+    *pf = b.tile_first[blockIdx.x];
+    *pl = b.tile_last[blockIdx.x];
 }
 
 /// Pixel holding sample i, knowing that pixel p holds a sample before i and pl one at or after.
@@ -71,15 +85,14 @@ __device__ __forceinline__ void mark(const BandView& b, int p, uint32_t bits)
 /// stats_kernel). mode 1: after sorting; sets kTie of kUnsorted pixels in sorted order.
 __global__ void __launch_bounds__(kTileThreads) classify_kernel(BandView b, int mode)
 {
-    __shared__ int s_pf, s_pl;
     const uint32_t s0 = blockIdx.x * kTile;
     const uint32_t s1 = min(b.nsamp, s0 + kTile);
-    tile_pixels(b, s0, s1, &s_pf, &s_pl);
-    const int pl = s_pl;
+    int pf, pl;
+    tile_pixels(b, &pf, &pl);
     const uint32_t i0 = s0 + threadIdx.x * kTileItems;
     if (i0 >= s1)
         return;
-    int p = find_pixel(b.off, s_pf, pl, i0);
+    int p = find_pixel(b.off, pf, pl, i0);
     uint32_t pend = b.off[p + 1];
     uint32_t flags = b.flags[p];
     uint32_t bits = 0;
@@ -311,15 +324,12 @@ __global__ void __launch_bounds__(kTileThreads, 2)
     using Seg = OverSeg<NC>;
     using Scan = cub::BlockScan<Seg, kTileThreads>;
     __shared__ typename Scan::TempStorage scan_temp;
-    __shared__ int s_pf, s_pl;
     static_assert(kTileItems == 8, "load_items loads two float4");
 
     const uint32_t s0 = blockIdx.x * kTile;
     const uint32_t s1 = min(b.nsamp, s0 + kTile);
-    tile_pixels(b, s0, s1, &s_pf, &s_pl);
-    const int pf = s_pf, pl = s_pl;
-    if (threadIdx.x == 0)
-        part.last_pixel[blockIdx.x] = pl;
+    int pf, pl;
+    tile_pixels(b, &pf, &pl);
 
     const uint32_t i0 = s0 + threadIdx.x * kTileItems;
     int pix[kTileItems];
@@ -417,7 +427,7 @@ __global__ void fpc_fixup_kernel(BandView b, PassView pass, FpcPartials part, ui
     if (t >= tiles)
         return;
     const uint32_t s0 = t * kTile, s1 = min(b.nsamp, s0 + kTile);
-    const int p = part.last_pixel[t];
+    const int p = b.tile_last[t];
     const uint32_t ps = b.off[p], pe = b.off[p + 1];
     if (ps < s0 || pe <= s1 || is_general(b.flags[p]))
         return; // not a simple pixel that begins in tile t and continues

@@ -217,6 +217,8 @@ struct InputBuffers {
     std::vector<uint32_t*> uints; ///< per deep channel (nullptr for float)
     float* zero_z = nullptr;      ///< Z = 0 when the image has no Z channel
     FpcPartials partials;
+    int* tile_first = nullptr; ///< BandView::tile_first
+    int* tile_last = nullptr;
     DevStats* stats = nullptr;
     BinLists lists;
     const float** alpha_ptrs = nullptr;
@@ -249,7 +251,8 @@ InputBuffers input_layout(Layout& layout, const std::vector<Channel>& channels, 
     b.partials.tail_t = layout.take<double>(tiles);
     b.partials.head_c = layout.take<double>(tiles * kPassColours);
     b.partials.tail_c = layout.take<double>(tiles * kPassColours);
-    b.partials.last_pixel = layout.take<int>(tiles);
+    b.tile_first = layout.take<int>(tiles);
+    b.tile_last = layout.take<int>(tiles);
     b.stats = layout.take<DevStats>(1);
     const size_t list_capacity = nsamp / (kSmallSort + 1) + 1;
     for (int bin = 0; bin < kSortBins; ++bin)
@@ -395,6 +398,8 @@ struct Flattener::Impl {
         b.zback = zback >= 0 ? buf.floats[zback] : nullptr;
         b.flags = buf.flags;
         b.order = buf.order;
+        b.tile_first = buf.tile_first;
+        b.tile_last = buf.tile_last;
         return b;
     }
 
@@ -592,6 +597,8 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
     if (m.nsamp > 0) {
         const unsigned tiles = unsigned((uint64_t(m.nsamp) + kTile - 1) / kTile);
         const unsigned stats_grid = std::min(grid(uint64_t(m.npix), kStatsThreads), m.stats_blocks);
+        tile_map_kernel<<<grid(uint64_t(m.npix)), 256, 0, s>>>(b);
+        FPC_CUDA_CHECK_LAUNCH(tile_map_kernel);
         classify_kernel<<<tiles, kTileThreads, 0, s>>>(b, 0);
         FPC_CUDA_CHECK_LAUNCH(classify_kernel);
         stats_kernel<<<stats_grid, kStatsThreads, 0, s>>>(b, m.buf.stats, m.buf.lists, 0);
