@@ -62,15 +62,11 @@ bool is_written(const Channel& channel, const FlattenOptions& options)
 
 Backend flatten_backend(const FlattenOptions& options, Backend requested)
 {
-    const char* missing = options.z_mode == ZMode::Filtered ? "the filtered z mode"
-                          : options.colour_matrix           ? "a colour matrix"
-                                                            : nullptr;
-    if (!missing)
+    if (!options.colour_matrix)
         return resolve_backend(requested);
     if (requested == Backend::Cuda)
-        throw Error(ErrorCode::InvalidArgument, std::string("flatten: the CUDA backend does not "
-                                                            "support ") +
-                                                    missing + " yet (use backend cpu or auto)");
+        throw Error(ErrorCode::InvalidArgument, "flatten: the CUDA backend does not support a "
+                                                "colour matrix yet (use backend cpu or auto)");
     return Backend::Cpu;
 }
 

@@ -247,22 +247,13 @@ TEST(FlattenPolicies, IdsAreNeverBlended)
     EXPECT_THROW(flatten(flat, three_samples(), o, Exec{Backend::Cpu, 1}), Error);
 }
 
-TEST(FlattenModes, FilteredModeRunsOnTheCpu)
+TEST(FlattenModes, FilteredModeRunsOnEveryBackend)
 {
+    // The CUDA backend has the filtered mode too (tests/gpu/flatten_modes_cuda_test.cpp): the
+    // mode no longer moves a flatten to the CPU.
     FlattenOptions o;
     o.z_mode = ZMode::Filtered;
-    const DeepImage deep = three_samples();
-    FlatImage flat = make_flat_image(deep, o);
-    try {
-        flatten(flat, deep, o, Exec{Backend::Cuda, 1});
-        FAIL() << "expected an error";
-    } catch (const Error& e) {
-        EXPECT_EQ(e.code(), ErrorCode::InvalidArgument);
-        EXPECT_NE(std::string(e.what()).find("filtered z mode"), std::string::npos) << e.what();
-    }
-    EXPECT_EQ(flatten_backend(o, Backend::Auto), Backend::Cpu);
-    o.z_mode = ZMode::Opaque;
-    o.inverse_depth = true;
+    EXPECT_EQ(flatten_backend(o, Backend::Auto), resolve_backend(Backend::Auto));
     EXPECT_EQ(flatten_backend(o, Backend::Cpu), Backend::Cpu);
 }
 

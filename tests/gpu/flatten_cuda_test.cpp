@@ -6,6 +6,7 @@
 #include "cuda/flatten_cuda_pvt.h"
 #include "random_deep.h"
 #include "random_suites.h"
+#include "require_cuda.h"
 #include "test_support.h"
 
 #include <fpc/error.h>
@@ -28,12 +29,6 @@ using namespace fpc;
 using fpc_test::Alphas;
 using fpc_test::RandomDeepOptions;
 using fpc_test::RandomSuite;
-
-#define FPC_REQUIRE_CUDA()                                                                         \
-    do {                                                                                           \
-        if (!fpc::cuda_available())                                                                \
-            GTEST_SKIP() << "no CUDA device: skipped";                                             \
-    } while (0)
 
 namespace {
 
@@ -222,19 +217,9 @@ TEST_P(CudaFlattenOptionSuite, EverySchedulesEqualsReference)
     }
 }
 
-/// The option cases the CUDA backend takes (all but the filtered z mode: flatten_backend).
-std::vector<fpc_test::OptionCase> cuda_option_cases()
-{
-    std::vector<fpc_test::OptionCase> cases;
-    for (const fpc_test::OptionCase& c : fpc_test::flatten_option_cases())
-        if (c.options.z_mode != ZMode::Filtered)
-            cases.push_back(c);
-    return cases;
-}
-
 INSTANTIATE_TEST_SUITE_P(Random, CudaFlattenOptionSuite,
                          ::testing::Combine(::testing::ValuesIn(fpc_test::random_suites()),
-                                            ::testing::ValuesIn(cuda_option_cases())),
+                                            ::testing::ValuesIn(fpc_test::flatten_option_cases())),
                          [](const ::testing::TestParamInfo<SuiteAndOptions>& param) {
                              return std::string(std::get<0>(param.param).name) + "_" +
                                     std::get<1>(param.param).name;

@@ -122,10 +122,9 @@ FlatImage make_flat_image(const Box2i& data_window, const Box2i& display_window,
 void flatten(FlatImage& dst, const DeepImage& src, const FlattenOptions& options = {},
              const Exec& exec = {});
 
-/// The backend flatten() runs on: resolve_backend(requested), except for the filtered z mode,
-/// which the CUDA backend lacks (its general path has no tidy midpoints yet), and a colour
-/// matrix (its CUDA kernel waits for a device run): Cpu under Auto, Error(InvalidArgument)
-/// naming it under Cuda. Every other option runs on both.
+/// The backend flatten() runs on: resolve_backend(requested), except for a colour matrix (its
+/// CUDA kernel waits for a device run): Cpu under Auto, Error(InvalidArgument) naming it under
+/// Cuda. Every other option runs on both, with the same results to float rounding.
 Backend flatten_backend(const FlattenOptions& options, Backend requested);
 
 /// Which schedule `Schedule::Auto` picks for this image.

@@ -65,6 +65,9 @@ struct PassView {
     int ncol = 0;
     const float* col[kPassColours] = {};
     float* col_out[kPassColours] = {};
+    /// Filtered z mode: the slot whose colour is Z times the coverage alpha (simple pixels
+    /// composite it; general pixels write the composite of their tidy midpoints instead), or -1.
+    int depth_col = -1;
 };
 
 /// Statistics of a band that the host reads back to plan the next steps.

@@ -28,8 +28,8 @@ struct SelectedView {
     bool depth = false; ///< Z or ZBack: written through depth_out, filled when empty
 };
 
-/// Depth modes, as ZMode in channel_policy.h (the filtered mode runs on the CPU).
-enum FinishDepthMode : int { kDepthFront, kDepthOpaque, kDepthRange };
+/// Depth modes, as ZMode in channel_policy.h.
+enum FinishDepthMode : int { kDepthFront, kDepthOpaque, kDepthRange, kDepthFiltered };
 
 struct FinishView {
     const float* const* alphas = nullptr; ///< every alpha channel: visibility
@@ -42,6 +42,8 @@ struct FinishView {
     float* zback_out = nullptr; ///< range mode's ZBack
     int depth_mode = kDepthFront;
     const float* coverage = nullptr; ///< coverage alpha (opaque mode)
+    /// Filtered mode: the flattened coverage alpha; z_out holds the composited midpoints.
+    const float* coverage_out = nullptr;
     bool inverse_depth = false;
     float empty_depth = INFINITY;
     bool general_only = false; ///< the fused PPC pass did every simple pixel
@@ -90,10 +92,23 @@ __device__ T fold_visible(const FinishView& fv, uint32_t s, uint32_t e, bool max
         s, e, max, [&](uint32_t i) { return is_visible(fv, i); }, read);
 }
 
-__device__ float depth_of_mode(const BandView& b, const FinishView& fv, uint32_t s, uint32_t e,
-                               uint32_t found)
+/// Filtered mode, before the composite: Z times the coverage alpha of every sample (rounded to
+/// float as the CPU does), a colour of the coverage group.
+__global__ void premultiply_depth_kernel(BandView b, const float* coverage, float* out)
+{
+    const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i < b.nsamp)
+        out[i] = __fmul_rn(b.z[i], coverage[i]);
+}
+
+__device__ float depth_of_mode(const BandView& b, const FinishView& fv, uint32_t p, uint32_t s,
+                               uint32_t e, uint32_t found)
 {
     switch (fv.depth_mode) {
+    case kDepthFiltered: {
+        const float alpha = fv.coverage_out[p];
+        return alpha > 0.0f ? fv.z_out[p] / alpha : fv.empty_depth;
+    }
     case kDepthOpaque: {
         float best = fv.empty_depth;
         bool seen = false;
@@ -145,7 +160,7 @@ __global__ void finish_kernel(BandView b, FinishView fv)
         return;
     }
     if (fv.z_out)
-        fv.z_out[p] = depth_out(fv, depth_of_mode(b, fv, s, e, found));
+        fv.z_out[p] = depth_out(fv, depth_of_mode(b, fv, p, s, e, found));
     if (fv.zback_out)
         fv.zback_out[p] = depth_out(fv, fold_visible<float>(fv, s, e, true, [&](uint32_t i) {
                                         return zback_of(b, i, b.z[i]);

@@ -83,10 +83,14 @@ namespace {
 /// Which deep channels the flatten reads, which outputs it writes (flatten_channels) and how:
 /// the composite passes (STYLE 5: the plan comes from depth and alpha; every colour channel goes
 /// through the same weighted sum), the front/min/max channels and the depth mode, all under
-/// the options' policies (channel_policy.h), as the CPU's FlattenLayout resolves them. The
-/// filtered z mode is not planned here (flatten_backend sends it to the CPU).
+/// the options' policies (channel_policy.h), as the CPU's FlattenLayout resolves them. In the
+/// filtered z mode, Z times the coverage alpha is one more colour of the coverage group
+/// (kPremultipliedDepth, composited into Z; general pixels write their tidy midpoints there),
+/// and the group's alpha goes to a scratch buffer when its own output is not composited.
 struct ChannelPlan {
     static constexpr int kNone = -1;
+    static constexpr int kPremultipliedDepth = -2; ///< Pass::col: Z times the coverage alpha
+    static constexpr int kCoverageScratch = -2;    ///< Pass::alpha_out: the scratch buffer
 
     int z = -1;
     int zback = -1;
@@ -98,6 +102,7 @@ struct ChannelPlan {
         int ncol = 0;
         int col[kPassColours] = {};     ///< deep index
         int col_out[kPassColours] = {}; ///< output index
+        int depth_col = -1;             ///< slot of kPremultipliedDepth, -1 when none
     };
     std::vector<Pass> passes;
     struct Selected {
@@ -108,9 +113,11 @@ struct ChannelPlan {
         bool depth;
     };
     std::vector<Selected> selected;
-    int z_out = kNone;     ///< output of Z under the depth policy
-    int zback_out = kNone; ///< output of ZBack under the depth policy (range mode)
-    int coverage = -1;     ///< deep index of the coverage alpha (opaque mode)
+    int z_out = kNone;        ///< output of Z under the depth policy
+    int zback_out = kNone;    ///< output of ZBack under the depth policy (range mode)
+    int coverage = -1;        ///< deep index of the coverage alpha (opaque and filtered modes)
+    bool filtered = false;    ///< filtered z mode with a Z output
+    int coverage_out = kNone; ///< filtered: output of the coverage alpha, or kCoverageScratch
     ZMode z_mode = ZMode::Front;
     bool inverse_depth = false;
     float empty_depth = INFINITY;
@@ -146,12 +153,21 @@ void plan_passes(ChannelPlan& plan, const std::vector<Channel>& channels,
         int alpha_out = ChannelPlan::kNone;
         if (channel_policy(channels[a], options.channel_rules) == ChannelPolicy::Composite)
             alpha_out = output_index(plan.outputs, channels[a].name);
+        if (plan.filtered && a == plan.coverage) {
+            cols.push_back(ChannelPlan::kPremultipliedDepth);
+            outs.push_back(plan.z_out);
+            if (alpha_out == ChannelPlan::kNone)
+                alpha_out = ChannelPlan::kCoverageScratch;
+            plan.coverage_out = alpha_out;
+        }
         size_t at = 0;
         do {
             ChannelPlan::Pass pass;
             pass.alpha = a;
             pass.alpha_out = at == 0 ? alpha_out : ChannelPlan::kNone;
             while (at < cols.size() && pass.ncol < kPassColours) {
+                if (cols[at] == ChannelPlan::kPremultipliedDepth)
+                    pass.depth_col = pass.ncol;
                 pass.col[pass.ncol] = cols[at];
                 pass.col_out[pass.ncol++] = outs[at++];
             }
@@ -202,6 +218,7 @@ ChannelPlan plan_channels(const std::vector<Channel>& channels, const FlattenOpt
     }
     if (plan.zback < 0 && plan.z >= 0 && options.z_mode == ZMode::Range)
         plan.zback_out = output_index(plan.outputs, "ZBack"); // added by flatten_channels
+    plan.filtered = options.z_mode == ZMode::Filtered && plan.z_out >= 0;
     plan_passes(plan, channels, options);
     return plan;
 }
@@ -263,16 +280,22 @@ InputBuffers input_layout(Layout& layout, const std::vector<Channel>& channels, 
 
 /// Device buffers of one run: its outputs and the tables of its kernels.
 struct OutputBuffers {
-    std::vector<uint32_t*> out;       ///< per output channel (float or uint32 bits)
-    float** composited = nullptr;     ///< [composited_count]
-    SelectedView* selected = nullptr; ///< [plan.selected.size()]
+    std::vector<uint32_t*> out;           ///< per output channel (float or uint32 bits)
+    float** composited = nullptr;         ///< [composited_count]
+    SelectedView* selected = nullptr;     ///< [plan.selected.size()]
+    float* premultiplied_depth = nullptr; ///< filtered mode: [nsamp] Z times the coverage alpha
+    float* coverage_scratch = nullptr;    ///< filtered mode: [npix] when kCoverageScratch
 };
 
-OutputBuffers output_layout(Layout& layout, const ChannelPlan& plan, int npix)
+OutputBuffers output_layout(Layout& layout, const ChannelPlan& plan, int npix, uint32_t nsamp)
 {
     OutputBuffers b;
     for (size_t o = 0; o < plan.outputs.size(); ++o)
         b.out.push_back(layout.take<uint32_t>(size_t(npix)));
+    if (plan.filtered)
+        b.premultiplied_depth = layout.take<float>(nsamp);
+    if (plan.coverage_out == ChannelPlan::kCoverageScratch)
+        b.coverage_scratch = layout.take<float>(size_t(npix));
     b.composited = layout.take<float*>(plan.passes.size() * (kPassColours + 1) + 1);
     b.selected = layout.take<SelectedView>(plan.selected.size() + 1);
     return b;
@@ -405,19 +428,28 @@ struct Flattener::Impl {
 
     float* out_f(int output) const { return reinterpret_cast<float*>(obuf.out[output]); }
 
+    /// The buffer of a pass's alpha_out: an output, the coverage scratch, or none.
+    float* coverage_or_output(int alpha_out) const
+    {
+        if (alpha_out == ChannelPlan::kCoverageScratch)
+            return obuf.coverage_scratch;
+        return alpha_out >= 0 ? out_f(alpha_out) : nullptr;
+    }
+
     std::vector<PassView> pass_views() const
     {
         std::vector<PassView> views;
         for (const ChannelPlan::Pass& p : plan.passes) {
             PassView v;
             v.alpha = buf.floats[p.alpha];
-            if (p.alpha_out >= 0)
-                v.alpha_out = out_f(p.alpha_out);
+            v.alpha_out = coverage_or_output(p.alpha_out);
             v.ncol = p.ncol;
             for (int k = 0; k < p.ncol; ++k) {
-                v.col[k] = buf.floats[p.col[k]];
+                v.col[k] = p.col[k] == ChannelPlan::kPremultipliedDepth ? obuf.premultiplied_depth
+                                                                        : buf.floats[p.col[k]];
                 v.col_out[k] = out_f(p.col_out[k]);
             }
+            v.depth_col = p.depth_col;
             views.push_back(v);
         }
         return views;
@@ -428,9 +460,9 @@ struct Flattener::Impl {
     FinishView prepare_outputs(std::vector<PassView>& passes)
     {
         Layout sizing;
-        output_layout(sizing, plan, npix);
+        output_layout(sizing, plan, npix, nsamp);
         Layout carving(output.reserve(sizing.size(), stream));
-        obuf = output_layout(carving, plan, npix);
+        obuf = output_layout(carving, plan, npix, nsamp);
         passes = pass_views();
 
         std::vector<float*> composited;
@@ -475,11 +507,13 @@ struct Flattener::Impl {
         fv.selected_count = int(selected.size());
         fv.z_out = plan.z_out >= 0 ? out_f(plan.z_out) : nullptr;
         fv.zback_out = plan.zback_out >= 0 ? out_f(plan.zback_out) : nullptr;
-        fv.depth_mode = plan.z_mode == ZMode::Opaque  ? kDepthOpaque
-                        : plan.z_mode == ZMode::Range ? kDepthRange
-                                                      : kDepthFront;
+        fv.depth_mode = plan.z_mode == ZMode::Opaque     ? kDepthOpaque
+                        : plan.z_mode == ZMode::Range    ? kDepthRange
+                        : plan.z_mode == ZMode::Filtered ? kDepthFiltered
+                                                         : kDepthFront;
         if (plan.coverage >= 0)
             fv.coverage = buf.floats[plan.coverage];
+        fv.coverage_out = coverage_or_output(plan.coverage_out);
         fv.inverse_depth = plan.inverse_depth;
         fv.empty_depth = plan.empty_depth;
         return fv;
@@ -595,6 +629,11 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
     bool fused_front = false; // a single PPC pass also wrote Z, ids and empty pixels
     uint64_t general_pixels = 0;
     if (m.nsamp > 0) {
+        if (m.plan.filtered) {
+            premultiply_depth_kernel<<<grid(m.nsamp), 256, 0, s>>>(b, m.buf.floats[m.plan.coverage],
+                                                                   m.obuf.premultiplied_depth);
+            FPC_CUDA_CHECK_LAUNCH(premultiply_depth_kernel);
+        }
         const unsigned tiles = unsigned((uint64_t(m.nsamp) + kTile - 1) / kTile);
         const unsigned stats_grid = std::min(grid(uint64_t(m.npix), kStatsThreads), m.stats_blocks);
         tile_map_kernel<<<grid(uint64_t(m.npix)), 256, 0, s>>>(b);
@@ -667,6 +706,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             gp.npix = m.npix;
             gp.pixels = uint32_t(h.general_pixels);
             gp.samples = uint32_t(h.general_samples);
+            gp.filtered_depth = m.plan.filtered;
             void* ws = m.work.reserve(general_workspace_bytes(gp), s);
             run_general(b, gp, passes.data(), int(passes.size()), ws, s);
         }

@@ -8,7 +8,8 @@
 // volumes forms an interval event. Segmented scans over the records give the active density
 // (sum of u/L of the non-opaque volumes) and the point sums of every group, the transmittance in
 // front of every event, and prefix sums of each interval's emission integral, from which every
-// sample's weight W_j follows in O(1). Colours are then sum_j W_j c_j per pixel.
+// sample's weight W_j follows in O(1). Colours are then sum_j W_j c_j per pixel. The filtered
+// z mode's depth is a sum over events, T * alpha * midpoint, reduced per pixel.
 #include "cuda/cuda_check_pvt.cuh"
 #include "cuda/general_pvt.cuh"
 #include "cuda/workspace_pvt.cuh"
@@ -129,6 +130,8 @@ struct Buffers {
     Colours* agg = nullptr;
     uint32_t* uniq = nullptr;
     uint32_t* nruns = nullptr;
+    double* mid = nullptr;     // filtered depth: per record, its group's T * alpha * midpoint
+    double* mid_sum = nullptr; // per general pixel
     void* temp = nullptr;
     size_t temp_bytes = 0;
     int end_bit = 64;
@@ -175,6 +178,10 @@ Buffers general_layout(const GeneralPlan& plan, void* base, size_t* total)
     b.agg = layout.take<Colours>(ng);
     b.uniq = layout.take<uint32_t>(ng);
     b.nruns = layout.take<uint32_t>(1);
+    if (plan.filtered_depth) {
+        b.mid = layout.take<double>(nr);
+        b.mid_sum = layout.take<double>(ng);
+    }
 
     int seg_bits = 0;
     while (seg_bits < 32 && (uint64_t(1) << seg_bits) < ng)
@@ -206,6 +213,12 @@ Buffers general_layout(const GeneralPlan& plan, void* base, size_t* total)
     FPC_CUDA_CHECK(cub::DeviceReduce::ReduceByKey(nullptr, bytes, b.gseg, b.uniq, b.prod, b.agg,
                                                   b.nruns, ColourSum(), int64_t(ns)));
     need = max_size(need, bytes);
+    if (plan.filtered_depth) {
+        FPC_CUDA_CHECK(cub::DeviceReduce::ReduceByKey(nullptr, bytes, b.rseg, b.uniq, b.mid,
+                                                      b.mid_sum, b.nruns, ::cuda::std::plus<>(),
+                                                      int64_t(nr)));
+        need = max_size(need, bytes);
+    }
     b.temp_bytes = need;
     b.temp = layout.take_bytes(need);
     *total = layout.size();
@@ -479,8 +492,39 @@ __global__ void store_colours_kernel(PassView pass, uint32_t ng, const uint32_t*
     const uint32_t p = gpix[k];
 #pragma unroll
     for (int c = 0; c < kPassColours; ++c)
-        if (c < pass.ncol)
+        if (c < pass.ncol && c != pass.depth_col)
             pass.col_out[c][p] = float(agg[k].c[c]);
+}
+
+/// Filtered depth: each group's events weighted by their midpoints, T * alpha * depth for the
+/// point event and T * alpha * centre for the interval after it (0 on the other records).
+__global__ void midpoint_kernel(uint32_t nr, const uint64_t* rkey, const uint32_t* rseg,
+                                const uint32_t* rgid, const VolAgg* vd, const PtAgg* pa,
+                                const double* tp, double* mid)
+{
+    const uint32_t r = thread_index();
+    if (r >= nr)
+        return;
+    if (!group_last(r, nr, rgid)) {
+        mid[r] = 0.0;
+        return;
+    }
+    const GroupEvent e = group_event(r, nr, rkey, rseg, vd, pa);
+    const double depth = double(key_float(uint32_t(rkey[r])));
+    double m = tp[r] * e.alpha_p * depth;
+    if (e.interval) {
+        const double centre = depth + 0.5 * e.length;
+        m += tp[r] * (1.0 - e.alpha_p) * e.alpha_i * centre;
+    }
+    mid[r] = m;
+}
+
+__global__ void store_depth_kernel(float* out, uint32_t ng, const uint32_t* gpix,
+                                   const double* mid_sum)
+{
+    const uint32_t k = thread_index();
+    if (k < ng)
+        out[gpix[k]] = float(mid_sum[k]);
 }
 
 unsigned blocks(uint64_t n, unsigned threads = 256)
@@ -569,6 +613,18 @@ void run_general(const BandView& band, const GeneralPlan& plan, const PassView* 
                                                       stream));
         store_colours_kernel<<<blocks(ng), 256, 0, stream>>>(pass, ng, b.gpix, b.agg);
         FPC_CUDA_CHECK_LAUNCH(store_colours_kernel);
+        if (pass.depth_col < 0)
+            continue;
+        // The records still hold this alpha group's events (weights_of).
+        midpoint_kernel<<<blocks(nr), 256, 0, stream>>>(nr, b.rkey, b.rseg, b.rgid, b.vd, b.pa,
+                                                        b.tp, b.mid);
+        FPC_CUDA_CHECK_LAUNCH(midpoint_kernel);
+        FPC_CUDA_CHECK(cub::DeviceReduce::ReduceByKey(b.temp, FPC_CUB_TEMP, b.rseg, b.uniq, b.mid,
+                                                      b.mid_sum, b.nruns, ::cuda::std::plus<>(),
+                                                      int64_t(nr), stream));
+        store_depth_kernel<<<blocks(ng), 256, 0, stream>>>(pass.col_out[pass.depth_col], ng, b.gpix,
+                                                           b.mid_sum);
+        FPC_CUDA_CHECK_LAUNCH(store_depth_kernel);
     }
 #undef FPC_CUB_TEMP
 }
