@@ -84,6 +84,7 @@ if(FPC_HAVE_CUDA)
     src/cuda/flatten_cuda.cu
     src/cuda/general_cuda.cu
     src/cuda/sort_cuda.cu
+    src/cuda/tidy_cuda.cu
   )
   # Line tables for compute-sanitizer and profilers (no effect on the generated code).
   target_compile_options(fpc_core PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:-lineinfo>)

@@ -1,6 +1,7 @@
 // tidy(): per pixel, a sweep over the sorted boundaries (cpu/sample_sweep_pvt.h) gives the tidy
 // pieces; each piece's values are merged from its parts per alpha group. Two passes over the
-// pixels on oneTBB: count the output samples, then write them.
+// pixels on oneTBB: count the output samples, then write them. Backend::Cuda runs
+// cuda/tidy_cuda.cu instead.
 #include "cpu/sample_sweep_pvt.h"
 #include "tidy_layout_pvt.h"
 
@@ -8,6 +9,10 @@
 #include <fpc/error.h>
 #include <fpc/subpixel_mask.h>
 #include <fpc/tidy.h>
+
+#if FPC_HAVE_CUDA
+#include "cuda/tidy_cuda.h"
+#endif
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -250,6 +255,13 @@ DeepImage tidy(const DeepImage& src, const TidyOptions& options, const Exec& exe
                                                     std::to_string(options.occluded_threshold) +
                                                     " is outside (0, 1]");
     const TidyLayout layout = detail::make_tidy_layout(src);
+    // Backend::Auto stays on the CPU: the GPU tidy has not been measured against it yet.
+    if (exec.backend == Backend::Cuda) {
+        resolve_backend(Backend::Cuda); // Error(NoDevice) without a usable device
+#if FPC_HAVE_CUDA
+        return cuda::tidy(src, layout, options);
+#endif
+    }
     const PixelTidier tidier(src, layout, options);
     DeepImage dst(src.data_window(), src.display_window(), src.channels());
     const int threads = exec.threads > 0 ? exec.threads : tbb::task_arena::automatic;

@@ -1,4 +1,5 @@
-// TidyLayout: which channel plays which part in tidy(), resolved and checked once (tidy.cpp).
+// TidyLayout: which channel plays which part in tidy(), resolved and checked once, for the CPU
+// tidy (tidy.cpp) and the CUDA one (cuda/tidy_cuda.cu). Plain C++.
 #pragma once
 
 #include <fpc/deep_image.h>

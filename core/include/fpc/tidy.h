@@ -36,7 +36,9 @@ struct TidyOptions {
 /// - flatten(tidy(x)) == flatten(x) to float rounding.
 /// Throws Error(MissingChannel) when src has no alpha channel or a colour channel has no
 /// associated alpha, Error(InvalidArgument) for an occluded_threshold outside (0, 1].
-/// Runs on the CPU (oneTBB, Exec::threads), in parallel over pixels.
+/// Runs on the CPU (oneTBB, Exec::threads, in parallel over pixels) under Backend::Cpu and
+/// Backend::Auto, on the GPU under Backend::Cuda (Error(NoDevice) without a usable device),
+/// with the same pieces, ids and pruning and values equal to float rounding.
 DeepImage tidy(const DeepImage& src, const TidyOptions& options = {}, const Exec& exec = {});
 
 FPC_NAMESPACE_END
