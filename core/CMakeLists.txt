@@ -83,7 +83,9 @@ if(FPC_HAVE_CUDA)
     src/cuda/device.cu
     src/cuda/flatten_cuda.cu
     src/cuda/general_cuda.cu
+    src/cuda/holdout_cuda.cu
     src/cuda/sort_cuda.cu
+    src/cuda/sweep_cuda.cu
     src/cuda/tidy_cuda.cu
   )
   # Line tables for compute-sanitizer and profilers (no effect on the generated code).

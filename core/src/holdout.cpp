@@ -1,7 +1,7 @@
 // deep_holdout(): per pixel, the main and holdout samples go through one sweep
 // (cpu/sample_sweep_pvt.h); each piece's merge gives the main image's share of alpha and
 // colour, which the front-to-back pass turns into held-out samples (holdout.h). Two passes over
-// the pixels on oneTBB: count, then write.
+// the pixels on oneTBB: count, then write. Backend::Cuda runs cuda/holdout_cuda.cu instead.
 #include "cpu/sample_sweep_pvt.h"
 #include "holdout_layout_pvt.h"
 
@@ -9,6 +9,10 @@
 #include <fpc/error.h>
 #include <fpc/holdout.h>
 #include <fpc/subpixel_mask.h>
+
+#if FPC_HAVE_CUDA
+#include "cuda/holdout_cuda.h"
+#endif
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -266,6 +270,13 @@ private:
 DeepImage deep_holdout(const DeepImage& image, const DeepImage& holdout, const Exec& exec)
 {
     const HoldoutLayout layout = detail::make_holdout_layout(image, holdout);
+    // Backend::Auto stays on the CPU: the GPU holdout has not been measured against it yet.
+    if (exec.backend == Backend::Cuda) {
+        resolve_backend(Backend::Cuda); // Error(NoDevice) without a usable device
+#if FPC_HAVE_CUDA
+        return cuda::deep_holdout(image, holdout, layout);
+#endif
+    }
     const PixelHoldout pixels(image, holdout, layout);
     DeepImage dst(image.data_window(), image.display_window(), image.channels());
     const Box2i& w = image.data_window();

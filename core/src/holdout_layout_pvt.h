@@ -1,5 +1,6 @@
 // HoldoutLayout: which channels of the main and holdout images deep_holdout() reads, resolved
-// and checked once, and its per-pixel helpers (holdout.cpp).
+// and checked once, and the per-pixel helpers the CPU (holdout.cpp) and CUDA
+// (cuda/holdout_cuda.cu) versions share. Plain C++.
 #pragma once
 
 #include <fpc/deep_image.h>

@@ -34,7 +34,9 @@ FPC_NAMESPACE_BEGIN
 ///   OpenDCX's mask and flag bits (is_subpixel_mask_channel).
 /// Throws Error(MissingChannel) when either image has no alpha, a main colour channel has no
 /// alpha, or the holdout has no alpha for a main alpha group. Runs on the CPU (oneTBB,
-/// Exec::threads), in parallel over pixels.
+/// Exec::threads, in parallel over pixels) under Backend::Cpu and Backend::Auto, on the GPU
+/// under Backend::Cuda (Error(NoDevice) without a usable device), with the same samples and
+/// ids and values equal to float rounding.
 DeepImage deep_holdout(const DeepImage& image, const DeepImage& holdout, const Exec& exec = {});
 
 FPC_NAMESPACE_END
