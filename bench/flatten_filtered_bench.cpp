@@ -1,9 +1,12 @@
 // fpc_bench_filtered: the cost of flatten_filtered over the plain flatten, per filter, on the
-// CPU. Prints one row per filter and output size: median wall times over the rounds and their
-// ratio. The input is a synthetic deep image (points and volumes at increasing depth).
+// CPU and, when a CUDA device is usable, on the GPU in the same run. Prints one row per filter
+// and output size: median wall times over the rounds of the filtered and the plain flatten of
+// each backend, and their ratio. The input is a synthetic deep image (points and volumes at
+// increasing depth).
 //
 //   fpc_bench_filtered [--size WxH] [--samples MEAN] [--rounds N] [--threads N]
 #include <fpc/error.h>
+#include <fpc/exec.h>
 #include <fpc/flatten.h>
 #include <fpc/resample.h>
 
@@ -115,34 +118,66 @@ template <class F> double median_ms(int rounds, F&& f)
     return ms[ms.size() / 2];
 }
 
+/// Median times of one backend: the plain flatten and flatten_filtered, after one warm-up call
+/// of each (the GPU's first call allocates its buffers).
+struct Timing {
+    double plain = 0.0;
+    double filtered = 0.0;
+};
+
+Timing time_backend(const fpc::DeepImage& deep, const fpc::ResampleOptions& options,
+                    const fpc::Exec& exec, int rounds)
+{
+    const auto plain = [&] {
+        fpc::FlatImage flat = fpc::make_flat_image(deep);
+        fpc::flatten(flat, deep, {}, exec);
+    };
+    const auto filtered = [&] { fpc::flatten_filtered(deep, options, {}, exec); };
+    plain();
+    filtered();
+    return {median_ms(rounds, plain), median_ms(rounds, filtered)};
+}
+
 } // namespace
 
 int main(int argc, char** argv)
 {
     try {
         const Options o = parse(argc, argv);
-        const fpc::Exec exec{fpc::Backend::Cpu, o.threads};
+        const fpc::Exec cpu{fpc::Backend::Cpu, o.threads};
+        const fpc::Exec cuda{fpc::Backend::Cuda, o.threads};
+        const bool gpu = fpc::cuda_available();
         const fpc::DeepImage deep = make_input(o);
-        const double plain = median_ms(o.rounds, [&] {
-            fpc::FlatImage flat = fpc::make_flat_image(deep);
-            fpc::flatten(flat, deep, {}, exec);
-        });
-        std::printf("input %dx%d, %.2f samples per pixel, %llu samples; CPU, %d rounds (median)\n",
+        std::printf("input %dx%d, %.2f samples per pixel, %llu samples; %d rounds (median); "
+                    "CPU%s\n",
                     o.width, o.height, double(deep.sample_count()) / double(deep.pixel_count()),
-                    static_cast<unsigned long long>(deep.sample_count()), o.rounds);
-        std::printf("plain flatten: %.1f ms\n\n", plain);
-        std::printf("%-16s %-6s %-7s %12s %8s\n", "filter", "size", "form", "filtered ms", "ratio");
+                    static_cast<unsigned long long>(deep.sample_count()), o.rounds,
+                    gpu ? " and CUDA (host to host: upload, composite, filter, download)"
+                        : " only (no CUDA device)");
+        std::printf(
+            "ratio = flatten_filtered / plain flatten, both measured beside each other\n\n");
+        std::printf("%-16s %-6s %-7s %9s %9s %7s", "filter", "size", "CPU form", "CPU ms",
+                    "plain ms", "ratio");
+        if (gpu)
+            std::printf(" %9s %9s %7s", "GPU ms", "plain ms", "ratio");
+        std::printf("\n");
         for (const std::string& name : fpc::filter_names())
             for (const char* size : {"50%", "200%"}) {
                 fpc::ResampleOptions options;
                 options.filter = fpc::make_filter(name);
                 options.display_window = fpc::parse_resolution(size, deep.display_window());
                 const bool merged = fpc::flatten_filtered_is_merged(
-                    deep.data_window(), deep.display_window(), options, exec);
-                const double ms =
-                    median_ms(o.rounds, [&] { fpc::flatten_filtered(deep, options, {}, exec); });
-                std::printf("%-16s %-6s %-7s %12.1f %8.2f\n", name.c_str(), size,
-                            merged ? "merged" : "gather", ms, ms / plain);
+                    deep.data_window(), deep.display_window(), options, cpu);
+                const Timing c = time_backend(deep, options, cpu, o.rounds);
+                std::printf("%-16s %-6s %-7s %9.1f %9.1f %7.2f", name.c_str(), size,
+                            merged ? "merged" : "gather", c.filtered, c.plain,
+                            c.filtered / c.plain);
+                if (gpu) {
+                    const Timing g = time_backend(deep, options, cuda, o.rounds);
+                    std::printf(" %9.2f %9.2f %7.2f", g.filtered, g.plain, g.filtered / g.plain);
+                }
+                std::printf("\n");
+                std::fflush(stdout);
             }
         // The merged form against composite-then-gather for the same box (the gather forced
         // by clamp, which changes nothing for a box: its output is a mean of its taps).
@@ -152,10 +187,11 @@ int main(int argc, char** argv)
         fpc::ResampleOptions box_gather = box;
         box_gather.clamp = true;
         const double merged =
-            median_ms(o.rounds, [&] { fpc::flatten_filtered(deep, box, {}, exec); });
+            median_ms(o.rounds, [&] { fpc::flatten_filtered(deep, box, {}, cpu); });
         const double gather =
-            median_ms(o.rounds, [&] { fpc::flatten_filtered(deep, box_gather, {}, exec); });
-        std::printf("\nbox 50%%: merged %.1f ms, composite then gather %.1f ms\n", merged, gather);
+            median_ms(o.rounds, [&] { fpc::flatten_filtered(deep, box_gather, {}, cpu); });
+        std::printf("\nCPU box 50%%: merged %.1f ms, composite then gather %.1f ms\n", merged,
+                    gather);
     } catch (const fpc::Error& e) {
         std::fprintf(stderr, "fpc_bench_filtered: %s\n", e.what());
         return 1;

@@ -82,6 +82,8 @@ if(FPC_HAVE_CUDA)
   target_sources(fpc_core PRIVATE
     src/cuda/device.cu
     src/cuda/flatten_cuda.cu
+    src/cuda/flatten_filtered_cuda.cpp
+    src/cuda/resample_cuda.cu
     src/cuda/general_cuda.cu
     src/cuda/holdout_cuda.cu
     src/cuda/sort_cuda.cu

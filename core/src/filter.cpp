@@ -108,8 +108,8 @@ float oiio_fast_exp(float x)
     float f = y - float(m);
     f = 1.0f - (1.0f - f);
     float r = 1.33336498402e-3f;
-    for (float c : {9.810352697968e-3f, 5.551834031939e-2f, 0.2401793301105f, 0.693144857883f,
-                    1.0f})
+    for (float c :
+         {9.810352697968e-3f, 5.551834031939e-2f, 0.2401793301105f, 0.693144857883f, 1.0f})
         r = f * r + c;
     uint32_t bits = 0;
     std::memcpy(&bits, &r, sizeof bits);
@@ -323,6 +323,17 @@ float Filter::evaluate(float x, float y) const
     }
     default: return evaluate_x(x) * evaluate_y(y);
     }
+}
+
+const std::vector<float>& Filter::table_values() const
+{
+    static const std::vector<float> none;
+    return m_table ? m_table->values : none;
+}
+
+int Filter::table_columns() const
+{
+    return m_table ? m_table->columns : 0;
 }
 
 Filter Filter::with_size(float width, float height) const

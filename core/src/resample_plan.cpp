@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 FPC_NAMESPACE_BEGIN
@@ -195,6 +196,34 @@ ResamplePlan make_resample_plan(const Box2i& input_data, const Box2i& input_disp
                        {in.ymin, in.ymax, input_display.ymin, input_display.ymax, out.ymin,
                         out.height(), plan.display_window.ymin, plan.display_window.height()});
     return plan;
+}
+
+ResampleChannels resample_channels(const std::vector<Channel>& channels)
+{
+    ResampleChannels k;
+    for (int c = 0; c < int(channels.size()); ++c) {
+        const Channel& ch = channels[size_t(c)];
+        if (ch.type == PixelType::Uint)
+            k.ids.push_back(c);
+        else if (ch.role == ChannelRole::Z)
+            k.z = c;
+        else if (ch.role == ChannelRole::ZBack)
+            k.zback = c;
+        else
+            k.linear.push_back(c);
+    }
+    return k;
+}
+
+std::pair<int, int> rows_read(const AxisPlan& y)
+{
+    int first = std::numeric_limits<int>::max(), last = -1;
+    for (size_t k = 0; k < y.source.size(); ++k)
+        if (y.source[k] >= 0 && y.weight[k] != 0.0f) {
+            first = std::min(first, y.source[k]);
+            last = std::max(last, y.source[k]);
+        }
+    return {first, last};
 }
 
 bool footprints_are_disjoint(const AxisPlan& axis, int input_count)

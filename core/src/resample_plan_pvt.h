@@ -5,9 +5,11 @@
 #pragma once
 
 #include <fpc/box.h>
+#include <fpc/channel.h>
 #include <fpc/filter.h>
 #include <fpc/resample.h>
 
+#include <utility>
 #include <vector>
 
 FPC_NAMESPACE_BEGIN
@@ -43,6 +45,19 @@ struct ResamplePlan {
     Filter filter;        ///< widened when enlarging (resample_filter)
     AxisPlan x, y;
 };
+
+/// How resample treats each channel (resample.h): indices into the image's channels.
+struct ResampleChannels {
+    std::vector<int> linear; ///< colour and alpha: weighted sums
+    int z = -1;              ///< smallest Z of the taps
+    int zback = -1;          ///< largest ZBack of the taps that have one
+    std::vector<int> ids;    ///< UINT: the value of the front (or heaviest) tap
+};
+ResampleChannels resample_channels(const std::vector<Channel>& channels);
+
+/// The rows of the input (data-window indices) that some output row reads with a non-zero
+/// weight (separable plans): [first, last], or first > last when none.
+std::pair<int, int> rows_read(const AxisPlan& y);
 
 /// Resolves options against an input's windows. Throws Error(InvalidArgument) for an empty
 /// output display window.

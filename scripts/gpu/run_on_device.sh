@@ -18,14 +18,14 @@ oiio=OFF
 [[ $with_fpctool == 1 ]] && oiio=ON
 cmake -S "$root" -B "$build" -G Ninja -DFPC_BUILD_OIIO=$oiio -DCMAKE_CUDA_ARCHITECTURES=90 \
       -DCMAKE_BUILD_TYPE=Release >/dev/null
-targets=(flatten_cuda_test fpc_gpu_bench fpc-deep-random fpc_table1)
+targets=(flatten_cuda_test fpc_gpu_bench fpc-deep-random fpc_table1 fpc_bench_filtered)
 [[ $with_fpctool == 1 ]] && targets+=(fpctool)
-ninja -C "$build" "${targets[@]}"
+ninja -C "$build" -j2 "${targets[@]}"
 
 rm -rf "$bundle"
 mkdir -p "$bundle/bin" "$bundle/lib"
 bins=("$build/tests/flatten_cuda_test" "$build/bench/gpu/fpc_gpu_bench" "$build/samples/fpc-deep-random"
-      "$build/bench/fpc_table1")
+      "$build/bench/fpc_table1" "$build/bench/fpc_bench_filtered")
 [[ $with_fpctool == 1 ]] && bins+=("$build/oiio-plugin/fpctool")
 cp "${bins[@]}" "$bundle/bin/"
 # Non-system libraries: fpc itself, OpenEXR 3.1 (+ Iex, IlmThread, Imath), oneTBB, the CUDA

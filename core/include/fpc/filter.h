@@ -65,6 +65,11 @@ public:
     /// The kernel at (x, y); for separable kernels evaluate_x(x) * evaluate_y(y).
     float evaluate(float x, float y) const;
 
+    /// A user table's samples, row-major (row 0 at y = -height/2; a separable table is one
+    /// row), and its number of columns; empty and 0 for a named shape.
+    const std::vector<float>& table_values() const;
+    int table_columns() const;
+
     /// The same kernel stretched to the given full support (output pixels), marked explicit.
     /// Throws Error(InvalidArgument) unless both are finite and > 0.
     Filter with_size(float width, float height) const;

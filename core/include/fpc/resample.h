@@ -92,8 +92,10 @@ Filter resample_filter(const ResampleOptions& options, const Box2i& input_displa
                        const Box2i& output_display);
 
 /// Resamples src (rules at the top of this header). The result has src's channels. Runs on the
-/// CPU (oneTBB, Exec::threads) whatever Exec::backend says; deterministic for a given input.
-/// Throws Error(InvalidArgument) for an empty output display window.
+/// CPU (oneTBB, Exec::threads) or, when Exec::backend resolves to Cuda, on the GPU (upload,
+/// filter, download); the two agree to float rounding (sums in double on both). Deterministic
+/// for a given input and backend. Throws Error(InvalidArgument) for an empty output display
+/// window, Error(NoDevice) for Backend::Cuda without a usable device.
 FlatImage resample(const FlatImage& src, const ResampleOptions& options, const Exec& exec = {});
 
 /// Flattens src and resamples the result in one step: equal to
@@ -105,13 +107,16 @@ FlatImage resample(const FlatImage& src, const ResampleOptions& options, const E
 /// pixels, without a full-resolution flat image. Z and ids follow resample's rules. Depths
 /// are filtered as plain z with +inf where a pixel has none; FlattenOptions::empty_depth and
 /// inverse_depth then apply to the filtered Z and ZBack (a pixel all of whose taps lack a depth
-/// gets the fill).
+/// gets the fill). When the backend resolves to Cuda (flatten_backend) it runs on the GPU:
+/// composite there, then filter the device-resident result there (both forms: the merged one
+/// as a weighted sum of the composited input pixels), one download.
 FlatImage flatten_filtered(const DeepImage& src, const ResampleOptions& options,
                            const FlattenOptions& flatten_options = {}, const Exec& exec = {});
 
-/// Whether flatten_filtered takes the merged form for an input with these windows: the backend
-/// resolves to the CPU, the kernel is separable, `clamp` is off, and along each axis no input
-/// pixel has a non-zero weight in two output pixels. Otherwise it composites, then gathers.
+/// Whether flatten_filtered takes the CPU's merged form for an input with these windows: the
+/// backend resolves to the CPU, the kernel is separable, `clamp` is off, and along each axis no
+/// input pixel has a non-zero weight in two output pixels. Otherwise it composites, then
+/// gathers (on the GPU always).
 bool flatten_filtered_is_merged(const Box2i& input_data, const Box2i& input_display,
                                 const ResampleOptions& options, const Exec& exec = {});
 

@@ -1,5 +1,6 @@
 // fpc::flatten_filtered: the paper's merged composite-and-filter where the kernel's footprints
-// do not overlap, composite-then-resample otherwise (resample.h).
+// do not overlap, composite-then-resample otherwise (resample.h); on the GPU when the backend
+// resolves to CUDA (cuda/resample_cuda.h).
 //
 // Merged form: every fragment f of input pixel s gets the weight kappa_s * W_f, where W_f is its
 // composite weight (the paper's T_f, generalised to volumes: cpu::general_weights) and kappa_s
@@ -16,6 +17,10 @@
 
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+
+#if FPC_HAVE_CUDA
+#include "cuda/resample_cuda.h"
+#endif
 
 #include <cmath>
 #include <limits>
@@ -164,6 +169,10 @@ FlatImage flatten_filtered(const DeepImage& src, const ResampleOptions& options,
         flatten(flat, src, flatten_options, exec);
         return flat;
     }
+#if FPC_HAVE_CUDA
+    if (flatten_backend(flatten_options, exec.backend) == Backend::Cuda)
+        return cuda::flatten_filtered(src, plan, options.clamp, flatten_options);
+#endif
     // The merged form has the default channel policies and z mode only.
     if (flatten_options.has_semantic_options() ||
         !plan_merges(plan, src.data_window(), options, exec)) {
@@ -174,7 +183,7 @@ FlatImage flatten_filtered(const DeepImage& src, const ResampleOptions& options,
         plain_depths.empty_depth = std::numeric_limits<float>::infinity();
         FlatImage flat = make_flat_image(src, plain_depths);
         flatten(flat, src, plain_depths, exec);
-        FlatImage dst = resample(flat, options, exec);
+        FlatImage dst = resample(flat, options, {Backend::Cpu, exec.threads});
         finish_depths(dst, flatten_options);
         return dst;
     }

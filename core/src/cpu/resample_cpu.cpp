@@ -1,5 +1,6 @@
 // fpc::resample on oneTBB: separable kernels in two passes (rows into an image of the output's
-// width, then columns), others as one 2D gather per output pixel (resample.h's rules).
+// width, then columns), others as one 2D gather per output pixel (resample.h's rules); on the
+// GPU when the backend resolves to CUDA (cuda/resample_cuda.h).
 #include "resample_plan_pvt.h"
 
 #include <fpc/error.h>
@@ -7,6 +8,10 @@
 
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+
+#if FPC_HAVE_CUDA
+#include "cuda/resample_cuda.h"
+#endif
 
 #include <algorithm>
 #include <cmath>
@@ -18,32 +23,7 @@ namespace {
 
 constexpr float k_inf = std::numeric_limits<float>::infinity();
 
-/// Which channels are filtered, which take the front tap's Z and which are ids.
-struct ChannelKinds {
-    std::vector<int> linear; ///< colour and alpha: weighted sums
-    int z = -1;              ///< smallest Z of the taps
-    int zback = -1;          ///< largest ZBack of the taps that have one
-    std::vector<int> ids;    ///< UINT: the value of the front (or heaviest) tap
-};
-
-ChannelKinds kinds_of(const std::vector<Channel>& channels)
-{
-    ChannelKinds k;
-    for (int c = 0; c < int(channels.size()); ++c) {
-        const Channel& ch = channels[size_t(c)];
-        if (ch.type == PixelType::Uint)
-            k.ids.push_back(c);
-        else if (ch.role == ChannelRole::Z)
-            k.z = c;
-        else if (ch.role == ChannelRole::ZBack)
-            k.zback = c;
-        else
-            k.linear.push_back(c);
-    }
-    return k;
-}
-
-/// The planes of an image, in ChannelKinds order: read-only (Float = const float) or writable.
+/// The planes of an image, in ResampleChannels order: read-only (Float = const float) or writable.
 /// lo/hi, when set, hold the range of the input values behind each linear value (a first
 /// pass's output); otherwise the value itself is its range.
 template <class Float, class Uint> struct Planes {
@@ -56,7 +36,8 @@ using InPlanes = Planes<const float, const uint32_t>;
 using OutPlanes = Planes<float, uint32_t>;
 
 /// Image is FlatImage (writable planes) or const FlatImage (read-only ones).
-template <class Image> auto planes_of(Image& image, const ChannelKinds& k, Image* lo, Image* hi)
+template <class Image>
+auto planes_of(Image& image, const detail::ResampleChannels& k, Image* lo, Image* hi)
 {
     Planes<std::remove_pointer_t<decltype(image.floats(0))>,
            std::remove_pointer_t<decltype(image.uints(0))>>
@@ -75,13 +56,14 @@ template <class Image> auto planes_of(Image& image, const ChannelKinds& k, Image
     return p;
 }
 
-InPlanes in_planes(const FlatImage& image, const ChannelKinds& k, const FlatImage* lo,
+InPlanes in_planes(const FlatImage& image, const detail::ResampleChannels& k, const FlatImage* lo,
                    const FlatImage* hi)
 {
     return planes_of<const FlatImage>(image, k, lo, hi);
 }
 
-OutPlanes out_planes(FlatImage& image, const ChannelKinds& k, FlatImage* lo, FlatImage* hi)
+OutPlanes out_planes(FlatImage& image, const detail::ResampleChannels& k, FlatImage* lo,
+                     FlatImage* hi)
 {
     return planes_of<FlatImage>(image, k, lo, hi);
 }
@@ -170,23 +152,10 @@ private:
     int64_t m_id_from = -1;
 };
 
-/// The rows of the input (data-window indices) that some output row reads with a non-zero
-/// weight: [first, last], or first > last when none.
-std::pair<int, int> rows_read(const detail::AxisPlan& y)
-{
-    int first = std::numeric_limits<int>::max(), last = -1;
-    for (size_t k = 0; k < y.source.size(); ++k)
-        if (y.source[k] >= 0 && y.weight[k] != 0.0f) {
-            first = std::min(first, y.source[k]);
-            last = std::max(last, y.source[k]);
-        }
-    return {first, last};
-}
-
 void resample_separable(const FlatImage& src, FlatImage& dst, const detail::ResamplePlan& plan,
-                        const ChannelKinds& kinds, bool clamp)
+                        const detail::ResampleChannels& kinds, bool clamp)
 {
-    const auto [first_row, last_row] = rows_read(plan.y);
+    const auto [first_row, last_row] = detail::rows_read(plan.y);
     const Box2i& out = plan.data_window;
     // Pass 1: every input row that is read, filtered along x to the output's columns.
     Box2i mid_window{out.xmin, src.data_window().ymin + first_row, out.xmax,
@@ -239,7 +208,7 @@ void resample_separable(const FlatImage& src, FlatImage& dst, const detail::Resa
 }
 
 void resample_2d(const FlatImage& src, FlatImage& dst, const detail::ResamplePlan& plan,
-                 const ChannelKinds& kinds, bool clamp)
+                 const detail::ResampleChannels& kinds, bool clamp)
 {
     const InPlanes in = in_planes(src, kinds, nullptr, nullptr);
     const OutPlanes to = out_planes(dst, kinds, nullptr, nullptr);
@@ -272,10 +241,16 @@ FlatImage resample(const FlatImage& src, const ResampleOptions& options, const E
 {
     const detail::ResamplePlan plan =
         detail::make_resample_plan(src.data_window(), src.display_window(), options);
+#if FPC_HAVE_CUDA
+    if (resolve_backend(exec.backend) == Backend::Cuda)
+        return cuda::resample(src, plan, options.clamp);
+#else
+    resolve_backend(exec.backend); // throws for Backend::Cuda: this build has no CUDA backend
+#endif
     FlatImage dst(plan.data_window, plan.display_window, src.channels());
     if (dst.pixel_count() == 0)
         return dst;
-    const ChannelKinds kinds = kinds_of(src.channels());
+    const detail::ResampleChannels kinds = detail::resample_channels(src.channels());
     tbb::task_arena arena(exec.threads > 0 ? exec.threads : tbb::task_arena::automatic);
     arena.execute([&] {
         if (plan.filter.separable())

@@ -749,10 +749,35 @@ void Flattener::download(FlatImage& dst)
     FPC_CUDA_CHECK(cudaStreamSynchronize(m.stream));
 }
 
+void Flattener::copy_output(int output, void* device_dst)
+{
+    Impl& m = *m_impl;
+    if (m.npix > 0)
+        FPC_CUDA_CHECK(cudaMemcpyAsync(device_dst, m.obuf.out[size_t(output)],
+                                       size_t(m.npix) * sizeof(uint32_t), cudaMemcpyDeviceToDevice,
+                                       m.stream));
+}
+
 Flattener& thread_flattener()
 {
     thread_local Flattener flattener;
     return flattener;
+}
+
+int chunk_last_row(const DeepImage& src, int y)
+{
+    const Box2i& dw = src.data_window();
+    const int width = dw.width();
+    const uint64_t* off = src.offsets();
+    const int64_t p0 = int64_t(y - dw.ymin) * width;
+    int y1 = y;
+    while (y1 < dw.ymax) {
+        const int64_t p1 = int64_t(y1 + 2 - dw.ymin) * width;
+        if (p1 - p0 > Flattener::kMaxPixels || off[p1] - off[p0] > Flattener::kChunkSamples)
+            break;
+        ++y1;
+    }
+    return y1;
 }
 
 void flatten(FlatImage& dst, const DeepImage& src, const FlattenOptions& options)
@@ -772,19 +797,8 @@ void flatten(FlatImage& dst, const DeepImage& src, const FlattenOptions& options
     if (dw.empty())
         return;
     Flattener& f = thread_flattener();
-    const int width = dw.width();
-    const uint64_t* off = src.offsets();
-    int y = dw.ymin;
-    while (y <= dw.ymax) {
-        // Whole rows, as many as fit one pass.
-        int y1 = y;
-        const int64_t p0 = int64_t(y - dw.ymin) * width;
-        while (y1 < dw.ymax) {
-            const int64_t p1 = int64_t(y1 + 2 - dw.ymin) * width;
-            if (p1 - p0 > Flattener::kMaxPixels || off[p1] - off[p0] > Flattener::kChunkSamples)
-                break;
-            ++y1;
-        }
+    for (int y = dw.ymin; y <= dw.ymax;) {
+        const int y1 = chunk_last_row(src, y);
         f.upload(src, y, y1);
         f.run(options);
         f.download(dst);

@@ -72,6 +72,10 @@ public:
     void run(const FlattenOptions& options, const GpuSchedulePolicy& policy = {});
     /// Copies the results of the last run() into dst's rows of the chunk and waits for them.
     void download(FlatImage& dst);
+    /// Copies output channel `output` (flatten_channels order) of the last run() into device
+    /// memory at `device_dst`: the chunk's pixels row after row, 4 bytes each, issued on this
+    /// Flattener's stream (synchronize() before reading it from another stream).
+    void copy_output(int output, void* device_dst);
     /// Waits for all work issued on this Flattener's stream.
     void synchronize();
 
@@ -84,6 +88,10 @@ private:
 
 /// The calling thread's Flattener.
 Flattener& thread_flattener();
+
+/// The last row of the chunk that starts at row y of src: whole rows, as many as one pass of a
+/// Flattener takes (kMaxPixels, kChunkSamples), at least row y.
+int chunk_last_row(const DeepImage& src, int y);
 
 } // namespace cuda
 FPC_NAMESPACE_END

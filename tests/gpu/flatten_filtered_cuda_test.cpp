@@ -1,0 +1,254 @@
+// fpc::flatten_filtered on the GPU (Backend::Cuda: composite and filter on the device) equals
+// the CPU's (Backend::Cpu: the merged form where footprints are disjoint, composite-then-gather
+// otherwise; tested against the reference flatten, oiiotool and hand-computed values in
+// tests/core/flatten_filtered_test.cpp) for every filter and several geometries, supersampled
+// inputs, depth options, clamp and OpenDCX subpixel masks; a box at the input resolution is the
+// plain flatten. Tolerance: |gpu - cpu| <= 1e-5 + 1e-5 |cpu| on colour and alpha (both
+// composite in double, the GPU stores the full-resolution composite in float before it filters,
+// as the CPU's gather does), exactly on Z, ZBack and ids. Skips where no CUDA device is usable.
+#include "random_deep.h"
+#include "test_support.h"
+
+#include <fpc/error.h>
+#include <fpc/exec.h>
+#include <fpc/flatten.h>
+#include <fpc/flatten_reference.h>
+#include <fpc/resample.h>
+#include <fpc/subpixel_mask.h>
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#define FPC_REQUIRE_CUDA()                                                                         \
+    do {                                                                                           \
+        if (!fpc::cuda_available())                                                                \
+            GTEST_SKIP() << "no CUDA device: skipped";                                             \
+    } while (0)
+
+namespace {
+
+using fpc::Box2i;
+using fpc::DeepImage;
+using fpc::FlatImage;
+
+constexpr fpc_test::Tolerance k_cpu_gpu{1e-5, 1e-5};
+constexpr fpc::Exec k_cpu{fpc::Backend::Cpu, 0};
+constexpr fpc::Exec k_cuda{fpc::Backend::Cuda, 0};
+
+Box2i box(int x, int y, int w, int h)
+{
+    return {x, y, x + w - 1, y + h - 1};
+}
+
+/// Any input: volumes, coincident and unsorted samples, opaque and zero alphas, ids.
+DeepImage messy_deep(const Box2i& data, const Box2i& display, uint64_t seed,
+                     fpc_test::Alphas alphas)
+{
+    fpc_test::RandomDeepOptions o;
+    o.width = data.width();
+    o.height = data.height();
+    o.xmin = data.xmin;
+    o.ymin = data.ymin;
+    o.seed = seed;
+    o.alphas = alphas;
+    o.ids = true;
+    const DeepImage image = fpc_test::random_deep(o);
+    DeepImage out(data, display, image.channels());
+    std::vector<uint32_t> counts(size_t(image.pixel_count()));
+    for (int64_t p = 0; p < image.pixel_count(); ++p)
+        counts[size_t(p)] = image.samples_in_pixel(p);
+    out.set_sample_counts(counts.data());
+    for (int c = 0; c < image.channel_count(); ++c) {
+        const size_t n = image.sample_count();
+        if (image.channels()[size_t(c)].type == fpc::PixelType::Uint)
+            std::memcpy(out.uints(c), image.uints(c), n * sizeof(uint32_t));
+        else
+            std::memcpy(out.floats(c), image.floats(c), n * sizeof(float));
+    }
+    return out;
+}
+
+::testing::AssertionResult gpu_equals_cpu(const DeepImage& deep,
+                                          const fpc::ResampleOptions& options,
+                                          const fpc::FlattenOptions& flatten_options = {})
+{
+    const FlatImage cpu = fpc::flatten_filtered(deep, options, flatten_options, k_cpu);
+    const FlatImage gpu = fpc::flatten_filtered(deep, options, flatten_options, k_cuda);
+    if (!(gpu.data_window() == cpu.data_window()) ||
+        !(gpu.display_window() == cpu.display_window()))
+        return ::testing::AssertionFailure() << "windows differ";
+    if (gpu.channel_count() != cpu.channel_count())
+        return ::testing::AssertionFailure() << "channel counts differ";
+    return fpc_test::flat_near(gpu, cpu, k_cpu_gpu);
+}
+
+struct Geometry {
+    const char* what;
+    Box2i data, display;
+    const char* size;
+};
+
+/// Shrink, enlarge, 50%, non-integer and non-square ratios, data window != display window.
+const Geometry k_geometries[] = {
+    {"50%", box(0, 0, 40, 30), box(0, 0, 40, 30), "50%"},
+    {"enlarge 150%", box(0, 0, 22, 18), box(0, 0, 22, 18), "150%"},
+    {"shrink to 27x19", box(0, 0, 40, 30), box(0, 0, 40, 30), "27x19"},
+    {"non-square 40%x75%", box(0, 0, 40, 30), box(0, 0, 40, 30), "40%x75%"},
+    {"offset data, shrink 60%", box(5, 3, 30, 24), box(0, 0, 44, 34), "60%"},
+    {"display origin, enlarge 130%", box(-4, 6, 20, 15), box(-6, 4, 26, 20), "130%"},
+};
+
+TEST(CudaFlattenFiltered, EveryFilterAndGeometryEqualsCpu)
+{
+    FPC_REQUIRE_CUDA();
+    uint64_t seed = 1;
+    for (const Geometry& g : k_geometries) {
+        const DeepImage deep = messy_deep(g.data, g.display, seed++, fpc_test::Alphas::RenderMan);
+        for (const std::string& name : fpc::filter_names())
+            for (float width : {0.0f, 2.5f}) {
+                fpc::ResampleOptions options;
+                options.filter = fpc::make_filter(name, width);
+                options.display_window = fpc::parse_resolution(g.size, deep.display_window());
+                EXPECT_TRUE(gpu_equals_cpu(deep, options))
+                    << g.what << ", " << name << " width " << width;
+            }
+    }
+}
+
+/// A render at k times the final resolution, flattened to the final size in one step: the CPU
+/// takes the merged form (asserted), the GPU composites then sums.
+TEST(CudaFlattenFiltered, SupersampledInputEqualsCpuMergedForm)
+{
+    FPC_REQUIRE_CUDA();
+    for (int k : {2, 3, 4})
+        for (auto alphas : {fpc_test::Alphas::Single, fpc_test::Alphas::Layered}) {
+            const int final_w = 13, final_h = 9;
+            const Box2i window = box(0, 0, final_w * k, final_h * k);
+            const DeepImage deep = messy_deep(window, window, uint64_t(100 + k), alphas);
+            fpc::ResampleOptions options;
+            options.filter = fpc::make_filter("box");
+            options.display_window = box(0, 0, final_w, final_h);
+            ASSERT_TRUE(fpc::flatten_filtered_is_merged(deep.data_window(), deep.display_window(),
+                                                        options, k_cpu));
+            EXPECT_TRUE(gpu_equals_cpu(deep, options)) << "k = " << k;
+            // Other kernels over the subpixels: composite then gather on both.
+            options.filter = fpc::make_filter("gaussian", 1.5f);
+            EXPECT_TRUE(gpu_equals_cpu(deep, options)) << "gaussian, k = " << k;
+        }
+}
+
+TEST(CudaFlattenFiltered, BoxAtInputResolutionEqualsPlainFlatten)
+{
+    FPC_REQUIRE_CUDA();
+    const DeepImage deep =
+        messy_deep(box(3, 2, 30, 20), box(0, 0, 36, 24), 7, fpc_test::Alphas::PerChannel);
+    fpc::ResampleOptions options;
+    options.filter = fpc::make_filter("box");
+    const FlatImage got = fpc::flatten_filtered(deep, options, {}, k_cuda);
+    FlatImage plain = fpc::make_flat_image(deep);
+    fpc::flatten(plain, deep, {}, k_cuda);
+    EXPECT_TRUE(fpc_test::flat_near(got, plain, {})); // bit for bit
+    // And the spec's flatten.
+    EXPECT_TRUE(fpc_test::flat_near(got, fpc_test::reference_of(deep), k_cpu_gpu));
+}
+
+TEST(CudaFlattenFiltered, DepthOptionsPoliciesAndClampEqualCpu)
+{
+    FPC_REQUIRE_CUDA();
+    const DeepImage deep =
+        messy_deep(box(0, 0, 32, 24), box(0, 0, 32, 24), 51, fpc_test::Alphas::Single);
+    std::vector<fpc::FlattenOptions> cases(5);
+    cases[1].empty_depth = 1000.0f;
+    cases[2].inverse_depth = true;
+    cases[3].z_mode = fpc::ZMode::Range;
+    cases[3].empty_depth = 0.0f;
+    cases[4].z_mode = fpc::ZMode::Opaque;
+    cases[4].inverse_depth = true;
+    for (size_t i = 0; i < cases.size(); ++i)
+        for (const char* filter : {"box", "lanczos3", "disk"})
+            for (bool clamp : {false, true}) {
+                fpc::ResampleOptions options;
+                options.filter = fpc::make_filter(filter);
+                options.display_window = fpc::parse_resolution("50%", deep.display_window());
+                options.clamp = clamp;
+                EXPECT_TRUE(gpu_equals_cpu(deep, options, cases[i]))
+                    << "options " << i << ", " << filter << (clamp ? ", clamp" : "");
+            }
+}
+
+TEST(CudaFlattenFiltered, FilteredZModeIsRejectedOnCuda)
+{
+    FPC_REQUIRE_CUDA();
+    const DeepImage deep =
+        messy_deep(box(0, 0, 8, 8), box(0, 0, 8, 8), 61, fpc_test::Alphas::Single);
+    fpc::ResampleOptions options;
+    options.filter = fpc::make_filter("triangle");
+    options.display_window = box(0, 0, 4, 4);
+    fpc::FlattenOptions filtered;
+    filtered.z_mode = fpc::ZMode::Filtered;
+    EXPECT_THROW(fpc::flatten_filtered(deep, options, filtered, k_cuda), fpc::Error);
+}
+
+float bits_as_float(uint32_t bits)
+{
+    float f = 0.0f;
+    std::memcpy(&f, &bits, sizeof f);
+    return f;
+}
+
+/// R G B A Z with OpenDCX masks: random coverage, some legacy (0), some full.
+DeepImage masked_deep(int width, int height, uint64_t seed)
+{
+    const Box2i window = box(0, 0, width, height);
+    DeepImage image(window, window,
+                    fpc::make_channel_table({{"R"},
+                                             {"G"},
+                                             {"B"},
+                                             {"A"},
+                                             {"Z"},
+                                             {"deepabuf.sp1"},
+                                             {"deepabuf.sp2"},
+                                             {"deepmeta.flags"}}));
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+    std::vector<uint32_t> counts(size_t(image.pixel_count()));
+    for (uint32_t& c : counts)
+        c = uint32_t(rng() % 5);
+    image.set_sample_counts(counts.data());
+    for (uint64_t i = 0; i < image.sample_count(); ++i) {
+        const float a = unit(rng) < 0.2f ? 1.0f : unit(rng);
+        const uint64_t r = rng();
+        const uint64_t mask = unit(rng) < 0.2f ? 0 : unit(rng) < 0.3f ? r & rng() : r;
+        const float values[] = {a * unit(rng),
+                                a * unit(rng),
+                                a * unit(rng),
+                                a,
+                                10.0f * unit(rng),
+                                bits_as_float(uint32_t(mask)),
+                                bits_as_float(uint32_t(mask >> 32)),
+                                0.0f};
+        for (int c = 0; c < 8; ++c)
+            image.floats(c)[i] = values[c];
+    }
+    return image;
+}
+
+TEST(CudaFlattenFiltered, SubpixelMasksEqualCpu)
+{
+    FPC_REQUIRE_CUDA();
+    const DeepImage deep = masked_deep(12, 9, 71);
+    for (const char* filter : {"", "box", "gaussian", "radial-lanczos3"}) {
+        fpc::ResampleOptions options;
+        if (*filter)
+            options.filter = fpc::make_filter(filter, 1.0f);
+        const FlatImage cpu = fpc::flatten_subpixel_masks(deep, options, {}, k_cpu);
+        const FlatImage gpu = fpc::flatten_subpixel_masks(deep, options, {}, k_cuda);
+        EXPECT_TRUE(fpc_test::flat_near(gpu, cpu, k_cpu_gpu)) << (*filter ? filter : "default");
+    }
+}
+
+} // namespace
