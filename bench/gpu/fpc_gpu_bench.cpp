@@ -13,12 +13,21 @@
 ///   fpc_gpu_bench sorts [--fragments 16M] [--depths ...]
 ///       Sort methods on the same unsorted data: the backend's binned sort, CUB's segmented sort
 ///       (64- and 32-bit keys) and a global radix sort on (pixel, Z).
+///   fpc_gpu_bench filtered [--fragments 16M] [--depth 8] [--reps 7] [--cpu]
+///       flatten_filtered's cost over the plain flatten, per filter (OpenImageIO's 17) and output
+///       size (50%, 200%), on fig4's input at one depth. GPU, device-resident (data uploaded
+///       once, nothing downloaded): plain = Flattener::run; filtered = run, copy into the
+///       Resampler's input, filter (what cuda::flatten_filtered does between its upload and its
+///       download). With --cpu, beside it: fpc::flatten against fpc::flatten_filtered on the
+///       CPU (Backend::Cpu, every core, host memory).
 ///   fpc_gpu_bench file IN.exr OUT_DIR
 ///       End to end: decode only, then flatten_exr_file + write_flat_exr with CUDA and with the
 ///       CPU (every core); prints how much of the GPU work hid behind decoding.
 #include "cuda/flatten_cuda.h"
 #include "cuda/flatten_cuda_pvt.h"
+#include "cuda/resample_cuda_pvt.h"
 #include "gpu_bench_pvt.h"
+#include "resample_plan_pvt.h"
 
 #include <fpc/error.h>
 #include <fpc/exec.h>
@@ -26,6 +35,7 @@
 #include <fpc/exr_writer.h>
 #include <fpc/flatten.h>
 #include <fpc/flatten_file.h>
+#include <fpc/resample.h>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -334,6 +344,111 @@ int sorts(int argc, char** argv)
     return 0;
 }
 
+/// Median seconds of one device-resident composite (plan null) or composite then filter by
+/// `plan`, after two warm-ups; the image is uploaded to f already.
+double time_gpu_filtered(cuda::Flattener& f, cuda::Resampler& r, const DeepImage& image,
+                         const fpc::detail::ResamplePlan* plan, int reps)
+{
+    const std::vector<Channel> channels = flatten_channels(image.channels());
+    r.reserve_input(channels, image.data_window());
+    const auto once = [&] {
+        f.run({});
+        if (!plan) {
+            f.synchronize();
+            return;
+        }
+        for (size_t c = 0; c < channels.size(); ++c)
+            f.copy_output(int(c), r.input_plane(int(c)));
+        f.synchronize();
+        r.filter(*plan, false);
+        r.synchronize();
+    };
+    once();
+    once();
+    std::vector<double> t;
+    for (int i = 0; i < reps; ++i) {
+        const auto t0 = Clock::now();
+        once();
+        t.push_back(seconds_since(t0));
+    }
+    return median(t);
+}
+
+template <class F> double median_seconds(int reps, F&& f)
+{
+    std::vector<double> t;
+    for (int i = 0; i < reps; ++i) {
+        const auto t0 = Clock::now();
+        f();
+        t.push_back(seconds_since(t0));
+    }
+    return median(t);
+}
+
+int filtered(int argc, char** argv)
+{
+    uint64_t fragments = uint64_t(16) << 20;
+    double depth = 8.0;
+    int reps = 7;
+    bool cpu = false;
+    for (int i = 2; i < argc; ++i) {
+        const std::string a = argv[i];
+        if (a == "--fragments" && i + 1 < argc)
+            fragments = parse_count(argv[++i]);
+        else if (a == "--depth" && i + 1 < argc)
+            depth = std::atof(argv[++i]);
+        else if (a == "--reps" && i + 1 < argc)
+            reps = std::atoi(argv[++i]);
+        else if (a == "--cpu")
+            cpu = true;
+        else {
+            std::cerr << "filtered: unknown argument " << a << "\n";
+            return 2;
+        }
+    }
+    const DeepImage image = scatter(fragments, depth, 4321);
+    const Box2i& w = image.data_window();
+    std::printf("device: %s\n", fpc_bench::device_description().c_str());
+    std::printf("input %dx%d, %llu fragments (mean depth %.1f, RGBA half + Z, sorted points)\n",
+                w.width(), w.height(), (unsigned long long)image.sample_count(), depth);
+    std::printf("GPU: device-resident ms (median of %d); CPU: host ms, Backend::Cpu, %s\n", reps,
+                cpu ? "every core" : "not run (--cpu)");
+    cuda::Flattener& f = cuda::thread_flattener();
+    cuda::Resampler& r = cuda::thread_resampler();
+    f.upload(image, w.ymin, w.ymax);
+    const double gpu_plain = time_gpu_filtered(f, r, image, nullptr, reps);
+    const Exec on_cpu{Backend::Cpu, 0};
+    const int cpu_reps = std::max(1, std::min(reps, 3));
+    double cpu_plain = 0.0;
+    if (cpu) {
+        FlatImage flat = make_flat_image(image);
+        flatten(flat, image, {}, on_cpu); // thread pool, page faults
+        cpu_plain = median_seconds(cpu_reps, [&] { flatten(flat, image, {}, on_cpu); });
+    }
+    std::printf("plain flatten: GPU %.3f ms, CPU %.1f ms\n\n", gpu_plain * 1e3, cpu_plain * 1e3);
+    std::printf("%-16s %-5s | %9s %7s | %9s %7s\n", "filter", "size", "GPU ms", "ratio", "CPU ms",
+                "ratio");
+    for (const std::string& name : filter_names())
+        for (const char* size : {"50%", "200%"}) {
+            ResampleOptions options;
+            options.filter = make_filter(name);
+            options.display_window = parse_resolution(size, image.display_window());
+            const fpc::detail::ResamplePlan plan =
+                fpc::detail::make_resample_plan(w, image.display_window(), options);
+            const double g = time_gpu_filtered(f, r, image, &plan, reps);
+            double c = 0.0;
+            if (cpu) {
+                flatten_filtered(image, options, {}, on_cpu);
+                c = median_seconds(cpu_reps, [&] { flatten_filtered(image, options, {}, on_cpu); });
+            }
+            std::printf("%-16s %-5s | %9.3f %7.2f | %9.1f %7.2f\n", name.c_str(), size, g * 1e3,
+                        g / gpu_plain, c * 1e3, cpu ? c / cpu_plain : 0.0);
+            std::fflush(stdout);
+        }
+    std::printf("(ratio = filtered / plain flatten of the same backend)\n");
+    return 0;
+}
+
 int file(int argc, char** argv)
 {
     if (argc < 4) {
@@ -427,8 +542,10 @@ int main(int argc, char** argv)
             return sorts(argc, argv);
         if (cmd == "file")
             return file(argc, argv);
-        std::cerr
-            << "usage: fpc_gpu_bench fig4|sorts|file ... (see the top of fpc_gpu_bench.cpp)\n";
+        if (cmd == "filtered")
+            return filtered(argc, argv);
+        std::cerr << "usage: fpc_gpu_bench fig4|sorts|filtered|file ... (see the top of "
+                     "fpc_gpu_bench.cpp)\n";
         return 2;
     } catch (const std::exception& e) {
         std::cerr << "fpc_gpu_bench: " << e.what() << "\n";

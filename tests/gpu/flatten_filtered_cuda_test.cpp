@@ -200,7 +200,8 @@ float bits_as_float(uint32_t bits)
     return f;
 }
 
-/// R G B A Z with OpenDCX masks: random coverage, some legacy (0), some full.
+/// R G B A Z with OpenDCX masks: random coverage, some legacy (0), some full; a tenth of the
+/// samples matte, a fifth additive (OpenDCX's flags, stored as the float value of the bits).
 DeepImage masked_deep(int width, int height, uint64_t seed)
 {
     const Box2i window = box(0, 0, width, height);
@@ -223,6 +224,8 @@ DeepImage masked_deep(int width, int height, uint64_t seed)
         const float a = unit(rng) < 0.2f ? 1.0f : unit(rng);
         const uint64_t r = rng();
         const uint64_t mask = unit(rng) < 0.2f ? 0 : unit(rng) < 0.3f ? r & rng() : r;
+        const float u = unit(rng);
+        const float flags = u < 0.1f ? 2.0f : u < 0.3f ? 4.0f : 0.0f;
         const float values[] = {a * unit(rng),
                                 a * unit(rng),
                                 a * unit(rng),
@@ -230,7 +233,7 @@ DeepImage masked_deep(int width, int height, uint64_t seed)
                                 10.0f * unit(rng),
                                 bits_as_float(uint32_t(mask)),
                                 bits_as_float(uint32_t(mask >> 32)),
-                                0.0f};
+                                flags};
         for (int c = 0; c < 8; ++c)
             image.floats(c)[i] = values[c];
     }

@@ -44,7 +44,8 @@ FlatImage flatten_filtered(const DeepImage& src, const fpc::detail::ResamplePlan
     }
     flattener.synchronize();
     const DepthFinish finish{options.empty_depth, options.inverse_depth};
-    resampler.run(plan, clamp, dst, &finish);
+    resampler.filter(plan, clamp, &finish);
+    resampler.download(dst);
     return dst;
 }
 

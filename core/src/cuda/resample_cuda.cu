@@ -304,6 +304,7 @@ struct Resampler::Impl {
     std::vector<Channel> channels; ///< of the input (and the output)
     Box2i window;                  ///< the input's data window
     uint32_t* planes = nullptr;    ///< the input's planes, channel after channel
+    PlanesView result;             ///< the last filter()'s output
 
     Impl()
     {
@@ -340,19 +341,6 @@ struct Resampler::Impl {
         gather_kernel<MODE><<<dim3(blocks_of(n), groups), 256, 0, stream>>>(g);
         FPC_CUDA_CHECK_LAUNCH(gather_kernel);
     }
-
-    void download(const PlanesView& out, FlatImage& dst)
-    {
-        for (int c = 0; c < dst.channel_count(); ++c) {
-            void* host = dst.channels()[size_t(c)].type == PixelType::Uint
-                             ? static_cast<void*>(dst.uints(c))
-                             : static_cast<void*>(dst.floats(c));
-            FPC_CUDA_CHECK(cudaMemcpyAsync(host, out.base + int64_t(c) * out.pixels,
-                                           size_t(out.pixels) * sizeof(uint32_t),
-                                           cudaMemcpyDeviceToHost, stream));
-        }
-        FPC_CUDA_CHECK(cudaStreamSynchronize(stream));
-    }
 };
 
 Resampler::Resampler() : m_impl(std::make_unique<Impl>()) {}
@@ -385,8 +373,7 @@ void Resampler::upload(const FlatImage& src)
     }
 }
 
-void Resampler::run(const fpc::detail::ResamplePlan& plan, bool clamp, FlatImage& dst,
-                    const DepthFinish* finish)
+void Resampler::filter(const fpc::detail::ResamplePlan& plan, bool clamp, const DepthFinish* finish)
 {
     Impl& m = *m_impl;
     cudaStream_t s = m.stream;
@@ -474,7 +461,26 @@ void Resampler::run(const fpc::detail::ResamplePlan& plan, bool clamp, FlatImage
                 finish_depth_kernel<<<blocks_of(to.pixels), 256, 0, s>>>(depth, to.pixels, *finish);
                 FPC_CUDA_CHECK_LAUNCH(finish_depth_kernel);
             }
-    m.download(to, dst);
+    m.result = to;
+}
+
+void Resampler::download(FlatImage& dst)
+{
+    Impl& m = *m_impl;
+    for (int c = 0; c < dst.channel_count(); ++c) {
+        void* host = dst.channels()[size_t(c)].type == PixelType::Uint
+                         ? static_cast<void*>(dst.uints(c))
+                         : static_cast<void*>(dst.floats(c));
+        FPC_CUDA_CHECK(cudaMemcpyAsync(host, m.result.base + int64_t(c) * m.result.pixels,
+                                       size_t(m.result.pixels) * sizeof(uint32_t),
+                                       cudaMemcpyDeviceToHost, m.stream));
+    }
+    synchronize();
+}
+
+void Resampler::synchronize()
+{
+    FPC_CUDA_CHECK(cudaStreamSynchronize(m_impl->stream));
 }
 
 Resampler& thread_resampler()
@@ -490,7 +496,8 @@ FlatImage resample(const FlatImage& src, const fpc::detail::ResamplePlan& plan, 
         return dst;
     Resampler& r = thread_resampler();
     r.upload(src);
-    r.run(plan, clamp, dst);
+    r.filter(plan, clamp);
+    r.download(dst);
     return dst;
 }
 

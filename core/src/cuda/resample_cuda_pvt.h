@@ -39,11 +39,17 @@ public:
     void* input_plane(int channel);
     /// reserve_input for src, then its planes copied to the device.
     void upload(const FlatImage& src);
-    /// Filters the input by `plan` (made from the input's windows; resample.h's rules) into dst,
-    /// which has the plan's windows and the input's channels; with `finish`, Z and ZBack get
-    /// the fill and 1/z after the filter. Waits for the result.
-    void run(const fpc::detail::ResamplePlan& plan, bool clamp, FlatImage& dst,
-             const DepthFinish* finish = nullptr);
+    /// Filters the input by `plan` (made from the input's windows; resample.h's rules) into an
+    /// output on the device with the plan's data window and the input's channels; with
+    /// `finish`, Z and ZBack get the fill and 1/z after the filter. Returns with the work
+    /// issued on this Resampler's stream.
+    void filter(const fpc::detail::ResamplePlan& plan, bool clamp,
+                const DepthFinish* finish = nullptr);
+    /// Copies the last filter()'s output into dst (the plan's windows, the input's channels)
+    /// and waits for it.
+    void download(FlatImage& dst);
+    /// Waits for all work issued on this Resampler's stream.
+    void synchronize();
 
 private:
     struct Impl;
