@@ -1,7 +1,7 @@
 # Benchmarks. bench/flatten_vs_oiiotool.sh is a script (fpctool against oiiotool); the GPU
 # benchmarks (Figure 4, sort methods, file to file) are programs in gpu/; Table 1 and Figure 2
-# of the paper are fpc_table1 and figure2.sh; fpc_bench_filtered times flatten_filtered on the
-# CPU.
+# of the paper are fpc_table1 and figure2.sh; fpc_bench_filtered times flatten_filtered against
+# the plain flatten on the CPU and, with a device, on the GPU.
 if(FPC_HAVE_CUDA)
   add_subdirectory(gpu)
 endif()
@@ -18,7 +18,7 @@ add_executable(fpc_spp_histogram spp_histogram.cpp)
 target_link_libraries(fpc_spp_histogram PRIVATE fpc::core)
 fpc_set_warnings(fpc_spp_histogram)
 
-# flatten_filtered's cost over the plain flatten, per filter (CPU).
+# flatten_filtered's cost over the plain flatten, per filter (CPU and, with a device, GPU).
 add_executable(fpc_bench_filtered flatten_filtered_bench.cpp)
 target_link_libraries(fpc_bench_filtered PRIVATE fpc::core)
 fpc_set_warnings(fpc_bench_filtered)
