@@ -60,14 +60,9 @@ bool is_written(const Channel& channel, const FlattenOptions& options)
 
 } // namespace
 
-Backend flatten_backend(const FlattenOptions& options, Backend requested)
+Backend flatten_backend(const FlattenOptions& /*options*/, Backend requested)
 {
-    if (!options.colour_matrix)
-        return resolve_backend(requested);
-    if (requested == Backend::Cuda)
-        throw Error(ErrorCode::InvalidArgument, "flatten: the CUDA backend does not support a "
-                                                "colour matrix yet (use backend cpu or auto)");
-    return Backend::Cpu;
+    return resolve_backend(requested);
 }
 
 std::vector<Channel> flatten_channels(const std::vector<Channel>& channels,

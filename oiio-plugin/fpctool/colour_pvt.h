@@ -2,15 +2,15 @@
 // --ociodisplay, --ociolook).
 //
 // On deep images a conversion waits. At --flatten the leading matrices run in the flatten's
-// finish when R, G, B share one alpha, the flatten has no policy rules and the backend is the
-// CPU (exact there: a 3x3 matrix on premultiplied colour commutes with a composite that weights
-// R, G, B alike); otherwise on the samples first (policy rules pick values, and alphas of their
-// own weight R, G, B differently). What waits after a non-matrix step runs on the flat result:
-// the conversion of the flattened image, as oiiotool's, which differs from flattening converted
-// samples. When a deep image is written or its channels are changed, a conversion runs on every
-// sample, a matrix on the premultiplied values and anything else on unpremultiplied ones,
-// premultiplied again after. On flat images, as in oiiotool 2.4, colour is divided by alpha
-// first only with :unpremult=1.
+// finish (the CPU's, or the GPU's with --backend cuda) when R, G, B share one alpha and the
+// flatten has no policy rules (exact there: a 3x3 matrix on premultiplied colour commutes with
+// a composite that weights R, G, B alike); otherwise on the samples first (policy rules pick
+// values, and alphas of their own weight R, G, B differently). What waits after a non-matrix step
+// runs on the flat result: the conversion of the flattened image, as oiiotool's, which differs from
+// flattening converted samples. When a deep image is written or its channels are changed, a
+// conversion runs on every sample, a matrix on the premultiplied values and anything else on
+// unpremultiplied ones, premultiplied again after. On flat images, as in oiiotool 2.4, colour is
+// divided by alpha first only with :unpremult=1.
 #pragma once
 
 #include "colour_config_pvt.h"

@@ -309,8 +309,9 @@ TEST(FpctoolColourLooks, UnknownLooksAreUsageErrors)
 TEST(FpctoolColourDeep, MatricesBeforeFlattenRunInItsFinish)
 {
     // -v says where a waiting conversion ran: matrices (one or several, composed) in the
-    // flatten's finish (the CPU's), curves on the flat result, and matrices on the samples
-    // under a policy rule. The values are checked against oiiotool above.
+    // flatten's finish (the CPU's here, the GPU's with --backend cuda), curves on the flat
+    // result, and matrices on the samples under a policy rule. The values are checked against
+    // oiiotool above.
     const std::string dir = test_dir();
     const std::string input = deep("Balls_LowResLeftView.exr");
     const auto verbose = [&](std::vector<std::string> commands) {

@@ -171,10 +171,3 @@ TEST(ColourMatrix, ChannelsThatDoNotCompositeAreRejected)
         EXPECT_NE(std::string(e.what()).find("\"G\""), std::string::npos) << e.what();
     }
 }
-
-TEST(ColourMatrix, RunsOnTheCpuUntilTheCudaKernelHasRunOnADevice)
-{
-    EXPECT_EQ(flatten_backend(with_matrix(), Backend::Auto), Backend::Cpu);
-    EXPECT_EQ(flatten_backend(with_matrix(), Backend::Cpu), Backend::Cpu);
-    EXPECT_THROW(flatten_backend(with_matrix(), Backend::Cuda), Error);
-}

@@ -1,7 +1,6 @@
 // A 3x3 colour matrix folded into a flatten (FlattenOptions::colour_matrix): a linear-to-linear
 // colour conversion (ACEScg to linear Rec.709, ...) run in the flatten's finish stage, on the
-// CPU only (no CUDA kernel has it: flatten_backend sends a flatten with a matrix to the CPU
-// under Backend::Auto and refuses it under Backend::Cuda).
+// CPU and on the GPU (CUDA: colour_matrix_kernel in the finish, not yet run on a device).
 //
 // Exact by linearity: every composited colour is a weighted sum of its samples' premultiplied
 // colours with weights that depend on depth and alpha only (flatten.h), so the matrix of the
@@ -27,7 +26,7 @@ struct ColourMatrix {
 
 namespace detail {
 
-/// rgb = m * rgb, in double, rounded to float once.
+/// rgb = m * rgb, in double, rounded to float once: one formula for the CPU and CUDA finishes.
 FPC_HD inline void multiply_colour_matrix(const double* m, float& r, float& g, float& b)
 {
     const double x = r, y = g, z = b;

@@ -26,7 +26,7 @@
 //   written (flatten_channels leaves them out), so the masks are ignored and every sample
 //   covers its whole pixel. flatten_subpixel_masks composites per subpixel instead.
 // - FlattenOptions::colour_matrix, when given, multiplies three composited colour channels by
-//   a 3x3 matrix after the composite (colour_matrix.h), on the CPU; the result equals the
+//   a 3x3 matrix after the composite (colour_matrix.h), on every backend; the result equals the
 //   flatten of the samples with the matrix applied to their premultiplied colours.
 // - Throws Error(MissingChannel) when a colour channel has no associated alpha, and
 //   Error(InvalidArgument) for a rule that cannot apply to its channel (channel_policy()) or a
@@ -122,9 +122,9 @@ FlatImage make_flat_image(const Box2i& data_window, const Box2i& display_window,
 void flatten(FlatImage& dst, const DeepImage& src, const FlattenOptions& options = {},
              const Exec& exec = {});
 
-/// The backend flatten() runs on: resolve_backend(requested), except for a colour matrix (its
-/// CUDA kernel waits for a device run): Cpu under Auto, Error(InvalidArgument) naming it under
-/// Cuda. Every other option runs on both, with the same results to float rounding.
+/// The backend flatten() runs on: resolve_backend(requested). Every option runs on both
+/// backends, with the same results to float rounding (the CUDA filtered z mode and colour
+/// matrix have not yet run on a device).
 Backend flatten_backend(const FlattenOptions& options, Backend requested);
 
 /// Which schedule `Schedule::Auto` picks for this image.

@@ -7,6 +7,7 @@
 
 #include "cuda/band_pvt.cuh"
 
+#include <fpc/colour_matrix.h>
 #include <fpc/detail/sample_math.h>
 
 #include <climits>
@@ -180,6 +181,21 @@ __global__ void finish_kernel(BandView b, FinishView fv)
                                                          : fold_visible<float>(fv, s, e, max, read);
         sv.out_f[p] = sv.depth ? depth_out(fv, v) : v;
     }
+}
+
+/// FlattenOptions::colour_matrix (colour_matrix.h) on three composited outputs.
+struct MatrixView {
+    float* out[3] = {};
+    double m[9] = {};
+};
+
+/// One thread per pixel, after the finish: the matrix of the composite equals the composite of
+/// the converted samples, since the composite is linear in colour.
+__global__ void colour_matrix_kernel(MatrixView mv, int npix)
+{
+    const uint32_t p = blockIdx.x * blockDim.x + threadIdx.x;
+    if (p < uint32_t(npix))
+        fpc::detail::multiply_colour_matrix(mv.m, mv.out[0][p], mv.out[1][p], mv.out[2][p]);
 }
 
 } // namespace detail

@@ -17,6 +17,7 @@
 #include <nvtx3/nvToolsExt.h>
 
 #include <algorithm>
+#include <array>
 #include <cstring>
 #include <ostream>
 #include <string>
@@ -122,6 +123,8 @@ struct ChannelPlan {
     bool inverse_depth = false;
     float empty_depth = INFINITY;
     bool defaults = true; ///< default options: a single PPC pass may finish its own pixels
+    int matrix_out[3] = {kNone, kNone, kNone}; ///< outputs of FlattenOptions::colour_matrix
+    double matrix[9] = {};
 };
 
 int output_index(const std::vector<Channel>& outputs, const std::string& name)
@@ -220,6 +223,12 @@ ChannelPlan plan_channels(const std::vector<Channel>& channels, const FlattenOpt
         plan.zback_out = output_index(plan.outputs, "ZBack"); // added by flatten_channels
     plan.filtered = options.z_mode == ZMode::Filtered && plan.z_out >= 0;
     plan_passes(plan, channels, options);
+    if (options.colour_matrix) {
+        const std::array<int, 3> in = fpc::detail::colour_matrix_channels(channels, options);
+        for (size_t k = 0; k < 3; ++k)
+            plan.matrix_out[k] = output_index(plan.outputs, channels[size_t(in[k])].name);
+        std::copy(options.colour_matrix->m.begin(), options.colour_matrix->m.end(), plan.matrix);
+    }
     return plan;
 }
 
@@ -712,11 +721,19 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         }
     }
     // Front depth, policies, depth mode and empty pixels, unless the fused PPC pass did them all.
-    if (fused_front && general_pixels == 0)
-        return;
-    fv.general_only = fused_front;
-    finish_kernel<<<grid(uint64_t(m.npix)), 256, 0, s>>>(b, fv);
-    FPC_CUDA_CHECK_LAUNCH(finish_kernel);
+    if (!fused_front || general_pixels > 0) {
+        fv.general_only = fused_front;
+        finish_kernel<<<grid(uint64_t(m.npix)), 256, 0, s>>>(b, fv);
+        FPC_CUDA_CHECK_LAUNCH(finish_kernel);
+    }
+    if (m.plan.matrix_out[0] != ChannelPlan::kNone) {
+        MatrixView mv;
+        for (int k = 0; k < 3; ++k)
+            mv.out[k] = m.out_f(m.plan.matrix_out[k]);
+        std::copy(m.plan.matrix, m.plan.matrix + 9, mv.m);
+        colour_matrix_kernel<<<grid(uint64_t(m.npix)), 256, 0, s>>>(mv, m.npix);
+        FPC_CUDA_CHECK_LAUNCH(colour_matrix_kernel);
+    }
 }
 
 void Flattener::download(FlatImage& dst)
