@@ -70,7 +70,7 @@ endif()
 if(FPC_HAVE_CUDA)
   fpc_add_test(flatten_cuda_test SOURCES gpu/flatten_cuda_test.cpp gpu/flatten_modes_cuda_test.cpp
     gpu/tidy_cuda_test.cpp gpu/holdout_cuda_test.cpp gpu/resample_cuda_test.cpp
-    gpu/flatten_filtered_cuda_test.cpp gpu/colour_matrix_cuda_test.cpp)
+    gpu/flatten_filtered_cuda_test.cpp gpu/colour_matrix_cuda_test.cpp gpu/mask_copy_cuda_test.cpp)
   target_include_directories(flatten_cuda_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 endif()
 fpc_add_test(deep_chunk_decoder_test SOURCES core/deep_chunk_decoder_test.cpp LIBS OpenEXR::OpenEXR)

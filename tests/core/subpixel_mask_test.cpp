@@ -11,7 +11,6 @@
 #include <fpc/validate.h>
 
 #include <cmath>
-#include <cstring>
 #include <random>
 #include <string>
 #include <vector>
@@ -25,6 +24,7 @@ using fpc::FlatImage;
 using Sample = fpc_test::MaskedSample;
 using fpc_test::flatten_reference_per_subpixel;
 using fpc_test::masked_image;
+using fpc_test::masked_volume_and_point;
 
 constexpr uint64_t k_left_half = 0x0f0f0f0f0f0f0f0full; // columns 0..3 of every row
 constexpr uint64_t k_bottom_row = 0xffull;              // OpenDCX row 0: the pixel's bottom
@@ -288,63 +288,6 @@ TEST(SubpixelMask, FlagValuesThatAreNotFlagsAreIgnored)
     }
 }
 
-/// The raw bits of sample i of float channel c.
-uint32_t bits_of(const DeepImage& image, int c, uint64_t i)
-{
-    uint32_t bits = 0;
-    std::memcpy(&bits, &image.floats(c)[i], sizeof bits);
-    return bits;
-}
-
-float float_of_bits(uint32_t bits)
-{
-    float f = 0.0f;
-    std::memcpy(&f, &bits, sizeof f);
-    return f;
-}
-
-/// One pixel: a volume sample (Z 1 to 3, alpha 0.5, over columns 0 to 5 of the bottom four
-/// rows and the whole top four, whose high mask half 0xffffffff reads as NaN; flags 1, the
-/// hard-surface bit) and a matte point sample at
-/// Z 2 inside it (alpha 1, over the left half; flags 2). Tidy splits the volume at 2.
-DeepImage masked_volume_and_point()
-{
-    const Box2i w{0, 0, 0, 0};
-    DeepImage image(w, w,
-                    fpc::make_channel_table({{"R"},
-                                             {"G"},
-                                             {"B"},
-                                             {"A"},
-                                             {"Z"},
-                                             {"ZBack"},
-                                             {"deepabuf.sp1"},
-                                             {"deepabuf.sp2"},
-                                             {"deepmeta.flags"}}));
-    const uint32_t count = 2;
-    image.set_sample_counts(&count);
-    const float volume[] = {
-        0.5f, 0.25f, 0.0f, 0.5f, 1.0f, 3.0f, float_of_bits(0x3f3f3f3fu), float_of_bits(0xffffffffu),
-        1.0f};
-    const float point[] = {
-        0.0f, 0.0f, 1.0f, 1.0f, 2.0f, 2.0f, float_of_bits(0x0f0f0f0fu), float_of_bits(0x0f0f0f0fu),
-        2.0f};
-    for (int c = 0; c < 9; ++c) {
-        image.floats(c)[0] = volume[c];
-        image.floats(c)[1] = point[c];
-    }
-    return image;
-}
-
-/// Expects sample i of `out` to carry exactly the mask and flag bits of the sample of `src`
-/// (index `from`).
-void expect_same_mask_bits(const DeepImage& out, uint64_t i, const DeepImage& src, uint64_t from)
-{
-    for (const char* name : {"deepabuf.sp1", "deepabuf.sp2", "deepmeta.flags"})
-        EXPECT_EQ(bits_of(out, out.find_channel(name), i),
-                  bits_of(src, src.find_channel(name), from))
-            << name << " of output sample " << i;
-}
-
 TEST(SubpixelMask, TidyCopiesMaskBitsFromTheSourceSample)
 {
     const DeepImage src = masked_volume_and_point();
@@ -354,7 +297,7 @@ TEST(SubpixelMask, TidyCopiesMaskBitsFromTheSourceSample)
     const float* zback = out.floats(out.find_channel("ZBack"));
     for (uint64_t i = 0; i < out.sample_count(); ++i) {
         const uint64_t from = z[i] == zback[i] ? 1 : 0; // the point is the only zero-length one
-        expect_same_mask_bits(out, i, src, from);
+        EXPECT_TRUE(fpc_test::same_mask_bits(out, i, src, from));
     }
     // The split volume pieces carry alpha 1 - sqrt(0.5) each (half the extent of alpha 0.5).
     const float* a = out.floats(out.find_channel("A"));
@@ -388,7 +331,7 @@ TEST(SubpixelMask, HoldoutLeavesMaskBitsUnchanged)
     const float* zback = out.floats(out.find_channel("ZBack"));
     for (uint64_t i = 0; i < out.sample_count(); ++i) {
         const bool point = z[i] == zback[i];
-        expect_same_mask_bits(out, i, src, point ? 1 : 0);
+        EXPECT_TRUE(fpc_test::same_mask_bits(out, i, src, point ? 1 : 0));
         if (point) {
             // The holdout does act. Behind the holdout (0.5) and the front volume piece
             // (alpha v = 1 - sqrt(0.5)) the point is seen through t = 0.5 * sqrt(0.5); the

@@ -2,7 +2,10 @@
 
 #include <fpc/flatten_reference.h>
 
+#include <algorithm>
 #include <cstring>
+#include <ios>
+#include <random>
 
 namespace fpc_test {
 
@@ -84,6 +87,105 @@ fpc::FlatImage flatten_reference_per_subpixel(const fpc::DeepImage& masked)
                 result.floats(c)[p] += flat.floats(c)[0] / 64.0f;
         }
     return result;
+}
+
+uint32_t float_bits(const fpc::DeepImage& image, int c, uint64_t i)
+{
+    uint32_t bits = 0;
+    std::memcpy(&bits, &image.floats(c)[i], sizeof bits);
+    return bits;
+}
+
+fpc::DeepImage masked_volume_and_point()
+{
+    const fpc::Box2i w{0, 0, 0, 0};
+    fpc::DeepImage image(w, w,
+                         fpc::make_channel_table({{"R"},
+                                                  {"G"},
+                                                  {"B"},
+                                                  {"A"},
+                                                  {"Z"},
+                                                  {"ZBack"},
+                                                  {"deepabuf.sp1"},
+                                                  {"deepabuf.sp2"},
+                                                  {"deepmeta.flags"}}));
+    const uint32_t count = 2;
+    image.set_sample_counts(&count);
+    const float volume[] = {
+        0.5f, 0.25f, 0.0f, 0.5f, 1.0f, 3.0f, bits_as_float(0x3f3f3f3fu), bits_as_float(0xffffffffu),
+        1.0f};
+    const float point[] = {
+        0.0f, 0.0f, 1.0f, 1.0f, 2.0f, 2.0f, bits_as_float(0x0f0f0f0fu), bits_as_float(0x0f0f0f0fu),
+        2.0f};
+    for (int c = 0; c < 9; ++c) {
+        image.floats(c)[0] = volume[c];
+        image.floats(c)[1] = point[c];
+    }
+    return image;
+}
+
+fpc::DeepImage with_random_masks(const fpc::DeepImage& image, uint64_t seed)
+{
+    const char* names[] = {"deepabuf.sp1", "deepabuf.sp2", "deepmeta.flags"};
+    std::vector<fpc::ChannelSpec> specs;
+    for (const fpc::Channel& c : image.channels())
+        specs.push_back({c.name, c.type});
+    for (const char* name : names)
+        specs.push_back({name, fpc::PixelType::Float});
+    fpc::DeepImage out(image.data_window(), image.display_window(), fpc::make_channel_table(specs));
+    std::vector<uint32_t> counts(size_t(image.pixel_count()));
+    for (int64_t p = 0; p < image.pixel_count(); ++p)
+        counts[size_t(p)] = image.samples_in_pixel(p);
+    out.set_sample_counts(counts.data());
+    for (int c = 0; c < image.channel_count(); ++c) {
+        const int to = out.find_channel(image.channels()[size_t(c)].name);
+        if (image.channels()[size_t(c)].type == fpc::PixelType::Uint)
+            std::copy_n(image.uints(c), image.sample_count(), out.uints(to));
+        else
+            std::copy_n(image.floats(c), image.sample_count(), out.floats(to));
+    }
+    std::mt19937_64 rng(seed);
+    const uint32_t patterns[] = {0u, 0xffffffffu, 0x7f800000u, 0xff800000u};
+    for (const char* name : names) {
+        float* values = out.floats(out.find_channel(name));
+        for (uint64_t i = 0; i < out.sample_count(); ++i) {
+            const uint64_t draw = rng();
+            const uint32_t bits = draw % 8 < 4 ? patterns[draw % 4] : uint32_t(draw >> 32);
+            values[i] = bits_as_float(bits);
+        }
+    }
+    return out;
+}
+
+::testing::AssertionResult same_mask_bits(const fpc::DeepImage& got, uint64_t i,
+                                          const fpc::DeepImage& src, uint64_t from)
+{
+    for (const char* name : {"deepabuf.sp1", "deepabuf.sp2", "deepmeta.flags"}) {
+        const uint32_t g = float_bits(got, got.find_channel(name), i);
+        const uint32_t r = float_bits(src, src.find_channel(name), from);
+        if (g != r)
+            return ::testing::AssertionFailure()
+                   << name << " of sample " << i << " is 0x" << std::hex << g << ", expected 0x"
+                   << r << " (sample " << std::dec << from << " of the source)";
+    }
+    return ::testing::AssertionSuccess();
+}
+
+::testing::AssertionResult mask_bits_equal(const fpc::DeepImage& got, const fpc::DeepImage& ref)
+{
+    if (got.pixel_count() != ref.pixel_count())
+        return ::testing::AssertionFailure() << "pixel counts differ";
+    for (int64_t p = 0; p < ref.pixel_count(); ++p)
+        if (got.samples_in_pixel(p) != ref.samples_in_pixel(p))
+            return ::testing::AssertionFailure()
+                   << "pixel " << p << " has " << got.samples_in_pixel(p) << " samples, expected "
+                   << ref.samples_in_pixel(p);
+    for (uint64_t i = 0; i < ref.sample_count(); ++i) {
+        const ::testing::AssertionResult same = same_mask_bits(got, i, ref, i);
+        if (!same)
+            return same;
+    }
+    return ::testing::AssertionSuccess();
 }
 
 } // namespace fpc_test

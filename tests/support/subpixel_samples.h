@@ -6,6 +6,8 @@
 #include <fpc/deep_image.h>
 #include <fpc/flat_image.h>
 
+#include <gtest/gtest.h>
+
 #include <cstdint>
 #include <vector>
 
@@ -28,5 +30,28 @@ fpc::DeepImage masked_image(const std::vector<std::vector<MaskedSample>>& pixels
 /// flattens, computed by fpc's reference rather than by OpenDCX). The flags are
 /// not read: for images whose flags are all 0.
 fpc::FlatImage flatten_reference_per_subpixel(const fpc::DeepImage& masked);
+
+/// The raw bits of sample i of float channel c.
+uint32_t float_bits(const fpc::DeepImage& image, int c, uint64_t i);
+
+/// One pixel: a volume sample (Z 1 to 3, alpha 0.5, over columns 0 to 5 of the bottom four
+/// rows and the whole top four, whose high mask half 0xffffffff reads as NaN; flags 1, the
+/// hard-surface bit) and a matte point sample at Z 2 inside it (alpha 1, over the left half;
+/// flags 2). Tidy splits the volume at 2. Channels R G B A Z ZBack deepabuf.sp1 deepabuf.sp2
+/// deepmeta.flags.
+fpc::DeepImage masked_volume_and_point();
+
+/// `image` with deepabuf.sp1, deepabuf.sp2 and deepmeta.flags appended, each sample's bits
+/// drawn from `seed`: zero (a legacy sample), all ones (NaN as a float), an infinity's or a
+/// random pattern.
+fpc::DeepImage with_random_masks(const fpc::DeepImage& image, uint64_t seed);
+
+/// Whether sample i of `got` carries exactly the mask and flag bits of sample `from` of `src`.
+::testing::AssertionResult same_mask_bits(const fpc::DeepImage& got, uint64_t i,
+                                          const fpc::DeepImage& src, uint64_t from);
+
+/// Whether `got` and `ref` have the same sample counts and, sample by sample, exactly the same
+/// mask and flag bits.
+::testing::AssertionResult mask_bits_equal(const fpc::DeepImage& got, const fpc::DeepImage& ref);
 
 } // namespace fpc_test

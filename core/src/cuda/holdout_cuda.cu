@@ -81,8 +81,7 @@ __global__ void merge_kernel(ChunkView c, SweepView s, MergeView v, uint32_t npi
         return;
     if (from == UINT_MAX)
         from = first_main;
-    for (int q = 0; q < v.t.id_count; ++q)
-        v.t.ids[q].out[k] = v.t.ids[q].in[from];
+    copy_unblended(v.t, from, k);
 }
 
 /// Per (pixel, alpha group), front to back over every piece (holdout-only ones included): the
@@ -219,7 +218,7 @@ public:
         const ChannelArrays& in = m_sweep.inputs();
         MergeView v;
         v.t = upload_channel_tables(m_ctx, m_tables, m_layout.alphas, m_layout.colours,
-                                    m_layout.ids, in, m_out);
+                                    m_layout.ids, m_layout.masks, in, m_out);
         v.is_holdout = in.uints[size_t(m_gathered.flag)];
         v.z_out = m_layout.z >= 0 ? m_out.floats[size_t(m_layout.z)] : nullptr;
         v.zback_out = m_layout.zback >= 0 ? m_out.floats[size_t(m_layout.zback)] : nullptr;

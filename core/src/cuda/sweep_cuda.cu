@@ -226,7 +226,8 @@ ChannelArrays channel_arrays(Layout& layout, const std::vector<Channel>& channel
 
 size_t channel_table_bytes(size_t channels)
 {
-    return (channels + 1) * (sizeof(GroupView) + sizeof(ColourView) + sizeof(IdView)) + 64;
+    // Four tables (groups, colours, ids, masks), each padded to 16 bytes.
+    return (channels + 1) * (sizeof(GroupView) + 2 * sizeof(ColourView) + sizeof(IdView)) + 64;
 }
 
 namespace {
@@ -243,11 +244,11 @@ template <class T> char* upload_table(SweepContext& ctx, char* at, const std::ve
 
 ChannelTables upload_channel_tables(SweepContext& ctx, void* at, const std::vector<int>& alphas,
                                     const std::vector<std::vector<int>>& colours,
-                                    const std::vector<int>& ids, const ChannelArrays& in,
-                                    const ChannelArrays& out)
+                                    const std::vector<int>& ids, const std::vector<int>& masks,
+                                    const ChannelArrays& in, const ChannelArrays& out)
 {
     std::vector<GroupView> groups;
-    std::vector<ColourView> colour_views;
+    std::vector<ColourView> colour_views, mask_views;
     std::vector<IdView> id_views;
     for (size_t g = 0; g < alphas.size(); ++g) {
         const size_t a = size_t(alphas[g]);
@@ -258,6 +259,8 @@ ChannelTables upload_channel_tables(SweepContext& ctx, void* at, const std::vect
     }
     for (int id : ids)
         id_views.push_back({in.uints[size_t(id)], out.uints[size_t(id)]});
+    for (int mask : masks)
+        mask_views.push_back({in.floats[size_t(mask)], out.floats[size_t(mask)]});
     char* next = static_cast<char*>(at);
     ChannelTables t;
     t.groups = reinterpret_cast<const GroupView*>(next);
@@ -267,7 +270,10 @@ ChannelTables upload_channel_tables(SweepContext& ctx, void* at, const std::vect
     next = upload_table(ctx, next, colour_views);
     t.ids = reinterpret_cast<const IdView*>(next);
     t.id_count = int(id_views.size());
-    upload_table(ctx, next, id_views);
+    next = upload_table(ctx, next, id_views);
+    t.masks = reinterpret_cast<const ColourView*>(next);
+    t.mask_count = int(mask_views.size());
+    upload_table(ctx, next, mask_views);
     // The vectors go out of scope: wait for their copies.
     FPC_CUDA_CHECK(cudaStreamSynchronize(ctx.stream));
     return t;

@@ -239,17 +239,34 @@ struct ChannelTables {
     const ColourView* colours = nullptr;
     const IdView* ids = nullptr;
     int id_count = 0;
+    const ColourView* masks = nullptr; ///< OpenDCX mask and flag bits: copied like ids
+    int mask_count = 0;
 };
+
+#if defined(__CUDACC__)
+
+/// Piece k's ids and OpenDCX mask and flag bits, copied from sample `from` (never blended: the
+/// masks are bit patterns, weighting them would rewrite the bits).
+__device__ inline void copy_unblended(const ChannelTables& t, uint32_t from, uint32_t k)
+{
+    for (int q = 0; q < t.id_count; ++q)
+        t.ids[q].out[k] = t.ids[q].in[from];
+    for (int q = 0; q < t.mask_count; ++q)
+        t.masks[q].out[k] = t.masks[q].in[from];
+}
+
+#endif
 
 /// Device bytes the tables of an image with `channels` channels take.
 size_t channel_table_bytes(size_t channels);
 
-/// Uploads the tables of alpha groups `alphas` (with `colours` each) and `ids` from `in` to
-/// `out` into the device memory at `at` (channel_table_bytes long); waits for the copies.
+/// Uploads the tables of alpha groups `alphas` (with `colours` each), `ids` and `masks` from
+/// `in` to `out` into the device memory at `at` (channel_table_bytes long); waits for the
+/// copies.
 ChannelTables upload_channel_tables(SweepContext& ctx, void* at, const std::vector<int>& alphas,
                                     const std::vector<std::vector<int>>& colours,
-                                    const std::vector<int>& ids, const ChannelArrays& in,
-                                    const ChannelArrays& out);
+                                    const std::vector<int>& ids, const std::vector<int>& masks,
+                                    const ChannelArrays& in, const ChannelArrays& out);
 
 /// Compacts the pieces with keep[k] != 0 of `arrays` (npieces values per channel) into
 /// ctx.output and counts them per pixel; returns the kept count. `kidx` and `pix_kept` are

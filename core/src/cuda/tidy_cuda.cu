@@ -1,7 +1,7 @@
 // The CUDA tidy (fpc/tidy.h): the sweep's pieces (sweep_pvt.cuh), then
 // 4. Write: one thread per piece merges its parts per alpha group as merge_parts does (the same
 //    sums in the same order, opaque exact, a lone whole sample bit for bit) and takes its ids
-//    from its first visible part.
+//    and OpenDCX mask and flag bits from its first visible part.
 // 5. Pruning (optional): the write flags transparent pieces; the occluded cut is found per pixel
 //    and alpha group by walking the pixel's pieces; a scan compacts the kept pieces.
 #include "cuda/sweep_pvt.cuh"
@@ -56,8 +56,9 @@ __global__ void write_kernel(ChunkView c, SweepView s, WriteView w, uint32_t npi
             zero = zero && sum == 0.0;
         }
     }
-    if (w.t.id_count > 0) {
-        // Ids are never blended: those of the first part visible in any group, else the first.
+    if (w.t.id_count > 0 || w.t.mask_count > 0) {
+        // Ids and masks are never blended: those of the first part visible in any group, else
+        // of the first.
         uint32_t from = UINT_MAX, first = UINT_MAX;
         for_each_part(c, s, k, here, there, [&](uint32_t j, double) {
             if (first == UINT_MAX)
@@ -68,8 +69,7 @@ __global__ void write_kernel(ChunkView c, SweepView s, WriteView w, uint32_t npi
         });
         if (from == UINT_MAX)
             from = first;
-        for (int q = 0; q < w.t.id_count; ++q)
-            w.t.ids[q].out[k] = w.t.ids[q].in[from];
+        copy_unblended(w.t, from, k);
     }
     keep[k] = (w.prune_transparent && zero) ? 0u : 1u;
 }
@@ -165,7 +165,7 @@ private:
     {
         WriteView w;
         w.t = upload_channel_tables(m_ctx, m_tables, m_layout.alphas, m_layout.colours,
-                                    m_layout.ids, m_sweep.inputs(), m_out);
+                                    m_layout.ids, m_layout.masks, m_sweep.inputs(), m_out);
         w.z_out = m_layout.z >= 0 ? m_out.floats[size_t(m_layout.z)] : nullptr;
         w.zback_out = m_layout.zback >= 0 ? m_out.floats[size_t(m_layout.zback)] : nullptr;
         w.prune_transparent = m_options.prune_transparent;
