@@ -2,8 +2,9 @@
 // flatten with a matrix equals the matrix applied by hand (in double, by the test) to the
 // reference flatten without one, on every random suite whose R, G, B share one alpha, under
 // every schedule (the fused PPC pass, FPC, the general path), with non-default options (the
-// separate finish kernel) and in bands. Tolerance as for the plain CUDA flatten
-// (flatten_cuda_test.cpp). Skips where no CUDA device is usable.
+// separate finish kernel, the filtered z mode among them), in bands, and through
+// flatten_filtered (against the CPU's without a matrix, converted by hand). Tolerance as for the
+// plain CUDA flatten (flatten_cuda_test.cpp). Skips where no CUDA device is usable.
 #include "cuda/device.h"
 #include "cuda/flatten_cuda.h"
 #include "random_deep.h"
@@ -14,6 +15,7 @@
 #include <fpc/exec.h>
 #include <fpc/flatten.h>
 #include <fpc/flatten_reference.h>
+#include <fpc/resample.h>
 
 #include <gtest/gtest.h>
 
@@ -126,6 +128,31 @@ TEST(CudaColourMatrix, BandsConvertOnlyTheirOwnRows)
     for (int y = w.ymin; y <= w.ymax; y += 3)
         cuda::flatten(banded, fpc_test::band_of(deep, y, std::min(w.ymax, y + 2)), options);
     EXPECT_TRUE(fpc_test::flat_near(banded, converted_reference(deep, {}), k_tolerance));
+}
+
+TEST(CudaColourMatrix, FilteredFlattensConvertOnce)
+{
+    // flatten_filtered on the GPU composites with the matrix in the finish, then filters: equal
+    // to the CPU's flatten_filtered without a matrix, converted by hand.
+    if (fpc::cuda::usable_device_count() == 0)
+        GTEST_SKIP() << "no CUDA device: skipped";
+    fpc_test::RandomDeepOptions o;
+    o.width = 16;
+    o.height = 12;
+    const DeepImage deep = fpc_test::random_deep(o);
+    FlattenOptions options;
+    options.colour_matrix = acescg_to_rec709();
+    for (const char* filter : {"box", "gaussian"}) {
+        ResampleOptions resample_options;
+        resample_options.filter = make_filter(filter);
+        resample_options.display_window = Box2i{0, 0, 7, 5};
+        FlatImage want = flatten_filtered(deep, resample_options, {}, Exec{Backend::Cpu, 0});
+        fpc_test::multiply_by_matrix(want, acescg_to_rec709().m);
+        EXPECT_TRUE(fpc_test::flat_near(
+            flatten_filtered(deep, resample_options, options, Exec{Backend::Cuda, 0}), want,
+            k_tolerance))
+            << filter;
+    }
 }
 
 TEST(CudaColourMatrix, MatrixOverAPickedChannelIsRejected)

@@ -7,6 +7,7 @@
 // composite in double, the GPU stores the full-resolution composite in float before it filters,
 // as the CPU's gather does), exactly on Z, ZBack and ids. Skips where no CUDA device is usable.
 #include "random_deep.h"
+#include "require_cuda.h"
 #include "test_support.h"
 
 #include <fpc/error.h>
@@ -22,12 +23,6 @@
 #include <random>
 #include <string>
 #include <vector>
-
-#define FPC_REQUIRE_CUDA()                                                                         \
-    do {                                                                                           \
-        if (!fpc::cuda_available())                                                                \
-            GTEST_SKIP() << "no CUDA device: skipped";                                             \
-    } while (0)
 
 namespace {
 
@@ -180,17 +175,21 @@ TEST(CudaFlattenFiltered, DepthOptionsPoliciesAndClampEqualCpu)
             }
 }
 
-TEST(CudaFlattenFiltered, FilteredZModeIsRejectedOnCuda)
+TEST(CudaFlattenFiltered, FilteredZModeEqualsCpu)
 {
+    // The CUDA flatten has the filtered z mode (flatten_modes_cuda_test.cpp): composited on the
+    // GPU, then filtered there, as the CPU composites then gathers.
     FPC_REQUIRE_CUDA();
     const DeepImage deep =
-        messy_deep(box(0, 0, 8, 8), box(0, 0, 8, 8), 61, fpc_test::Alphas::Single);
-    fpc::ResampleOptions options;
-    options.filter = fpc::make_filter("triangle");
-    options.display_window = box(0, 0, 4, 4);
+        messy_deep(box(0, 0, 24, 16), box(0, 0, 24, 16), 61, fpc_test::Alphas::Single);
     fpc::FlattenOptions filtered;
     filtered.z_mode = fpc::ZMode::Filtered;
-    EXPECT_THROW(fpc::flatten_filtered(deep, options, filtered, k_cuda), fpc::Error);
+    for (const char* filter : {"box", "triangle", "gaussian"}) {
+        fpc::ResampleOptions options;
+        options.filter = fpc::make_filter(filter);
+        options.display_window = fpc::parse_resolution("50%", deep.display_window());
+        EXPECT_TRUE(gpu_equals_cpu(deep, options, filtered)) << filter;
+    }
 }
 
 float bits_as_float(uint32_t bits)

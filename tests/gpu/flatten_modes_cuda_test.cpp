@@ -81,7 +81,7 @@ FlattenOptions filtered()
 
 } // namespace
 
-TEST(CudaFlattenFiltered, CompositesTheTidyMidpoints)
+TEST(CudaFilteredZ, CompositesTheTidyMidpoints)
 {
     FPC_REQUIRE_CUDA();
     for (const FlatImage& flat : cuda_flattens(filtered_cases(), filtered())) {
@@ -97,7 +97,7 @@ TEST(CudaFlattenFiltered, CompositesTheTidyMidpoints)
     }
 }
 
-TEST(CudaFlattenFiltered, CoverageAlphaUnderAnotherPolicyStillDividesZ)
+TEST(CudaFilteredZ, CoverageAlphaUnderAnotherPolicyStillDividesZ)
 {
     FPC_REQUIRE_CUDA();
     // A takes the greatest alpha; Z still divides by the composited coverage alpha.
@@ -112,7 +112,7 @@ TEST(CudaFlattenFiltered, CoverageAlphaUnderAnotherPolicyStillDividesZ)
     }
 }
 
-TEST(CudaFlattenFiltered, InverseDepthAndFill)
+TEST(CudaFilteredZ, InverseDepthAndFill)
 {
     FPC_REQUIRE_CUDA();
     FlattenOptions o = filtered();
@@ -126,7 +126,7 @@ TEST(CudaFlattenFiltered, InverseDepthAndFill)
     }
 }
 
-TEST(CudaFlattenFiltered, ZeroCoverageAlphaInAVisiblePixelGetsTheFill)
+TEST(CudaFilteredZ, ZeroCoverageAlphaInAVisiblePixelGetsTheFill)
 {
     FPC_REQUIRE_CUDA();
     // R goes with AR, which is 0.5; the coverage alpha A is 0: the pixel is visible (R = 0.25,
@@ -143,7 +143,7 @@ TEST(CudaFlattenFiltered, ZeroCoverageAlphaInAVisiblePixelGetsTheFill)
     }
 }
 
-TEST(CudaFlattenFiltered, DepthInTheSecondPassOfItsGroup)
+TEST(CudaFilteredZ, DepthInTheSecondPassOfItsGroup)
 {
     FPC_REQUIRE_CUDA();
     // Five colours of A and the premultiplied depth: six, so the depth rides a second pass.
@@ -164,12 +164,12 @@ TEST(CudaFlattenFiltered, DepthInTheSecondPassOfItsGroup)
 }
 
 namespace {
-class CudaFilteredSuite : public ::testing::TestWithParam<fpc_test::RandomSuite> {};
+class CudaFilteredZSuite : public ::testing::TestWithParam<fpc_test::RandomSuite> {};
 } // namespace
 
 // Bands of 1, 3 and 7 rows through each schedule: the CUDA filtered depth equals the reference
 // and the CPU's.
-TEST_P(CudaFilteredSuite, BandsEqualReferenceAndCpu)
+TEST_P(CudaFilteredZSuite, BandsEqualReferenceAndCpu)
 {
     FPC_REQUIRE_CUDA();
     const DeepImage deep = fpc_test::random_deep(GetParam().options);
@@ -195,7 +195,7 @@ TEST_P(CudaFilteredSuite, BandsEqualReferenceAndCpu)
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(Random, CudaFilteredSuite, ::testing::ValuesIn(fpc_test::random_suites()),
+INSTANTIATE_TEST_SUITE_P(Random, CudaFilteredZSuite, ::testing::ValuesIn(fpc_test::random_suites()),
                          [](const ::testing::TestParamInfo<fpc_test::RandomSuite>& param) {
                              return std::string(param.param.name);
                          });

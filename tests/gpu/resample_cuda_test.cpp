@@ -4,6 +4,7 @@
 // |gpu - cpu| <= 1e-5 + 1e-5 |cpu| on colour and alpha (both sum in double from the same
 // weights; the device's sinf and fma differ from the host's in the last bits), exactly on Z,
 // ZBack (+inf included) and ids (the same tap is chosen). Skips where no CUDA device is usable.
+#include "require_cuda.h"
 #include "test_support.h"
 
 #include <fpc/error.h>
@@ -18,12 +19,6 @@
 #include <random>
 #include <string>
 #include <vector>
-
-#define FPC_REQUIRE_CUDA()                                                                         \
-    do {                                                                                           \
-        if (!fpc::cuda_available())                                                                \
-            GTEST_SKIP() << "no CUDA device: skipped";                                             \
-    } while (0)
 
 namespace {
 
