@@ -148,9 +148,9 @@ void flatten_image(StackImage& image, const Command& command, const Settings& se
         image.set_flat(std::move(result.image));
     } else if (is_filtered(command)) {
         const DeepImage& deep = image.deep_samples(settings.threads);
-        backend = Backend::Cpu; // resample and the merged form run on the CPU
+        backend = flatten_backend(options, exec.backend); // the CPU's merged form or the GPU's
         image.set_resampled(flatten_filtered(deep, resample_options(command, deep.display_window()),
-                                             options, Exec{Backend::Cpu, settings.threads}));
+                                             options, Exec{backend, settings.threads}));
     } else {
         const DeepImage& deep = image.deep_samples(settings.threads);
         FlatImage flat = make_flat_image(deep, options);
