@@ -90,6 +90,12 @@ if(FPC_HAVE_CUDA)
     src/cuda/sweep_cuda.cu
     src/cuda/tidy_cuda.cu
   )
+  # Kernels that must round as the CPU does, one operation at a time (nvcc otherwise contracts
+  # a * b + c into an fma): the holdout's P - T * share cancels deep in long pixels, so one
+  # rounding moved its output by 1e-4 on the device; the 2D gather's narrow radial-lanczos3
+  # weights cancel in their normalisation; the tidy shares the holdout's merge.
+  set_source_files_properties(src/cuda/holdout_cuda.cu src/cuda/tidy_cuda.cu
+    src/cuda/resample_cuda.cu PROPERTIES COMPILE_OPTIONS -fmad=false)
   # Line tables for compute-sanitizer and profilers (no effect on the generated code).
   target_compile_options(fpc_core PRIVATE $<$<COMPILE_LANGUAGE:CUDA>:-lineinfo>)
   target_compile_definitions(fpc_core PRIVATE FPC_HAVE_CUDA=1)

@@ -164,8 +164,11 @@ float lanczos3(float t)
         return 0.0f;
     if (t < 0.0001f)
         return 1.0f;
-    // sin(pi t) from sin(pi t / 3) by the triple-angle identity, as OpenImageIO does.
-    const float s1 = std::sin(t * a_inv * k_pi);
+    // sin(pi t) from sin(pi t / 3) by the triple-angle identity, as OpenImageIO does. The sine
+    // in double, rounded once: the correctly rounded sinf, which the CUDA 2D gather
+    // (cuda/filter_kernel_pvt.cuh) computes the same way (its sinf may differ by an ulp, and the
+    // normalisation of a narrow radial-lanczos3 amplifies that).
+    const float s1 = float(std::sin(double(t * a_inv * k_pi)));
     const float s3 = (-4.0f * s1 * s1 + 3.0f) * s1;
     return a / (t * t * (k_pi * k_pi)) * s1 * s3;
 }

@@ -144,13 +144,21 @@ TEST(CudaResample, UserTablesEqualCpu)
 TEST(CudaResample, BoxAtInputResolutionIsTheIdentity)
 {
     FPC_REQUIRE_CUDA();
-    // Each output pixel has one tap, of weight 1 (1.0 * v in double is v): the input exactly.
+    // Each output pixel has one tap, of weight 1 (1.0 * v in double is v): the input exactly,
+    // but for the ids of pixels without depth (Z +inf): no tap gave a Z, so they are 0
+    // (resample.h), on the CPU as well.
     const FlatImage src = random_flat(box(3, 2, 31, 17), box(0, 0, 40, 20), 31);
+    FlatImage want = random_flat(box(3, 2, 31, 17), box(0, 0, 40, 20), 31);
+    const int z = src.find_channel("Z"), id = src.find_channel("id");
+    for (int64_t p = 0; p < want.pixel_count(); ++p)
+        if (want.floats(z)[p] == std::numeric_limits<float>::infinity())
+            want.uints(id)[p] = 0u;
     fpc::ResampleOptions options;
     options.filter = fpc::make_filter("box");
     const FlatImage gpu = fpc::resample(src, options, k_cuda);
     ASSERT_EQ(gpu.data_window(), src.data_window());
-    EXPECT_TRUE(fpc_test::flat_near(gpu, src, {}));
+    EXPECT_TRUE(fpc_test::flat_near(gpu, want, {}));
+    EXPECT_TRUE(fpc_test::flat_near(fpc::resample(src, options, k_cpu), want, {}));
 }
 
 TEST(CudaResample, EmptyInputDataWindowGivesEmptyPixels)

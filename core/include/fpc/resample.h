@@ -23,8 +23,9 @@
 // - Z is not a colour: it takes the smallest Z of the taps that have a non-zero weight (the
 //   front surface under the kernel), +inf when there is none; ZBack (written by some Z modes)
 //   the largest of those taps' ZBacks below +inf (+inf, the flatten's default fill, marks a
-//   pixel without depth), +inf when there is none. UINT ids take the value of the tap that gave Z
-//   (or, without a Z channel, of the tap with the largest weight). oiiotool blends Z and ids like
+//   pixel without depth), +inf when there is none. UINT ids take the value of the tap that gave Z,
+//   0 when no tap has a Z below +inf (as the flatten writes for pixels without depth), or,
+//   without a Z channel, of the tap with the largest weight. oiiotool blends Z and ids like
 //   colours; compare them only where it does not matter.
 // - The tap window is sized from the kernel's width on both axes, as OpenImageIO 2.4 sizes it:
 //   a kernel taller than wide (a default-width kernel where y enlarges more than x) can lose

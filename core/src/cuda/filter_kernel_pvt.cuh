@@ -1,8 +1,9 @@
 // The non-separable kernels (radial-lanczos3, disk, 2D user tables) evaluated on the device,
 // for the 2D gather of resample_cuda.cu. The same formulas, float operations and comparisons
-// at the edge of the support as Filter::evaluate (filter.cpp, after OpenImageIO 2.4); the
-// products and sums that decide whether a tap is inside the support are rounded one operation
-// at a time (__fmul_rn, __fadd_rn: no contraction into an fma), so edge taps fall as on the CPU.
+// at the edge of the support as Filter::evaluate (filter.cpp, after OpenImageIO 2.4), rounded
+// one operation at a time as on the CPU: resample_cuda.cu is compiled with -fmad=false (no
+// contraction into an fma; the __fmul_rn, __fadd_rn below say so where a tap's place in the
+// support is decided), and the sine of radial-lanczos3 is taken in double as filter.cpp does.
 // CUDA-only header.
 #pragma once
 
@@ -36,7 +37,7 @@ __device__ __forceinline__ float lanczos3_of(float t)
         return 0.0f;
     if (t < 0.0001f)
         return 1.0f;
-    const float s1 = sinf(t * a_inv * pi);
+    const float s1 = float(sin(double(t * a_inv * pi))); // as filter.cpp: sin in double
     const float s3 = (-4.0f * s1 * s1 + 3.0f) * s1;
     return a / (t * t * (pi * pi)) * s1 * s3;
 }
