@@ -48,6 +48,7 @@ set(FPC_CORE_SOURCES
   src/resample_plan.cpp
   src/subpixel_mask.cpp
   src/validate.cpp
+  src/channel_groups.cpp
   src/flatten_layout.cpp
   src/cpu/band_access.cpp
   src/cpu/flatten_cpu.cpp

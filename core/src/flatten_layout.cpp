@@ -1,3 +1,4 @@
+#include "channel_groups_pvt.h"
 #include "flatten_layout_pvt.h"
 
 #include <fpc/error.h>
@@ -73,24 +74,29 @@ FlattenLayout make_flatten_layout(const DeepImage& src, const FlatImage& dst,
     layout.inverse_depth = options.inverse_depth;
     layout.empty_depth = options.empty_depth;
     const std::vector<Channel>& channels = src.channels();
+    const ChannelGroups groups = make_channel_groups(channels, "flatten", "the deep image");
+    layout.z = groups.z;
+    layout.zback = groups.zback;
     const int coverage = coverage_alpha_channel(channels);
-    std::vector<int> group_of_alpha(channels.size(), -1);
+    for (size_t g = 0; g < groups.alphas.size(); ++g) {
+        const Channel& alpha = channels[size_t(groups.alphas[g])];
+        if (groups.alphas[g] == coverage)
+            layout.coverage_group = int(g);
+        const bool composited =
+            channel_policy(alpha, options.channel_rules) == ChannelPolicy::Composite;
+        layout.groups.push_back(
+            {groups.alphas[g], composited ? output_channel(dst, alpha.name) : -1});
+        for (int c : groups.colours[g])
+            if (channel_policy(channels[size_t(c)], options.channel_rules) ==
+                ChannelPolicy::Composite)
+                layout.colours.push_back(
+                    {c, output_channel(dst, channels[size_t(c)].name), int(g)});
+    }
     for (size_t c = 0; c < channels.size(); ++c) {
         const Channel& ch = channels[c];
         if (is_subpixel_mask_channel(ch.name))
             continue; // not written (flatten_channels)
         const ChannelPolicy policy = channel_policy(ch, options.channel_rules);
-        if (ch.role == ChannelRole::Z)
-            layout.z = int(c);
-        if (ch.role == ChannelRole::ZBack)
-            layout.zback = int(c);
-        if (ch.role == ChannelRole::Alpha) {
-            if (int(c) == coverage)
-                layout.coverage_group = int(layout.groups.size());
-            group_of_alpha[c] = int(layout.groups.size());
-            const int out = policy == ChannelPolicy::Composite ? output_channel(dst, ch.name) : -1;
-            layout.groups.push_back({int(c), out});
-        }
         const bool written = ch.role != ChannelRole::ZBack || policy != ChannelPolicy::Depth;
         if (policy != ChannelPolicy::Composite && policy != ChannelPolicy::Depth && written)
             layout.selected.push_back({int(c), output_channel(dst, ch.name), policy, ch.role});
@@ -106,21 +112,6 @@ FlattenLayout make_flatten_layout(const DeepImage& src, const FlatImage& dst,
         if (zback_depth)
             layout.zback_out = output_channel(dst, "ZBack");
     }
-    for (size_t c = 0; c < channels.size(); ++c) {
-        const Channel& ch = channels[c];
-        if (ch.role != ChannelRole::Color || is_subpixel_mask_channel(ch.name))
-            continue;
-        if (ch.alpha < 0)
-            throw Error(ErrorCode::MissingChannel,
-                        "channel \"" + ch.name +
-                            "\" has no associated alpha channel (no A, and no AR/AG/AB or "
-                            "RA/GA/BA for R/G/B, in its layer or any enclosing layer)");
-        if (channel_policy(ch, options.channel_rules) == ChannelPolicy::Composite)
-            layout.colours.push_back(
-                {int(c), output_channel(dst, ch.name), group_of_alpha[ch.alpha]});
-    }
-    if (layout.groups.empty())
-        throw Error(ErrorCode::MissingChannel, "the deep image has no alpha channel");
     if (options.colour_matrix) {
         const std::array<int, 3> in = colour_matrix_channels(channels, options);
         for (size_t k = 0; k < 3; ++k)

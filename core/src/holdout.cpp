@@ -8,7 +8,6 @@
 #include <fpc/detail/sample_math.h>
 #include <fpc/error.h>
 #include <fpc/holdout.h>
-#include <fpc/subpixel_mask.h>
 
 #if FPC_HAVE_CUDA
 #include "cuda/holdout_cuda.h"
@@ -42,42 +41,15 @@ HoldoutLayout make_holdout_layout(const DeepImage& image, const DeepImage& holdo
         throw Error(ErrorCode::MissingChannel,
                     "deep_holdout: the holdout image has no alpha channel");
     HoldoutLayout layout;
-    const std::vector<Channel>& channels = image.channels();
-    std::vector<int> group_of(channels.size(), -1);
-    for (int c = 0; c < int(channels.size()); ++c) {
-        switch (channels[size_t(c)].role) {
-        case ChannelRole::Z: layout.z = c; break;
-        case ChannelRole::ZBack: layout.zback = c; break;
-        case ChannelRole::Id: layout.ids.push_back(c); break;
-        case ChannelRole::Alpha: {
-            const int stand_in = find_alpha_stand_in(holdout.channels(), channels[size_t(c)].name);
-            if (stand_in < 0)
-                throw Error(ErrorCode::MissingChannel,
-                            "deep_holdout: the holdout image has no alpha for \"" +
-                                channels[size_t(c)].name + "\"");
-            group_of[size_t(c)] = int(layout.alphas.size());
-            layout.alphas.push_back(c);
-            layout.holdout_alphas.push_back(stand_in);
-            break;
-        }
-        case ChannelRole::Color:
-            // Bit patterns, not premultiplied values: weighting them would rewrite the bits.
-            if (is_subpixel_mask_channel(channels[size_t(c)].name))
-                layout.masks.push_back(c);
-            break;
-        }
-    }
-    if (layout.alphas.empty())
-        throw Error(ErrorCode::MissingChannel, "deep_holdout: the main image has no alpha channel");
-    layout.colours.resize(layout.alphas.size());
-    for (int c = 0; c < int(channels.size()); ++c) {
-        const Channel& ch = channels[size_t(c)];
-        if (ch.role != ChannelRole::Color || is_subpixel_mask_channel(ch.name))
-            continue;
-        if (ch.alpha < 0)
+    static_cast<ChannelGroups&>(layout) =
+        make_channel_groups(image.channels(), "deep_holdout", "the main image");
+    for (int alpha : layout.alphas) {
+        const std::string& name = image.channels()[size_t(alpha)].name;
+        const int stand_in = find_alpha_stand_in(holdout.channels(), name);
+        if (stand_in < 0)
             throw Error(ErrorCode::MissingChannel,
-                        "deep_holdout: channel \"" + ch.name + "\" of the main image has no alpha");
-        layout.colours[size_t(group_of[size_t(ch.alpha)])].push_back(c);
+                        "deep_holdout: the holdout image has no alpha for \"" + name + "\"");
+        layout.holdout_alphas.push_back(stand_in);
     }
     layout.holdout_z = holdout.find_channel("Z");
     layout.holdout_zback = holdout.find_channel("ZBack");

@@ -3,6 +3,8 @@
 // (cuda/holdout_cuda.cu) versions share. Plain C++.
 #pragma once
 
+#include "channel_groups_pvt.h"
+
 #include <fpc/deep_image.h>
 
 #include <cstdint>
@@ -11,14 +13,10 @@
 FPC_NAMESPACE_BEGIN
 namespace detail {
 
-struct HoldoutLayout {
-    int z = -1, zback = -1;                 ///< main
-    int holdout_z = -1, holdout_zback = -1; ///< holdout
-    std::vector<int> alphas;                ///< main alpha channel of each group
-    std::vector<int> holdout_alphas;        ///< the holdout's alpha for each group
-    std::vector<std::vector<int>> colours;  ///< main colour channels of each group
-    std::vector<int> ids;
-    std::vector<int> masks; ///< OpenDCX mask and flag bits: copied from the ids' sample
+/// The main image's channel groups, and what the holdout gives each group.
+struct HoldoutLayout : ChannelGroups {
+    int holdout_z = -1, holdout_zback = -1;
+    std::vector<int> holdout_alphas; ///< the holdout's alpha for each group
 };
 
 /// The layout of holding `image` out by `holdout`. Throws Error(MissingChannel) as

@@ -7,7 +7,6 @@
 
 #include <fpc/detail/sample_math.h>
 #include <fpc/error.h>
-#include <fpc/subpixel_mask.h>
 #include <fpc/tidy.h>
 
 #if FPC_HAVE_CUDA
@@ -28,39 +27,7 @@ namespace detail {
 
 TidyLayout make_tidy_layout(const DeepImage& src)
 {
-    TidyLayout layout;
-    const std::vector<Channel>& channels = src.channels();
-    std::vector<int> group_of(channels.size(), -1);
-    for (int c = 0; c < int(channels.size()); ++c) {
-        switch (channels[c].role) {
-        case ChannelRole::Z: layout.z = c; break;
-        case ChannelRole::ZBack: layout.zback = c; break;
-        case ChannelRole::Id: layout.ids.push_back(c); break;
-        case ChannelRole::Alpha:
-            group_of[c] = int(layout.alphas.size());
-            layout.alphas.push_back(c);
-            break;
-        case ChannelRole::Color:
-            // Bit patterns, not premultiplied values: weighting them would rewrite the bits.
-            if (is_subpixel_mask_channel(channels[c].name))
-                layout.masks.push_back(c);
-            break;
-        }
-    }
-    if (layout.alphas.empty())
-        throw Error(ErrorCode::MissingChannel, "tidy: the deep image has no alpha channel");
-    layout.colours.resize(layout.alphas.size());
-    for (int c = 0; c < int(channels.size()); ++c) {
-        if (channels[c].role != ChannelRole::Color || is_subpixel_mask_channel(channels[c].name))
-            continue;
-        if (channels[c].alpha < 0)
-            throw Error(ErrorCode::MissingChannel,
-                        "tidy: channel \"" + channels[c].name +
-                            "\" has no associated alpha channel (no A, and no AR/AG/AB or "
-                            "RA/GA/BA for R/G/B, in its layer or any enclosing layer)");
-        layout.colours[size_t(group_of[channels[c].alpha])].push_back(c);
-    }
-    return layout;
+    return make_channel_groups(src.channels(), "tidy", "the deep image");
 }
 
 } // namespace detail

@@ -1,6 +1,7 @@
 // The CUDA flatten: host entry (cuda::flatten), dispatch (Flattener: channel plan, workspace,
 // schedule choice, launches). Kernels: composite_pvt.cuh (classify, PPC, FPC, front),
 // sort_cuda.cu (binned sorts), general_cuda.cu (volumes and coincident samples).
+#include "channel_groups_pvt.h"
 #include "cuda/band_pvt.cuh"
 #include "cuda/composite_pvt.cuh"
 #include "cuda/cuda_check_pvt.cuh"
@@ -140,17 +141,17 @@ int find_role(const std::vector<Channel>& channels, ChannelRole role)
     return -1;
 }
 
-void plan_passes(ChannelPlan& plan, const std::vector<Channel>& channels,
-                 const FlattenOptions& options)
+void plan_passes(ChannelPlan& plan, const fpc::detail::ChannelGroups& groups,
+                 const std::vector<Channel>& channels, const FlattenOptions& options)
 {
-    for (int a : plan.alphas) {
+    for (size_t g = 0; g < groups.alphas.size(); ++g) {
+        const int a = groups.alphas[g];
         std::vector<int> cols, outs;
-        for (size_t c = 0; c < channels.size(); ++c) {
-            const int out = output_index(plan.outputs, channels[c].name);
-            if (out >= 0 && channels[c].role == ChannelRole::Color && channels[c].alpha == a &&
-                channel_policy(channels[c], options.channel_rules) == ChannelPolicy::Composite) {
-                cols.push_back(int(c));
-                outs.push_back(out);
+        for (int c : groups.colours[g]) {
+            if (channel_policy(channels[size_t(c)], options.channel_rules) ==
+                ChannelPolicy::Composite) {
+                cols.push_back(c);
+                outs.push_back(output_index(plan.outputs, channels[size_t(c)].name));
             }
         }
         int alpha_out = ChannelPlan::kNone;
@@ -189,6 +190,11 @@ ChannelPlan plan_channels(const std::vector<Channel>& channels, const FlattenOpt
     plan.empty_depth = options.empty_depth;
     plan.defaults = !options.has_semantic_options();
     plan.coverage = fpc::detail::coverage_alpha_channel(channels);
+    const fpc::detail::ChannelGroups groups =
+        fpc::detail::make_channel_groups(channels, "flatten", "the deep image");
+    plan.z = groups.z;
+    plan.zback = groups.zback;
+    plan.alphas = groups.alphas;
     for (size_t c = 0; c < channels.size(); ++c) {
         const Channel& ch = channels[c];
         const int out = output_index(plan.outputs, ch.name);
@@ -196,17 +202,6 @@ ChannelPlan plan_channels(const std::vector<Channel>& channels, const FlattenOpt
             continue; // not written (OpenDCX masks: flatten_channels)
         const ChannelPolicy policy = channel_policy(ch, options.channel_rules);
         const bool depth = ch.role == ChannelRole::Z || ch.role == ChannelRole::ZBack;
-        switch (ch.role) {
-        case ChannelRole::Z: plan.z = int(c); break;
-        case ChannelRole::ZBack: plan.zback = int(c); break;
-        case ChannelRole::Alpha: plan.alphas.push_back(int(c)); break;
-        case ChannelRole::Color:
-            if (ch.alpha < 0)
-                throw Error(ErrorCode::MissingChannel,
-                            "flatten: colour channel \"" + ch.name + "\" has no associated alpha");
-            break;
-        case ChannelRole::Id: break;
-        }
         if (ch.role != ChannelRole::Id && ch.type == PixelType::Uint)
             throw Error(ErrorCode::InvalidArgument,
                         "flatten: UINT channel \"" + ch.name + "\" is not an identifier");
@@ -222,7 +217,7 @@ ChannelPlan plan_channels(const std::vector<Channel>& channels, const FlattenOpt
     if (plan.zback < 0 && plan.z >= 0 && options.z_mode == ZMode::Range)
         plan.zback_out = output_index(plan.outputs, "ZBack"); // added by flatten_channels
     plan.filtered = options.z_mode == ZMode::Filtered && plan.z_out >= 0;
-    plan_passes(plan, channels, options);
+    plan_passes(plan, groups, channels, options);
     if (options.colour_matrix) {
         const std::array<int, 3> in = fpc::detail::colour_matrix_channels(channels, options);
         for (size_t k = 0; k < 3; ++k)

@@ -217,8 +217,7 @@ public:
         finish_layout(carving, npieces, npix);
         const ChannelArrays& in = m_sweep.inputs();
         MergeView v;
-        v.t = upload_channel_tables(m_ctx, m_tables, m_layout.alphas, m_layout.colours,
-                                    m_layout.ids, m_layout.masks, in, m_out);
+        v.t = upload_channel_tables(m_ctx, m_tables, m_layout, in, m_out);
         v.is_holdout = in.uints[size_t(m_gathered.flag)];
         v.z_out = m_layout.z >= 0 ? m_out.floats[size_t(m_layout.z)] : nullptr;
         v.zback_out = m_layout.zback >= 0 ? m_out.floats[size_t(m_layout.zback)] : nullptr;

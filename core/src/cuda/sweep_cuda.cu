@@ -242,30 +242,29 @@ template <class T> char* upload_table(SweepContext& ctx, char* at, const std::ve
 
 } // namespace
 
-ChannelTables upload_channel_tables(SweepContext& ctx, void* at, const std::vector<int>& alphas,
-                                    const std::vector<std::vector<int>>& colours,
-                                    const std::vector<int>& ids, const std::vector<int>& masks,
+ChannelTables upload_channel_tables(SweepContext& ctx, void* at,
+                                    const ::fpc::detail::ChannelGroups& groups,
                                     const ChannelArrays& in, const ChannelArrays& out)
 {
-    std::vector<GroupView> groups;
+    std::vector<GroupView> group_views;
     std::vector<ColourView> colour_views, mask_views;
     std::vector<IdView> id_views;
-    for (size_t g = 0; g < alphas.size(); ++g) {
-        const size_t a = size_t(alphas[g]);
-        groups.push_back(
-            {in.floats[a], out.floats[a], int(colour_views.size()), int(colours[g].size())});
-        for (int c : colours[g])
+    for (size_t g = 0; g < groups.alphas.size(); ++g) {
+        const size_t a = size_t(groups.alphas[g]);
+        group_views.push_back(
+            {in.floats[a], out.floats[a], int(colour_views.size()), int(groups.colours[g].size())});
+        for (int c : groups.colours[g])
             colour_views.push_back({in.floats[size_t(c)], out.floats[size_t(c)]});
     }
-    for (int id : ids)
+    for (int id : groups.ids)
         id_views.push_back({in.uints[size_t(id)], out.uints[size_t(id)]});
-    for (int mask : masks)
+    for (int mask : groups.masks)
         mask_views.push_back({in.floats[size_t(mask)], out.floats[size_t(mask)]});
     char* next = static_cast<char*>(at);
     ChannelTables t;
     t.groups = reinterpret_cast<const GroupView*>(next);
-    t.group_count = int(groups.size());
-    next = upload_table(ctx, next, groups);
+    t.group_count = int(group_views.size());
+    next = upload_table(ctx, next, group_views);
     t.colours = reinterpret_cast<const ColourView*>(next);
     next = upload_table(ctx, next, colour_views);
     t.ids = reinterpret_cast<const IdView*>(next);

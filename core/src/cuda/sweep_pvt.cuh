@@ -15,6 +15,7 @@
 // as merge_parts does. CUDA-only header.
 #pragma once
 
+#include "channel_groups_pvt.h"
 #include "cuda/band_pvt.cuh"
 #include "cuda/cuda_check_pvt.cuh"
 #include "cuda/workspace_pvt.cuh"
@@ -260,12 +261,10 @@ __device__ inline void copy_unblended(const ChannelTables& t, uint32_t from, uin
 /// Device bytes the tables of an image with `channels` channels take.
 size_t channel_table_bytes(size_t channels);
 
-/// Uploads the tables of alpha groups `alphas` (with `colours` each), `ids` and `masks` from
-/// `in` to `out` into the device memory at `at` (channel_table_bytes long); waits for the
-/// copies.
-ChannelTables upload_channel_tables(SweepContext& ctx, void* at, const std::vector<int>& alphas,
-                                    const std::vector<std::vector<int>>& colours,
-                                    const std::vector<int>& ids, const std::vector<int>& masks,
+/// Uploads the tables of `groups` (alpha groups with their colours, ids and masks) from `in` to
+/// `out` into the device memory at `at` (channel_table_bytes long); waits for the copies.
+ChannelTables upload_channel_tables(SweepContext& ctx, void* at,
+                                    const ::fpc::detail::ChannelGroups& groups,
                                     const ChannelArrays& in, const ChannelArrays& out);
 
 /// Compacts the pieces with keep[k] != 0 of `arrays` (npieces values per channel) into

@@ -164,8 +164,7 @@ private:
     WriteView write_view()
     {
         WriteView w;
-        w.t = upload_channel_tables(m_ctx, m_tables, m_layout.alphas, m_layout.colours,
-                                    m_layout.ids, m_layout.masks, m_sweep.inputs(), m_out);
+        w.t = upload_channel_tables(m_ctx, m_tables, m_layout, m_sweep.inputs(), m_out);
         w.z_out = m_layout.z >= 0 ? m_out.floats[size_t(m_layout.z)] : nullptr;
         w.zback_out = m_layout.zback >= 0 ? m_out.floats[size_t(m_layout.zback)] : nullptr;
         w.prune_transparent = m_options.prune_transparent;
