@@ -27,6 +27,15 @@ ChannelGroups make_channel_groups(const std::vector<Channel>& channels,
             break;
         }
     }
+    if (groups.alphas.empty()) {
+        std::string message = operation + ": " + image + " has no alpha channel";
+        for (const Channel& ch : channels)
+            if (ch.role == ChannelRole::Color && !is_subpixel_mask_channel(ch.name)) {
+                message += ", so channel \"" + ch.name + "\" has no associated alpha";
+                break;
+            }
+        throw Error(ErrorCode::MissingChannel, message);
+    }
     groups.colours.resize(groups.alphas.size());
     for (int c = 0; c < int(channels.size()); ++c) {
         const Channel& ch = channels[size_t(c)];
@@ -39,8 +48,6 @@ ChannelGroups make_channel_groups(const std::vector<Channel>& channels,
                             "for R/G/B, in its layer or any enclosing layer)");
         groups.colours[size_t(group_of[size_t(ch.alpha)])].push_back(c);
     }
-    if (groups.alphas.empty())
-        throw Error(ErrorCode::MissingChannel, operation + ": " + image + " has no alpha channel");
     return groups;
 }
 

@@ -26,9 +26,9 @@ struct ChannelGroups {
     std::vector<int> masks;
 };
 
-/// The groups of `channels`. Throws Error(MissingChannel) naming the channel when a colour
-/// channel (masks aside) has no associated alpha, else "<operation>: <image> has no alpha
-/// channel" when there is none.
+/// The groups of `channels`. Throws Error(MissingChannel) "<operation>: <image> has no alpha
+/// channel" (naming a colour channel that needed one, if any) when there is none, and naming
+/// the channel when a colour channel (masks aside) has no associated alpha.
 ChannelGroups make_channel_groups(const std::vector<Channel>& channels,
                                   const std::string& operation, const std::string& image);
 
