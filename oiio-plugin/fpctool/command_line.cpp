@@ -51,8 +51,8 @@ constexpr CommandSpec k_commands[] = {
      "CPU threads (default 0: one per core)"},
     {CommandId::Backend, "--backend", "", "cpu|cuda|auto", "", Section::General,
      "where to compute (default auto: --flatten on CUDA when a GPU is usable, else on the CPU; "
-     "--tidy, --deepholdout and --deepmerge on the CPU, and under cuda on the GPU where fpc has "
-     "them there; cuda without a usable GPU is an error)"},
+     "--tidy and --deepholdout on the CPU, and under cuda on the GPU; --deepmerge on the host; "
+     "cuda without a usable GPU is an error)"},
     {CommandId::Schedule, "--schedule", "", "auto|pixel|fragment", "", Section::General,
      "pixel-parallel or fragment-parallel composite (default auto: chosen per band)"},
     {CommandId::Invalid, "--invalid", "", "error|clamp|drop", "", Section::General,

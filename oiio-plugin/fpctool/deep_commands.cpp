@@ -48,8 +48,8 @@ TidyOptions tidy_options(const Command& command)
 /// The core's deep operations take the user's --backend as --flatten does: auto stays on the
 /// CPU (the core runs them there under Backend::Auto), cuda asks the core for the GPU. The
 /// device is checked here, so that --backend cuda without one is Error(NoDevice) before the
-/// images are read, whichever operations the core has for CUDA (main's core has none: it runs
-/// merge, holdout and tidy on the CPU under every backend).
+/// images are read. Under Backend::Cuda the core runs tidy and holdout on the GPU; deep_merge
+/// is a per-pixel concatenation on the host under every backend.
 Exec deep_exec(const Settings& settings)
 {
     if (settings.backend == Backend::Cuda)

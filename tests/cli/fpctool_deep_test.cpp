@@ -176,8 +176,9 @@ TEST(FpctoolInvalid, ClampAndDropRepairAsTheCoreDoes)
 TEST(FpctoolDeepBackend, TidyHoldoutAndMergeTakeTheBackendSetting)
 {
     // --backend cpu and the default (auto, which keeps these on the CPU) write the samples the
-    // core's CPU operations make here; --backend cuda runs where a device is usable and is
-    // fpctool's one-line no-device error otherwise, before any output is written.
+    // core's CPU operations make here; --backend cuda runs where a device is usable (tidy and
+    // holdout on the GPU, merge on the host: their flatten equals the CPU's to float rounding)
+    // and is fpctool's one-line no-device error otherwise, before any output is written.
     const std::string dir = test_dir();
     const std::string a = deep("input-crop.deep.exr"); // volumes and overlaps
     const std::string b = deep("Balls_LowResLeftView.exr");

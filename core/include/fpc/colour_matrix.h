@@ -1,6 +1,6 @@
 // A 3x3 colour matrix folded into a flatten (FlattenOptions::colour_matrix): a linear-to-linear
 // colour conversion (ACEScg to linear Rec.709, ...) run in the flatten's finish stage, on the
-// CPU and on the GPU (CUDA: colour_matrix_kernel in the finish, not yet run on a device).
+// CPU and on the GPU (CUDA: colour_matrix_kernel after the finish).
 //
 // Exact by linearity: every composited colour is a weighted sum of its samples' premultiplied
 // colours with weights that depend on depth and alpha only (flatten.h), so the matrix of the

@@ -123,8 +123,7 @@ void flatten(FlatImage& dst, const DeepImage& src, const FlattenOptions& options
              const Exec& exec = {});
 
 /// The backend flatten() runs on: resolve_backend(requested). Every option runs on both
-/// backends, with the same results to float rounding (the CUDA filtered z mode and colour
-/// matrix have not yet run on a device).
+/// backends, with the same results to float rounding.
 Backend flatten_backend(const FlattenOptions& options, Backend requested);
 
 /// Which schedule `Schedule::Auto` picks for this image.
