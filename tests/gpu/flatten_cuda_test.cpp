@@ -369,8 +369,8 @@ void check_every_sort_class(bool zback)
     const int width = 64, height = 16;
     std::mt19937_64 rng(405);
     std::vector<uint32_t> counts(size_t(width * height));
-    const uint32_t edges[] = {0,   1,   2,   32,   33,   128,  129,  256,  257,
-                              512, 513, 1024, 1025, 2048, 2049, 4096, 4097, 8192, 8193};
+    const uint32_t edges[] = {0,   1,    2,    32,   33,   128,  129,  256,  257, 512,
+                              513, 1024, 1025, 2048, 2049, 4096, 4097, 8192, 8193};
     const size_t nedges = sizeof(edges) / sizeof(edges[0]);
     for (size_t p = 0; p < counts.size(); ++p)
         counts[p] = p < nedges    ? edges[p]

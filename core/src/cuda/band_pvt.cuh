@@ -94,7 +94,8 @@ __host__ __device__ inline int sort_bin(uint32_t n)
         ++bin;
     return bin;
 }
-static_assert(kSmallSort << (kSortBins - 1) == kBlockSortMax, "the block-sorted bins end at kBlockSortMax");
+static_assert(kSmallSort << (kSortBins - 1) == kBlockSortMax,
+              "the block-sorted bins end at kBlockSortMax");
 
 #if defined(__CUDACC__)
 

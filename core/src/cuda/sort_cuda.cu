@@ -221,29 +221,41 @@ __global__ void __launch_bounds__(kTileThreads) tile_sort_kernel(BandView b, uin
 // ---- medium pixels: one block per pixel, radix-sorted in shared memory --------------------
 
 /// The radix key of a sample: Z alone without a ZBack channel, else (Z, ZBack).
-template <class Key>
-__device__ __forceinline__ Key radix_key(const BandView& b, uint32_t i);
-template <>
-__device__ __forceinline__ uint32_t radix_key<uint32_t>(const BandView& b, uint32_t i)
+template <class Key> __device__ __forceinline__ Key radix_key(const BandView& b, uint32_t i);
+template <> __device__ __forceinline__ uint32_t radix_key<uint32_t>(const BandView& b, uint32_t i)
 {
     return order_key(b.z[i]);
 }
-template <>
-__device__ __forceinline__ uint64_t radix_key<uint64_t>(const BandView& b, uint32_t i)
+template <> __device__ __forceinline__ uint64_t radix_key<uint64_t>(const BandView& b, uint32_t i)
 {
     return sample_key(b, i);
 }
 
-__device__ __forceinline__ void shared_or(uint32_t* to, uint32_t v) { atomicOr(to, v); }
+__device__ __forceinline__ void shared_or(uint32_t* to, uint32_t v)
+{
+    atomicOr(to, v);
+}
 __device__ __forceinline__ void shared_or(uint64_t* to, uint64_t v)
 {
     atomicOr(reinterpret_cast<unsigned long long*>(to), static_cast<unsigned long long>(v));
 }
 /// The lowest set bit and one past the highest of v != 0.
-__device__ __forceinline__ int lowest_bit(uint32_t v) { return __ffs(int(v)) - 1; }
-__device__ __forceinline__ int lowest_bit(uint64_t v) { return __ffsll((long long)v) - 1; }
-__device__ __forceinline__ int bit_width(uint32_t v) { return 32 - __clz(int(v)); }
-__device__ __forceinline__ int bit_width(uint64_t v) { return 64 - __clzll((long long)v); }
+__device__ __forceinline__ int lowest_bit(uint32_t v)
+{
+    return __ffs(int(v)) - 1;
+}
+__device__ __forceinline__ int lowest_bit(uint64_t v)
+{
+    return __ffsll((long long)v) - 1;
+}
+__device__ __forceinline__ int bit_width(uint32_t v)
+{
+    return 32 - __clz(int(v));
+}
+__device__ __forceinline__ int bit_width(uint64_t v)
+{
+    return 64 - __clzll((long long)v);
+}
 
 /// One block sorts one pixel of at most THREADS * ITEMS samples. CUB's block radix sort is
 /// stable for a blocked arrangement, so loading the samples in stored order keeps ties in
@@ -309,7 +321,8 @@ void launch_pixel_sort(const BandView& b, const uint32_t* list, uint64_t count, 
         return true;
     }();
     (void)configured;
-    pixel_radix_sort_kernel<Key, THREADS, ITEMS><<<unsigned(count), THREADS, smem, stream>>>(b, list);
+    pixel_radix_sort_kernel<Key, THREADS, ITEMS>
+        <<<unsigned(count), THREADS, smem, stream>>>(b, list);
     FPC_CUDA_CHECK_LAUNCH(pixel_radix_sort_kernel);
 }
 
