@@ -361,16 +361,17 @@ DeepImage with_point_zback(const DeepImage& image)
     return out;
 }
 
-/// Unsorted pixels in every sort class, mostly of 33 to 128 samples (the class CUB's segmented
-/// sort takes when it holds a good share of the band), at every class edge too, with repeated
+/// Unsorted pixels in every sort class, mostly of 33 to 128 samples (33-64 is the class CUB's
+/// segmented sort takes when it holds a good share of the band, 65-128 the first block radix
+/// sort's), at every class edge too, with repeated
 /// depths (stable ties) in some pixels; without and with a ZBack channel (32- and 64-bit keys).
 void check_every_sort_class(bool zback)
 {
     const int width = 64, height = 16;
     std::mt19937_64 rng(405);
     std::vector<uint32_t> counts(size_t(width * height));
-    const uint32_t edges[] = {0,   1,    2,    32,   33,   128,  129,  256,  257, 512,
-                              513, 1024, 1025, 2048, 2049, 4096, 4097, 8192, 8193};
+    const uint32_t edges[] = {0,   1,   2,    32,   33,   64,   65,   128,  129,  256, 257,
+                              512, 513, 1024, 1025, 2048, 2049, 4096, 4097, 8192, 8193};
     const size_t nedges = sizeof(edges) / sizeof(edges[0]);
     for (size_t p = 0; p < counts.size(); ++p)
         counts[p] = p < nedges    ? edges[p]

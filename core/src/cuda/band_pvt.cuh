@@ -35,13 +35,15 @@ constexpr int kPassColours = 4;
 /// share of the band (CUB sorts such short segments in registers); <= kSmallSort samples are
 /// packed into tiles of that many samples and merge-sorted per tile; then one block per pixel,
 /// radix-sorted in shared memory, binned by size up to kBlockSortMax; above it, CUB's segmented
-/// sort on 64-bit keys.
+/// sort on 64-bit keys. CUB's segmented sort and the tile merge sort stop at 64: on an H100 they
+/// sorted pixels of about 129 samples at 1.5 and 3 G samples/s, where the block radix sort of
+/// the next bin ran at 30.
 constexpr uint32_t kRankSort = 32;
-constexpr uint32_t kSegmentSort = 128;
-constexpr uint32_t kSmallSort = 128;
+constexpr uint32_t kSegmentSort = 64;
+constexpr uint32_t kSmallSort = 64;
 constexpr uint32_t kBlockSortMax = 8192;
-/// (128, 256], (256, 512], ... (4096, 8192], above 8192.
-constexpr int kSortBins = 7;
+/// (64, 128], (128, 256], ... (4096, 8192], above 8192.
+constexpr int kSortBins = 8;
 
 /// A band on the device: offsets rebased to the band (npix + 1 values), planar channels.
 struct BandView {
@@ -86,7 +88,7 @@ struct DevStats {
     unsigned long long general_samples;
 };
 
-/// Bin of an unsorted pixel of n > kSmallSort samples: bin k holds (2^(k+7), 2^(k+8)].
+/// Bin of an unsorted pixel of n > kSmallSort samples: bin k holds (2^(k+6), 2^(k+7)].
 __host__ __device__ inline int sort_bin(uint32_t n)
 {
     int bin = 0;

@@ -120,8 +120,8 @@ __global__ void __launch_bounds__(kRankThreads) rank_sort_kernel(BandView b)
 
 // ---- small pixels: tiles of kSmallSort samples -------------------------------------------
 
-constexpr int kTileThreads = 64;
-constexpr int kTileItems = 4; // capacity 256 = 2 * kSmallSort (see below)
+constexpr int kTileThreads = 32;
+constexpr int kTileItems = 4; // capacity 128 = 2 * kSmallSort (see below)
 static_assert(kTileThreads * kTileItems >= 2 * int(kSmallSort), "tile capacity");
 
 /// Tile keys: pixel first, then (Z, ZBack), then stored index (which makes every key distinct,
@@ -326,21 +326,22 @@ void launch_pixel_sort(const BandView& b, const uint32_t* list, uint64_t count, 
     FPC_CUDA_CHECK_LAUNCH(pixel_radix_sort_kernel);
 }
 
-/// The block-sorted bins, (128, 256] up to (4096, 8192] samples.
+/// The block-sorted bins, (64, 128] up to (4096, 8192] samples.
 template <class Key>
 void run_pixel_sorts(const BandView& b, const SortPlan& plan, cudaStream_t stream)
 {
-    static_assert(kSortBins == 7, "one launch per block-sorted bin");
+    static_assert(kSortBins == 8, "one launch per block-sorted bin");
     auto bin = [&](int k, auto launch) {
         if (plan.bin_count[k] > 0)
             launch(b, plan.bin_list[k], plan.bin_count[k], stream);
     };
-    bin(0, launch_pixel_sort<Key, 64, 4>);
-    bin(1, launch_pixel_sort<Key, 128, 4>);
-    bin(2, launch_pixel_sort<Key, 256, 4>);
-    bin(3, launch_pixel_sort<Key, 256, 8>);
-    bin(4, launch_pixel_sort<Key, 512, 8>);
-    bin(5, launch_pixel_sort<Key, 512, 16>);
+    bin(0, launch_pixel_sort<Key, 32, 4>);
+    bin(1, launch_pixel_sort<Key, 64, 4>);
+    bin(2, launch_pixel_sort<Key, 128, 4>);
+    bin(3, launch_pixel_sort<Key, 256, 4>);
+    bin(4, launch_pixel_sort<Key, 256, 8>);
+    bin(5, launch_pixel_sort<Key, 512, 8>);
+    bin(6, launch_pixel_sort<Key, 512, 16>);
 }
 
 // ---- short pixels without ZBack: CUB's segmented sort on 32-bit keys ----------------------
