@@ -185,6 +185,8 @@ void resize_image(StackImage& image, const Command& command, int threads)
     const FlatImage& flat = image.flat();
     ResampleOptions options = resample_options(command, flat.display_window());
     options.display_window = parse_resolution(command.args[0], flat.display_window());
+    if (options.display_window == flat.display_window())
+        return; // as oiiotool's --resize: the image's own size leaves it as it is, unfiltered
     image.set_resampled(resample(flat, options, Exec{Backend::Cpu, threads}));
 }
 

@@ -524,7 +524,9 @@ TEST(FpctoolFlattenModifiers, FilteredFlattenAndResizeMatchOiiotoolResize)
         {{"--flatten:res=50%"}, {"--resize", "50%"}},
         {{"--flatten:res=512x288:filter=gaussian"}, {"--resize:filter=gaussian", "512x288"}},
         {{"--flatten", "--resize", "200%"}, {"--resize", "200%"}},
-        {{"--flatten", "--resize:filter=box", "341x192"}, {"--resize:filter=box", "341x192"}}};
+        {{"--flatten", "--resize:filter=box", "341x192"}, {"--resize:filter=box", "341x192"}},
+        // oiiotool leaves an image resized to its own size as it is, unfiltered.
+        {{"--flatten", "--resize:filter=gaussian", "100%"}, {"--resize:filter=gaussian", "100%"}}};
     std::vector<std::vector<std::string>> oiiotool_cases;
     for (const Case& c : cases)
         oiiotool_cases.push_back(c.oiiotool);
