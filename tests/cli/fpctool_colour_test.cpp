@@ -676,22 +676,42 @@ OCIO::ConstContextRcPtr context_with(const OCIO::ConstConfigRcPtr& config,
     return context;
 }
 
+/// What the context tests share: their config, the deep input, its plain flatten (on disk and
+/// in memory), and fpctool run on the input with commands after its --flatten.
+struct ContextInputs {
+    std::string dir = test_dir();
+    std::string config_path = write_context_config(dir);
+    std::string input = deep("multivariate.deep.exr");
+    std::string plain = dir + "/plain.exr";
+    fpc::FlatImage flat;
+    OCIO::ConstConfigRcPtr config = OCIO::Config::CreateFromFile(config_path.c_str());
+
+    void flatten_plain()
+    {
+        ASSERT_EQ(run_fpctool(dir, {input, "--flatten", "--ch", "R,G,B,A", "-o", plain}).status, 0);
+        flat = fpc::read_flat_exr(plain);
+    }
+
+    fpc::FlatImage fpctool_with(const std::vector<std::string>& commands) const
+    {
+        std::vector<std::string> all = {"--colorconfig", config_path, "--flatten"};
+        all.insert(all.end(), commands.begin(), commands.end());
+        return fpctool_result(dir, input, all);
+    }
+};
+
 TEST(FpctoolColourContext, KeyAndValueSetContextVariablesOfTheConversion)
 {
     // The same flat pixels (multivariate's flatten: colours in [0, 0.9]) through fpctool with
     // :key=:value=, through OpenColorIO's processor with that context, through ocioconvert with
     // the variable in its environment (the config declares SHOT and SEQ), and through oiiotool.
-    const std::string dir = test_dir();
-    const std::string config_path = write_context_config(dir);
-    const std::string input = deep("multivariate.deep.exr");
-    const std::string plain = dir + "/plain.exr";
-    ASSERT_EQ(run_fpctool(dir, {input, "--flatten", "--ch", "R,G,B,A", "-o", plain}).status, 0);
-    const fpc::FlatImage flat = fpc::read_flat_exr(plain);
-    const OCIO::ConstConfigRcPtr config = OCIO::Config::CreateFromFile(config_path.c_str());
+    ContextInputs in;
+    ASSERT_NO_FATAL_FAILURE(in.flatten_plain());
+    const std::string &dir = in.dir, &config_path = in.config_path, &plain = in.plain;
+    const fpc::FlatImage& flat = in.flat;
+    const OCIO::ConstConfigRcPtr& config = in.config;
     const auto fpctool_with = [&](const std::vector<std::string>& commands) {
-        std::vector<std::string> all = {"--colorconfig", config_path, "--flatten"};
-        all.insert(all.end(), commands.begin(), commands.end());
-        return fpctool_result(dir, input, all);
+        return in.fpctool_with(commands);
     };
     const std::vector<std::string> rgba = {"R", "G", "B", "A"};
 
@@ -701,12 +721,11 @@ TEST(FpctoolColourContext, KeyAndValueSetContextVariablesOfTheConversion)
         plain, config->getProcessor(context_with(config, {{"SHOT", "s2"}}), "a", "graded"));
     EXPECT_TRUE(fpc_test::flat_near(converted, want, k_float, rgba)) << "OCIO's processor";
     // The variable matters: without it the default s0 doubles.
-    EXPECT_TRUE(fpc_test::flat_near(fpctool_with({"--colorconvert", "a", "graded"}),
-                                    processed(plain, config->getProcessor("a", "graded")), k_float,
-                                    rgba));
+    const fpc::FlatImage default_context = fpctool_with({"--colorconvert", "a", "graded"});
+    EXPECT_TRUE(fpc_test::flat_near(
+        default_context, processed(plain, config->getProcessor("a", "graded")), k_float, rgba));
     EXPECT_FALSE(fpc_test::flat_near(converted, flat, k_float, {"R"}));
-    EXPECT_FALSE(fpc_test::flat_near(converted, fpctool_with({"--colorconvert", "a", "graded"}),
-                                     k_float, {"R"}));
+    EXPECT_FALSE(fpc_test::flat_near(converted, default_context, k_float, {"R"}));
 
     const RunResult ocio = run_program(
         dir, "env",
@@ -731,19 +750,15 @@ TEST(FpctoolColourContext, KeyAndValueSetContextVariablesOfTheConversion)
 TEST(FpctoolColourContext, SeveralKeysOnLooksAndDisplays)
 {
     // Two variables, comma separated as oiiotool takes them: the look reads q1_s2 (x0.25).
-    const std::string dir = test_dir();
-    const std::string config_path = write_context_config(dir);
-    const std::string input = deep("multivariate.deep.exr");
-    const std::string plain = dir + "/plain.exr";
-    ASSERT_EQ(run_fpctool(dir, {input, "--flatten", "--ch", "R,G,B,A", "-o", plain}).status, 0);
-    const fpc::FlatImage flat = fpc::read_flat_exr(plain);
-    const OCIO::ConstConfigRcPtr config = OCIO::Config::CreateFromFile(config_path.c_str());
-    const std::vector<std::string> rgba = {"R", "G", "B", "A"};
+    ContextInputs in;
+    ASSERT_NO_FATAL_FAILURE(in.flatten_plain());
+    const std::string &dir = in.dir, &config_path = in.config_path, &plain = in.plain;
+    const fpc::FlatImage& flat = in.flat;
+    const OCIO::ConstConfigRcPtr& config = in.config;
     const auto fpctool_with = [&](const std::vector<std::string>& commands) {
-        std::vector<std::string> all = {"--colorconfig", config_path, "--flatten"};
-        all.insert(all.end(), commands.begin(), commands.end());
-        return fpctool_result(dir, input, all);
+        return in.fpctool_with(commands);
     };
+    const std::vector<std::string> rgba = {"R", "G", "B", "A"};
 
     OCIO::LookTransformRcPtr look = OCIO::LookTransform::Create();
     look->setSrc("a");
