@@ -83,13 +83,18 @@ void add_input_pixel(const cpu::BandAccess& band, int64_t p, float kappa, Merged
         out.colour[c] += double(kappa) * cpu::weighted_colour(band, p, c, scratch);
 }
 
-FlatImage flatten_merged(const DeepImage& src, const detail::ResamplePlan& plan)
+/// The merged form under the default policies and z mode, and `colour_matrix` if any: the
+/// merged sums are linear in colour too, so the matrix commutes with them.
+FlatImage flatten_merged(const DeepImage& src, const detail::ResamplePlan& plan,
+                         const std::optional<ColourMatrix>& colour_matrix)
 {
     FlatImage dst(plan.data_window, plan.display_window, flatten_channels(src.channels()));
     // The layout depends on the channels only; the band's own outputs are not used.
     FlatImage no_output(Box2i{}, Box2i{}, dst.channels());
-    const detail::FlattenLayout layout =
-        detail::make_flatten_layout(DeepImage(Box2i{}, Box2i{}, src.channels()), no_output);
+    FlattenOptions options;
+    options.colour_matrix = colour_matrix;
+    const detail::FlattenLayout layout = detail::make_flatten_layout(
+        DeepImage(Box2i{}, Box2i{}, src.channels()), no_output, options);
     std::vector<float> unused_midpoints, unused_coverage; // filtered z mode only
     const cpu::BandAccess band =
         cpu::make_band_access(src, no_output, layout, unused_midpoints, unused_coverage);
@@ -128,6 +133,8 @@ FlatImage flatten_merged(const DeepImage& src, const detail::ResamplePlan& plan)
                     pixel.id_sample >= 0 ? band.selected[k].in_u[pixel.id_sample] : 0u;
         }
     });
+    if (layout.matrix_out[0] >= 0)
+        cpu::apply_colour_matrix(dst, dst.data_window(), layout.matrix_out, layout.matrix);
     return dst;
 }
 
@@ -189,18 +196,7 @@ FlatImage flatten_filtered(const DeepImage& src, const ResampleOptions& options,
     }
     tbb::task_arena arena(exec.threads > 0 ? exec.threads : tbb::task_arena::automatic);
     FlatImage dst;
-    arena.execute([&] {
-        dst = flatten_merged(src, plan);
-        // The merged sums are linear in colour too: the matrix commutes with them.
-        if (flatten_options.colour_matrix) {
-            const std::array<int, 3> in =
-                detail::colour_matrix_channels(src.channels(), flatten_options);
-            std::array<int, 3> out{};
-            for (size_t k = 0; k < 3; ++k)
-                out[k] = dst.find_channel(src.channels()[size_t(in[k])].name);
-            cpu::apply_colour_matrix(dst, dst.data_window(), out, flatten_options.colour_matrix->m);
-        }
-    });
+    arena.execute([&] { dst = flatten_merged(src, plan, flatten_options.colour_matrix); });
     return dst;
 }
 
