@@ -123,10 +123,10 @@ void flatten_image(StackImage& image, const Command& command, const Settings& se
     // rules pick values, and R, G, B with alphas of their own (AR, AG, AB) composite
     // differently, so neither commutes with a matrix.
     if (options.channel_rules.empty())
-        options.colour_matrix = image.take_waiting_matrix(settings.threads);
+        options.colour_matrix = image.take_waiting_matrix();
     if (!options.colour_matrix)
         image.apply_matrices_to_samples(settings.threads);
-    const bool masks = has_subpixel_masks(image.deep_channels(settings.threads));
+    const bool masks = has_subpixel_masks(image.deep_channels());
     if (masks) {
         // OpenDCX masks: composite per subpixel, then filter (box by default) to the output.
         const DeepImage& deep = image.deep_samples(settings.threads);

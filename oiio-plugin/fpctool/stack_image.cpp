@@ -15,6 +15,13 @@ StackImage::StackImage(std::string path, InvalidPolicy invalid)
 {
 }
 
+const ExrPartInfo& StackImage::part_info() const
+{
+    if (!m_info)
+        m_info = open_reader(1).info();
+    return *m_info;
+}
+
 DeepExrReader StackImage::open_reader(int threads) const
 {
     if (!m_part_name.empty())
@@ -57,7 +64,7 @@ std::string part_source(const std::string& path, const ExrPartInfo& info)
 
 std::string StackImage::source() const
 {
-    return m_source.empty() ? label() : m_source;
+    return m_info ? part_source(m_path, *m_info) : label();
 }
 
 Error StackImage::named(const Error& error) const
@@ -124,19 +131,19 @@ bool rgb_share_one_alpha(const std::vector<Channel>& channels)
 
 } // namespace
 
-std::vector<Channel> StackImage::deep_channels(int threads) const
+std::vector<Channel> StackImage::deep_channels() const
 {
     if (m_kind == Kind::Flat)
         throw Error(ErrorCode::NotDeep, label() + " has been flattened; this needs a deep image");
-    return m_kind == Kind::DeepFile ? open_reader(threads).info().channels : m_deep.channels();
+    return m_kind == Kind::DeepFile ? part_info().channels : m_deep.channels();
 }
 
-std::optional<ColourMatrix> StackImage::take_waiting_matrix(int threads)
+std::optional<ColourMatrix> StackImage::take_waiting_matrix()
 {
     auto step = m_waiting_colour.begin();
     if (step == m_waiting_colour.end() || !step->linear())
         return std::nullopt;
-    if (!rgb_share_one_alpha(deep_channels(threads)))
+    if (!rgb_share_one_alpha(deep_channels()))
         return std::nullopt;
     ColourMatrix total;
     for (; step != m_waiting_colour.end() && step->linear(); ++step)
@@ -151,11 +158,12 @@ DeepImage& StackImage::deep_samples(int threads)
         throw Error(ErrorCode::NotDeep, label() + " has been flattened; this needs a deep image");
     if (m_kind == Kind::DeepFile) {
         DeepExrReader reader = open_reader(threads);
-        m_header = reader.info().header;
+        if (!m_info)
+            m_info = reader.info();
+        m_header = m_info->header;
         m_have_header = true;
-        m_source = part_source(m_path, reader.info());
         DeepImage image = reader.read_all();
-        apply_invalid_policy(image, m_invalid, m_source);
+        apply_invalid_policy(image, m_invalid, source());
         m_deep = std::move(image);
         m_kind = Kind::Deep;
     }
@@ -165,9 +173,7 @@ DeepImage& StackImage::deep_samples(int threads)
 const ExrHeader& StackImage::header()
 {
     if (!m_have_header) {
-        const DeepExrReader reader = open_reader(1);
-        m_header = reader.info().header;
-        m_source = part_source(m_path, reader.info());
+        m_header = part_info().header;
         m_have_header = true;
     }
     return m_header;
@@ -205,7 +211,7 @@ Box2i StackImage::display_window() const
     case Kind::Deep: return m_deep.display_window();
     case Kind::DeepFile: break;
     }
-    return open_reader(1).info().display_window;
+    return part_info().display_window;
 }
 
 void StackImage::convert_colour(const ColourStep& step)

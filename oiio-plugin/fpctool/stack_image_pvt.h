@@ -55,6 +55,7 @@ public:
 
     /// A reader of the chosen part of the input file.
     DeepExrReader open_reader(int threads) const;
+    const ExrPartInfo& part_info() const;
 
     /// The deep samples, read from the file (and validated) on first use, with the colour
     /// conversions given so far applied to them (colour_pvt.h).
@@ -63,7 +64,7 @@ public:
     /// commands that colour commutes with (--flatten, --crop, sample counts).
     DeepImage& deep_samples(int threads);
     /// The deep image's channels, from the file's header while it has not been read.
-    std::vector<Channel> deep_channels(int threads) const;
+    std::vector<Channel> deep_channels() const;
     const FlatImage& flat() const { return m_flat; }
     FlatImage& flat() { return m_flat; }
     /// The attributes of the input part, carried to EXR outputs; read on first use.
@@ -77,7 +78,7 @@ public:
     /// matrix on R, G, B for a flatten to run in its finish (FlattenOptions::colour_matrix):
     /// when there is one and R, G, B composite with one alpha. Otherwise none, and they stay
     /// waiting.
-    std::optional<ColourMatrix> take_waiting_matrix(int threads);
+    std::optional<ColourMatrix> take_waiting_matrix();
     /// Replaces the samples (colour conversions still waiting stay waiting).
     void set_deep(DeepImage image);
     /// Makes the image flat; the colour conversions that were waiting run on it now.
@@ -103,8 +104,10 @@ public:
 private:
     Kind m_kind = Kind::DeepFile;
     std::string m_path;
-    std::string m_label;  ///< a derived image's name
-    std::string m_source; ///< the opened part, as its reader names it
+    std::string m_label; ///< a derived image's name
+    /// The file's part as its reader first described it (read once: header, channels, windows,
+    /// and the name errors give it).
+    mutable std::optional<ExrPartInfo> m_info;
     InvalidPolicy m_invalid = InvalidPolicy::Error;
     int m_part = 0;
     std::string m_part_name;
