@@ -700,6 +700,11 @@ FlatImage read_flat_part(Imf::MultiPartInputFile& file, int part)
 
 } // namespace
 
+std::string part_label(const std::string& path, const ExrPartInfo& info)
+{
+    return detail::part_label(path, info.index, info.name);
+}
+
 FlatImage read_flat_exr(const std::string& path, int part)
 {
     std::string label = in_quotes(path);

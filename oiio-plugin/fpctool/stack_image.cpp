@@ -49,22 +49,9 @@ std::string StackImage::label() const
     return label;
 }
 
-namespace {
-
-/// "\"in.exr\" part 1 (\"right\")": a part as flatten_exr_file and the reader name it.
-std::string part_source(const std::string& path, const ExrPartInfo& info)
-{
-    std::string source = "\"" + path + "\" part " + std::to_string(info.index);
-    if (!info.name.empty())
-        source += " (\"" + info.name + "\")";
-    return source;
-}
-
-} // namespace
-
 std::string StackImage::source() const
 {
-    return m_info ? part_source(m_path, *m_info) : label();
+    return m_info ? part_label(m_path, *m_info) : label();
 }
 
 Error StackImage::named(const Error& error) const

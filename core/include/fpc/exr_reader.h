@@ -37,6 +37,10 @@ struct ExrPartInfo {
 /// Every part of the file at `path`. Throws Error(Io) / Error(Corrupt) naming the file.
 std::vector<ExrPartInfo> read_exr_parts(const std::string& path);
 
+/// How fpc's errors name a part of the file at `path`: "\"in.exr\" part 1 (\"right\")", the
+/// name in quotes only for named parts.
+std::string part_label(const std::string& path, const ExrPartInfo& info);
+
 /// Reads one deep part of an EXR file in bands of rows. Rows are absolute y coordinates of the
 /// data window. Decoding of the chunks of a band runs on `threads` threads (0 = one per core):
 /// OpenEXR's global thread pool, which the reader resizes for the whole process. Channels come

@@ -15,14 +15,6 @@
 FPC_NAMESPACE_BEGIN
 namespace {
 
-std::string part_label(const std::string& path, const ExrPartInfo& info)
-{
-    std::string label = "\"" + path + "\" part " + std::to_string(info.index);
-    if (!info.name.empty())
-        label += " (\"" + info.name + "\")";
-    return label;
-}
-
 DeepExrReader open_reader(const std::string& path, const FlattenFileOptions& options,
                           const Exec& exec)
 {
