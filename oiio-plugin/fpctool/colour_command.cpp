@@ -55,18 +55,9 @@ std::string current_colour_space(StackImage& image, const ColourConfig& config,
     return colour_space_name(config, OCIO::ROLE_SCENE_LINEAR, what);
 }
 
-/// A 0 or 1 modifier (UsageError otherwise).
-bool flag(const Command& command, const std::string& key)
-{
-    const std::string value = command.modifier(key, "0"); // oiiotool 2.4's default
-    if (value != "0" && value != "1")
-        throw UsageError(command.name + ":" + key + "=" + value + ": expected 0 or 1");
-    return value == "1";
-}
-
 bool unpremult(const Command& command)
 {
-    return flag(command, "unpremult");
+    return command.flag("unpremult");
 }
 
 std::vector<std::string> comma_list(const std::string& text)
@@ -138,7 +129,7 @@ void check_colour_command(const Command& command, const Settings& settings)
             check_looks(config, command.args[0], context_vars(command), command.name);
             space_modifier(command, "from", config, "");
             space_modifier(command, "to", config, "");
-            flag(command, "inverse");
+            command.flag("inverse");
             break;
         default: break;
         }
@@ -183,7 +174,7 @@ void run_colour_command(StackImage& image, const Command& command, const Setting
                                      : space_modifier(command, "from", config, "");
         const std::string to = space_modifier(command, "to", config, from);
         image.convert_colour(look_conversion(config, from, to, command.args[0],
-                                             flag(command, "inverse"), context_vars(command),
+                                             command.flag("inverse"), context_vars(command),
                                              unpremult(command)));
         break;
     }

@@ -308,6 +308,14 @@ std::string Command::modifier(const std::string& key, const std::string& fallbac
     return it == modifiers.end() ? fallback : it->second;
 }
 
+bool Command::flag(const std::string& key) const
+{
+    const std::string value = modifier(key, "0");
+    if (value != "0" && value != "1")
+        throw UsageError(name + ":" + key + "=" + value + ": expected 0 or 1");
+    return value == "1";
+}
+
 int parse_count(std::string_view what, const std::string& value, int max)
 {
     const bool digits =

@@ -68,6 +68,9 @@ struct Command {
 
     /// The modifier's value, or `fallback` when it was not given.
     std::string modifier(const std::string& key, const std::string& fallback = "") const;
+    /// A 0 or 1 modifier, 0 when it was not given (oiiotool 2.4's default); UsageError
+    /// otherwise.
+    bool flag(const std::string& key) const;
 };
 
 /// Flags of the whole run.

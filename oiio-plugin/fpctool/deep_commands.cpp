@@ -14,19 +14,11 @@ namespace oiio {
 
 namespace {
 
-bool flag_modifier(const Command& command, const std::string& key)
-{
-    const std::string value = command.modifier(key, "0");
-    if (value != "0" && value != "1")
-        throw UsageError(command.name + ":" + key + "=" + value + ": expected 0 or 1");
-    return value == "1";
-}
-
 TidyOptions tidy_options(const Command& command)
 {
     TidyOptions options;
-    options.prune_transparent = flag_modifier(command, "transparent");
-    options.prune_occluded = flag_modifier(command, "occluded");
+    options.prune_transparent = command.flag("transparent");
+    options.prune_occluded = command.flag("occluded");
     const std::string threshold = command.modifier("threshold");
     if (!threshold.empty()) {
         size_t used = 0;
