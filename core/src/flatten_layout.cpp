@@ -19,36 +19,44 @@ int output_channel(const FlatImage& dst, const std::string& name)
     return out;
 }
 
+/// Why flatten cannot apply options.colour_matrix to `channels` (empty: it can), and the deep
+/// channels the matrix applies to, in its order.
+std::string colour_matrix_rejection(const std::vector<Channel>& channels,
+                                    const FlattenOptions& options, std::array<int, 3>& in)
+{
+    const ColourMatrix& matrix = *options.colour_matrix;
+    for (size_t k = 0; k < 3; ++k) {
+        const std::string& name = matrix.channels[k];
+        const std::string channel = "flatten: colour matrix channel \"" + name + "\" ";
+        const int c = find_channel(channels, name);
+        if (c < 0)
+            return channel + "is not in the image";
+        const Channel& ch = channels[size_t(c)];
+        if (ch.role != ChannelRole::Color || ch.type == PixelType::Uint ||
+            is_subpixel_mask_channel(ch.name))
+            return channel + "is not a colour channel";
+        if (channel_policy(ch, options.channel_rules) != ChannelPolicy::Composite)
+            return channel + "is not composited (its policy picks values, which a matrix does "
+                             "not commute with)";
+        if (ch.alpha < 0)
+            return channel + "has no associated alpha";
+        if (k > 0 && ch.alpha != channels[size_t(in[0])].alpha)
+            return channel + "is not associated with the same alpha as \"" + matrix.channels[0] +
+                   "\" (the three must composite with the same weights)";
+        in[k] = c;
+    }
+    return {};
+}
+
 } // namespace
 
 std::array<int, 3> colour_matrix_channels(const std::vector<Channel>& channels,
                                           const FlattenOptions& options)
 {
-    const ColourMatrix& matrix = *options.colour_matrix;
     std::array<int, 3> in{};
-    for (size_t k = 0; k < 3; ++k) {
-        const std::string& name = matrix.channels[k];
-        const int c = find_channel(channels, name);
-        const auto reject = [&](const std::string& why) {
-            throw Error(ErrorCode::InvalidArgument,
-                        "flatten: colour matrix channel \"" + name + "\" " + why);
-        };
-        if (c < 0)
-            reject("is not in the image");
-        const Channel& ch = channels[size_t(c)];
-        if (ch.role != ChannelRole::Color || ch.type == PixelType::Uint ||
-            is_subpixel_mask_channel(ch.name))
-            reject("is not a colour channel");
-        if (channel_policy(ch, options.channel_rules) != ChannelPolicy::Composite)
-            reject("is not composited (its policy picks values, which a matrix does not commute "
-                   "with)");
-        if (ch.alpha < 0)
-            reject("has no associated alpha");
-        if (k > 0 && ch.alpha != channels[size_t(in[0])].alpha)
-            reject("is not associated with the same alpha as \"" + matrix.channels[0] +
-                   "\" (the three must composite with the same weights)");
-        in[k] = c;
-    }
+    const std::string rejection = colour_matrix_rejection(channels, options, in);
+    if (!rejection.empty())
+        throw Error(ErrorCode::InvalidArgument, rejection);
     return in;
 }
 
@@ -122,4 +130,11 @@ FlattenLayout make_flatten_layout(const DeepImage& src, const FlatImage& dst,
 }
 
 } // namespace detail
+
+bool colour_matrix_applies(const std::vector<Channel>& channels, const FlattenOptions& options)
+{
+    std::array<int, 3> in{};
+    return detail::colour_matrix_rejection(channels, options, in).empty();
+}
+
 FPC_NAMESPACE_END

@@ -118,12 +118,11 @@ void flatten_image(StackImage& image, const Command& command, const Settings& se
     const std::string label = image.label();
     Backend backend = Backend::Cpu;
     int bands = 1;
-    // Waiting matrices run in the flatten's finish (on the GPU with the CUDA backend) when R,
-    // G, B share one alpha (take_waiting_matrix). Otherwise they run on the samples: policy
-    // rules pick values, and R, G, B with alphas of their own (AR, AG, AB) composite
-    // differently, so neither commutes with a matrix.
-    if (options.channel_rules.empty())
-        options.colour_matrix = image.take_waiting_matrix();
+    // Waiting matrices run in the flatten's finish (on the GPU with the CUDA backend) where the
+    // flatten accepts them (take_waiting_matrix). Otherwise they run on the samples: a rule
+    // that picks R, G or B values, or R, G, B with alphas of their own (AR, AG, AB), does not
+    // commute with a matrix.
+    options.colour_matrix = image.take_waiting_matrix(options);
     if (!options.colour_matrix)
         image.apply_matrices_to_samples(settings.threads);
     const bool masks = has_subpixel_masks(image.deep_channels());

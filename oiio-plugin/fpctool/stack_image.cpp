@@ -98,26 +98,6 @@ void StackImage::apply_matrices_to_samples(int threads)
     m_waiting_colour.erase(m_waiting_colour.begin(), step);
 }
 
-namespace {
-
-/// Whether R, G and B are float colours associated with one alpha (a matrix on them then
-/// commutes with the composite).
-bool rgb_share_one_alpha(const std::vector<Channel>& channels)
-{
-    int alpha = -1;
-    for (const char* name : {"R", "G", "B"}) {
-        const int c = find_channel(channels, name);
-        if (c < 0 || channels[size_t(c)].role != ChannelRole::Color ||
-            channels[size_t(c)].type == PixelType::Uint || channels[size_t(c)].alpha < 0 ||
-            (alpha >= 0 && channels[size_t(c)].alpha != alpha))
-            return false;
-        alpha = channels[size_t(c)].alpha;
-    }
-    return true;
-}
-
-} // namespace
-
 std::vector<Channel> StackImage::deep_channels() const
 {
     if (m_kind == Kind::Flat)
@@ -125,16 +105,17 @@ std::vector<Channel> StackImage::deep_channels() const
     return m_kind == Kind::DeepFile ? part_info().channels : m_deep.channels();
 }
 
-std::optional<ColourMatrix> StackImage::take_waiting_matrix()
+std::optional<ColourMatrix> StackImage::take_waiting_matrix(FlattenOptions options)
 {
     auto step = m_waiting_colour.begin();
     if (step == m_waiting_colour.end() || !step->linear())
         return std::nullopt;
-    if (!rgb_share_one_alpha(deep_channels()))
-        return std::nullopt;
     ColourMatrix total;
     for (; step != m_waiting_colour.end() && step->linear(); ++step)
         total.m = matrix_product(*step->matrix, total.m);
+    options.colour_matrix = total;
+    if (!colour_matrix_applies(deep_channels(), options))
+        return std::nullopt;
     m_waiting_colour.erase(m_waiting_colour.begin(), step);
     return total;
 }

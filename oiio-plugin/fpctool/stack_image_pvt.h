@@ -13,6 +13,7 @@
 #include <fpc/exr_header.h>
 #include <fpc/exr_reader.h>
 #include <fpc/flat_image.h>
+#include <fpc/flatten.h>
 #include <fpc/validate.h>
 
 #include <optional>
@@ -75,10 +76,11 @@ public:
     /// not commute with them as the composite does.
     void apply_matrices_to_samples(int threads);
     /// Takes the waiting conversions that are matrices, up to the first that is not, as one
-    /// matrix on R, G, B for a flatten to run in its finish (FlattenOptions::colour_matrix):
-    /// when there is one and R, G, B composite with one alpha. Otherwise none, and they stay
+    /// matrix on R, G, B for a flatten under `options` to run in its finish
+    /// (FlattenOptions::colour_matrix): when there is one and the flatten accepts it
+    /// (colour_matrix_applies: R, G, B composite with one alpha). Otherwise none, and they stay
     /// waiting.
-    std::optional<ColourMatrix> take_waiting_matrix();
+    std::optional<ColourMatrix> take_waiting_matrix(FlattenOptions options);
     /// Replaces the samples (colour conversions still waiting stay waiting).
     void set_deep(DeepImage image);
     /// Makes the image flat; the colour conversions that were waiting run on it now.

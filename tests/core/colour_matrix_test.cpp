@@ -170,4 +170,12 @@ TEST(ColourMatrix, ChannelsThatDoNotCompositeAreRejected)
         EXPECT_EQ(e.code(), ErrorCode::InvalidArgument);
         EXPECT_NE(std::string(e.what()).find("\"G\""), std::string::npos) << e.what();
     }
+    // colour_matrix_applies says beforehand what flatten accepts.
+    for (const FlattenOptions* rejected : {&missing, &alpha, &picked})
+        EXPECT_FALSE(colour_matrix_applies(deep.channels(), *rejected));
+    EXPECT_TRUE(colour_matrix_applies(deep.channels(), with_matrix()));
+    FlattenOptions other_rule = with_matrix();
+    other_rule.channel_rules = parse_policy_rules("A=max"); // R, G, B still composite
+    EXPECT_TRUE(colour_matrix_applies(deep.channels(), other_rule));
+    EXPECT_NO_THROW(cpu_flatten(deep, other_rule));
 }

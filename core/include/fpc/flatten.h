@@ -110,6 +110,12 @@ struct FlattenOptions {
 std::vector<Channel> flatten_channels(const std::vector<Channel>& channels,
                                       const FlattenOptions& options = {});
 
+/// Whether a flatten of an image with `channels` accepts `options.colour_matrix` (set): its
+/// three channels exist, are float colours under the composite policy and share one alpha, so
+/// that the matrix commutes with the composite. Where this is false, flatten throws
+/// Error(InvalidArgument) saying why.
+bool colour_matrix_applies(const std::vector<Channel>& channels, const FlattenOptions& options);
+
 /// A flat image ready to receive the flatten of `src` (windows of src, flatten_channels).
 FlatImage make_flat_image(const DeepImage& src, const FlattenOptions& options = {});
 FlatImage make_flat_image(const Box2i& data_window, const Box2i& display_window,
