@@ -2,10 +2,11 @@
 // --ociodisplay, --ociolook).
 //
 // On deep images a conversion waits. At --flatten the leading matrices run in the flatten's
-// finish (the CPU's, or the GPU's with --backend cuda) when R, G, B share one alpha and the
-// flatten has no policy rules (exact there: a 3x3 matrix on premultiplied colour commutes with
-// a composite that weights R, G, B alike); otherwise on the samples first (policy rules pick
-// values, and alphas of their own weight R, G, B differently). What waits after a non-matrix step
+// finish (the CPU's, or the GPU's with --backend cuda) where the flatten accepts them
+// (colour_matrix_applies: R, G, B composited under one alpha; exact there, a 3x3 matrix on
+// premultiplied colour commutes with a composite that weights R, G, B alike); otherwise on the
+// samples first (a rule that picks R, G or B values, or alphas of their own, weight them
+// differently). What waits after a non-matrix step
 // runs on the flat result: the conversion of the flattened image, as oiiotool's, which differs from
 // flattening converted samples. When a deep image is written or its channels are changed, a
 // conversion runs on every sample, a matrix on the premultiplied values and anything else on
