@@ -121,13 +121,13 @@ SortTimes time_sorts(const fpc::DeepImage& image, int reps)
         flags[size_t(p)] = kUnsorted;
         seg_begin.push_back(off[size_t(p)]);
         seg_end.push_back(off[size_t(p) + 1]);
+        if (segment_sort_class(c)) {
+            ++segment_pixels;
+            segment_samples += c;
+        }
         if (c <= kSmallSort) {
             ++plan.small_pixels;
             plan.rank_pixels += c <= kRankSort;
-            if (c > kRankSort && c <= kSegmentSort) {
-                ++segment_pixels;
-                segment_samples += c;
-            }
         } else {
             const int bin = sort_bin(c);
             lists[bin].push_back(uint32_t(p));

@@ -361,17 +361,17 @@ DeepImage with_point_zback(const DeepImage& image)
     return out;
 }
 
-/// Unsorted pixels in every sort class, mostly of 33 to 128 samples (33-64 is the class CUB's
-/// segmented sort takes when it holds a good share of the band, 65-128 the first block radix
-/// sort's), at every class edge too, with repeated
+/// Unsorted pixels in every sort class, mostly of 33 to 128 samples (33-112 is the class CUB's
+/// segmented sort takes when it holds a good share of the band, 33-64 the tile merge sort's
+/// otherwise, 65-128 the first block radix sort's), at every class edge too, with repeated
 /// depths (stable ties) in some pixels; without and with a ZBack channel (32- and 64-bit keys).
 void check_every_sort_class(bool zback)
 {
     const int width = 64, height = 16;
     std::mt19937_64 rng(405);
     std::vector<uint32_t> counts(size_t(width * height));
-    const uint32_t edges[] = {0,   1,   2,    32,   33,   64,   65,   128,  129,  256, 257,
-                              512, 513, 1024, 1025, 2048, 2049, 4096, 4097, 8192, 8193};
+    const uint32_t edges[] = {0,   1,   2,   32,   33,   64,   65,   112,  113,  128,  129, 256,
+                              257, 512, 513, 1024, 1025, 2048, 2049, 4096, 4097, 8192, 8193};
     const size_t nedges = sizeof(edges) / sizeof(edges[0]);
     for (size_t p = 0; p < counts.size(); ++p)
         counts[p] = p < nedges    ? edges[p]
@@ -399,6 +399,22 @@ TEST(CudaFlatten, UnsortedPixelsOfEverySortClassWithZBackEqualReference)
 {
     FPC_REQUIRE_CUDA();
     check_every_sort_class(true);
+}
+
+/// Unsorted pixels of 65-112 samples that hold too small a share of the band for CUB's
+/// segmented sort (deep pixels hold the rest): the first block radix sort takes them.
+TEST(CudaFlatten, UnsortedFirstBinPixelsWithoutTheSegmentedSortEqualReference)
+{
+    FPC_REQUIRE_CUDA();
+    const int width = 32, height = 8;
+    std::mt19937_64 rng(407);
+    std::vector<uint32_t> counts(size_t(width * height));
+    for (size_t p = 0; p < counts.size(); ++p)
+        counts[p] = p % 4 == 0 ? uint32_t(65 + rng() % 48) : uint32_t(1500 + rng() % 100);
+    const DeepImage deep = points_image(width, height, counts, 408, true, 0.01f);
+    const FlatImage ref = fpc_test::reference_of(deep);
+    for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment})
+        EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
 }
 
 TEST(CudaFlattenLarge, PixelsOf1To100000SamplesUnsorted)

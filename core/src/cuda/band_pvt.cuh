@@ -31,19 +31,23 @@ constexpr int kPassColours = 4;
 
 /// Sort classes of unsorted pixels: <= kRankSort samples are ranked in place (every sample
 /// counts the keys before it, a memory-speed sort for shallow pixels); without ZBack, pixels of
-/// up to kSegmentSort samples go to CUB's segmented sort on 32-bit keys when they hold a good
-/// share of the band (CUB sorts such short segments in registers); <= kSmallSort samples are
-/// packed into tiles of that many samples and merge-sorted per tile; then one block per pixel,
-/// radix-sorted in shared memory, binned by size up to kBlockSortMax; above it, CUB's segmented
-/// sort on 64-bit keys. CUB's segmented sort and the tile merge sort stop at 64: on an H100 they
-/// sorted pixels of about 129 samples at 1.5 and 3 G samples/s, where the block radix sort of
-/// the next bin ran at 30.
+/// kRankSort+1..kSegmentSort samples go to CUB's segmented sort on 32-bit keys when they hold a
+/// good share of the band; otherwise <= kSmallSort samples are packed into tiles of that many
+/// samples and merge-sorted per tile; larger pixels are sorted one block per pixel, radix in
+/// shared memory, binned by size up to kBlockSortMax; above it, CUB's segmented sort on 64-bit
+/// keys. kSegmentSort is CUB's "medium segment" size on sm_86 and later for 4-byte keys and
+/// values (16 threads of 7 items, cub/device/dispatch/tuning/tuning_segmented_sort.cuh, CUDA
+/// 13): up to it CUB merge-sorts a segment in one sub-warp's registers (an H100 sorted pixels of
+/// about 65 samples at 46 G samples/s, twice the block radix sort's 24); beyond it CUB takes a
+/// block per segment and full radix passes (1.5 G samples/s at about 129).
 constexpr uint32_t kRankSort = 32;
-constexpr uint32_t kSegmentSort = 64;
 constexpr uint32_t kSmallSort = 64;
+constexpr uint32_t kSegmentSort = 112;
 constexpr uint32_t kBlockSortMax = 8192;
 /// (64, 128], (128, 256], ... (4096, 8192], above 8192.
 constexpr int kSortBins = 8;
+static_assert(kSegmentSort >= kSmallSort && kSegmentSort <= 2 * kSmallSort,
+              "the segmented sort takes every small pixel it can and part of the first bin only");
 
 /// A band on the device: offsets rebased to the band (npix + 1 values), planar channels.
 struct BandView {
@@ -80,7 +84,7 @@ struct DevStats {
     unsigned long long unsorted_samples;
     unsigned long long small_unsorted;       ///< unsorted pixels of <= kSmallSort samples
     unsigned long long rank_unsorted;        ///< of those, pixels of <= kRankSort samples
-    unsigned long long segment_unsorted;     ///< and of kRankSort+1..kSegmentSort samples
+    unsigned long long segment_unsorted;     ///< of kRankSort+1..kSegmentSort samples
     unsigned long long segment_samples;      ///< the samples of those
     unsigned long long bin_count[kSortBins]; ///< larger unsorted pixels, per bin
     unsigned long long big_samples;          ///< samples of the last bin's pixels
@@ -98,6 +102,12 @@ __host__ __device__ inline int sort_bin(uint32_t n)
 }
 static_assert(kSmallSort << (kSortBins - 1) == kBlockSortMax,
               "the block-sorted bins end at kBlockSortMax");
+
+/// Whether an unsorted pixel of n samples is one CUB's segmented sort may take (SortPlan).
+__host__ __device__ inline bool segment_sort_class(uint32_t n)
+{
+    return n > kRankSort && n <= kSegmentSort;
+}
 
 #if defined(__CUDACC__)
 

@@ -156,12 +156,11 @@ struct WideTileKeys {
     __device__ static uint32_t index(const Key& k, uint32_t) { return k.idx; }
 };
 
-/// Tile t owns the unsorted pixels of lo+1..kSmallSort samples that start in samples
+/// Tile t owns the unsorted pixels of kRankSort+1..kSmallSort samples that start in samples
 /// [t*kSmallSort, (t+1)*kSmallSort). They span less than 2*kSmallSort samples, and only whole
 /// small pixels lie between them, so one block sorts them all at once by (pixel, Z, ZBack,
 /// index). The other pixels in that span keep their order (their key is (pixel, 0, index)).
-template <class Keys>
-__global__ void __launch_bounds__(kTileThreads) tile_sort_kernel(BandView b, uint32_t lo)
+template <class Keys> __global__ void __launch_bounds__(kTileThreads) tile_sort_kernel(BandView b)
 {
     using Key = typename Keys::Key;
     using Sort = cub::BlockMergeSort<Key, kTileThreads, kTileItems>;
@@ -181,7 +180,7 @@ __global__ void __launch_bounds__(kTileThreads) tile_sort_kernel(BandView b, uin
     const int pa = s_pa, pb = s_pb;
     for (int p = pa + int(threadIdx.x); p <= pb; p += kTileThreads) {
         const uint32_t s = b.off[p], e = b.off[p + 1];
-        if (in_class(b, p, s, e, lo, kSmallSort)) {
+        if (in_class(b, p, s, e, kRankSort, kSmallSort)) {
             atomicMin(&s_r0, s);
             atomicMax(&s_r1, e);
         }
@@ -206,7 +205,7 @@ __global__ void __launch_bounds__(kTileThreads) tile_sort_kernel(BandView b, uin
         if (b.off[p + 1] <= i)
             p = find_pixel(b.off, p + 1, pb, i);
         const uint32_t s = b.off[p], e = b.off[p + 1];
-        mine[k] = in_class(b, p, s, e, lo, kSmallSort);
+        mine[k] = in_class(b, p, s, e, kRankSort, kSmallSort);
         keys[k] = Keys::make(b, r0, s, i, mine[k]);
     }
     Sort(temp).Sort(keys, typename Keys::Less());
@@ -257,14 +256,16 @@ __device__ __forceinline__ int bit_width(uint64_t v)
     return 64 - __clzll((long long)v);
 }
 
-/// One block sorts one pixel of at most THREADS * ITEMS samples. CUB's block radix sort is
-/// stable for a blocked arrangement, so loading the samples in stored order keeps ties in
+/// One block sorts one pixel of at most THREADS * ITEMS samples, unless it has at most
+/// `sorted_up_to` samples (CUB's segmented sort sorted those of the first bin). CUB's block radix
+/// sort is stable for a blocked arrangement, so loading the samples in stored order keeps ties in
 /// stored order without an index in the key; the value is the sample's position in its pixel.
 /// Only the bits in which the pixel's keys differ are sorted (real depths share their high
 /// bits: a shot's depths between 5 and 6 differ in the low 23 only). Padding keys are the
 /// largest and come last in the blocked order, so they stay behind every real key.
 template <class Key, int THREADS, int ITEMS>
-__global__ void __launch_bounds__(THREADS) pixel_radix_sort_kernel(BandView b, const uint32_t* list)
+__global__ void __launch_bounds__(THREADS)
+    pixel_radix_sort_kernel(BandView b, const uint32_t* list, uint32_t sorted_up_to)
 {
     using Sort = cub::BlockRadixSort<Key, THREADS, ITEMS, uint16_t>;
     static_assert(THREADS * ITEMS <= 65536, "positions in a pixel are 16-bit");
@@ -275,6 +276,8 @@ __global__ void __launch_bounds__(THREADS) pixel_radix_sort_kernel(BandView b, c
     const int p = int(list[blockIdx.x]);
     const uint32_t base = b.off[p];
     const uint32_t n = b.off[p + 1] - base;
+    if (n <= sorted_up_to)
+        return; // the segmented sort took it
     if (threadIdx.x == 0) {
         s_first = radix_key<Key>(b, base);
         s_diff = 0;
@@ -309,7 +312,8 @@ __global__ void __launch_bounds__(THREADS) pixel_radix_sort_kernel(BandView b, c
 }
 
 template <class Key, int THREADS, int ITEMS>
-void launch_pixel_sort(const BandView& b, const uint32_t* list, uint64_t count, cudaStream_t stream)
+void launch_pixel_sort(const BandView& b, const uint32_t* list, uint64_t count,
+                       uint32_t sorted_up_to, cudaStream_t stream)
 {
     using Sort = cub::BlockRadixSort<Key, THREADS, ITEMS, uint16_t>;
     const size_t smem = sizeof(typename Sort::TempStorage);
@@ -322,7 +326,7 @@ void launch_pixel_sort(const BandView& b, const uint32_t* list, uint64_t count, 
     }();
     (void)configured;
     pixel_radix_sort_kernel<Key, THREADS, ITEMS>
-        <<<unsigned(count), THREADS, smem, stream>>>(b, list);
+        <<<unsigned(count), THREADS, smem, stream>>>(b, list, sorted_up_to);
     FPC_CUDA_CHECK_LAUNCH(pixel_radix_sort_kernel);
 }
 
@@ -331,9 +335,10 @@ template <class Key>
 void run_pixel_sorts(const BandView& b, const SortPlan& plan, cudaStream_t stream)
 {
     static_assert(kSortBins == 8, "one launch per block-sorted bin");
+    const uint32_t sorted_up_to = plan.segment_pixels > 0 ? kSegmentSort : 0;
     auto bin = [&](int k, auto launch) {
         if (plan.bin_count[k] > 0)
-            launch(b, plan.bin_list[k], plan.bin_count[k], stream);
+            launch(b, plan.bin_list[k], plan.bin_count[k], sorted_up_to, stream);
     };
     bin(0, launch_pixel_sort<Key, 32, 4>);
     bin(1, launch_pixel_sort<Key, 64, 4>);
@@ -487,14 +492,13 @@ void run_sort(const BandView& b, const SortPlan& plan, void* workspace, cudaStre
             buf.seg_temp, bytes, buf.seg_keys, buf.seg_keys_out, buf.seg_vals, b.order,
             int64_t(b.nsamp), int64_t(b.npix), buf.seg_begin, buf.seg_end, stream));
     }
-    // The tiles take what the two sorts above did not.
-    const uint32_t tile_lo = plan.segment_pixels > 0 ? kSegmentSort : kRankSort;
-    if (plan.small_pixels > plan.rank_pixels + plan.segment_pixels) {
+    // The tiles take the small pixels the ranks did not, unless the segmented sort took them.
+    if (plan.segment_pixels == 0 && plan.small_pixels > plan.rank_pixels) {
         const unsigned tiles = unsigned((uint64_t(b.nsamp) + kSmallSort - 1) / kSmallSort);
         if (b.zback)
-            tile_sort_kernel<WideTileKeys><<<tiles, kTileThreads, 0, stream>>>(b, tile_lo);
+            tile_sort_kernel<WideTileKeys><<<tiles, kTileThreads, 0, stream>>>(b);
         else
-            tile_sort_kernel<PackedTileKeys><<<tiles, kTileThreads, 0, stream>>>(b, tile_lo);
+            tile_sort_kernel<PackedTileKeys><<<tiles, kTileThreads, 0, stream>>>(b);
         FPC_CUDA_CHECK_LAUNCH(tile_sort_kernel);
     }
     if (b.zback)
