@@ -360,6 +360,7 @@ using namespace detail;
 std::ostream& operator<<(std::ostream& os, const GpuSchedulePolicy& policy)
 {
     return os << "GpuSchedulePolicy{pixel_max_mean=" << policy.pixel_max_mean
+              << ", unsorted_pixel_max_mean=" << policy.unsorted_pixel_max_mean
               << ", pixel_max_depth=" << policy.pixel_max_depth << "}";
 }
 
@@ -685,9 +686,8 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         Schedule schedule = options.schedule;
         if (schedule == Schedule::Auto) {
             const double mean = h.nonempty ? double(m.nsamp) / double(h.nonempty) : 0.0;
-            schedule = (mean <= policy.pixel_max_mean && h.max_depth <= policy.pixel_max_depth)
-                           ? Schedule::Pixel
-                           : Schedule::Fragment;
+            schedule = policy.pick(mean, uint32_t(h.max_depth),
+                                   2 * h.unsorted_samples >= uint64_t(m.nsamp));
         }
         st.schedule = schedule;
 

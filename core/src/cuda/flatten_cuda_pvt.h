@@ -15,17 +15,32 @@ FPC_NAMESPACE_BEGIN
 namespace cuda {
 
 /// When Schedule::Auto composites a chunk pixel-parallel on the GPU: when its pixels are
-/// shallow and even (mean depth of non-empty pixels at most pixel_max_mean and deepest pixel at
-/// most pixel_max_depth); otherwise fragment-parallel. Printable and comparable (STYLE 7).
+/// shallow and even (mean depth of non-empty pixels at most pixel_max_mean, or
+/// unsorted_pixel_max_mean when at least half the chunk's samples are in unsorted pixels, and
+/// deepest pixel at most pixel_max_depth); otherwise fragment-parallel. Printable and
+/// comparable (STYLE 7).
 struct GpuSchedulePolicy {
-    /// Measured on an H100 (docs/PERFORMANCE.md, Figure 4): PPC wins up to a mean depth of
-    /// about 8 (at depth 4, 64M fragments: 51.7 G/s against FPC's 25.7), FPC from 16 on.
-    double pixel_max_mean = 8.0;
+    /// Measured on an H100 (docs/PERFORMANCE.md, Figure 4 at 64M fragments): on sorted input
+    /// PPC wins at a mean depth of 8 (62.4 G/s against FPC's 40.5) and FPC from 16 on; on
+    /// unsorted input, where PPC reads each pixel through its sorted order, PPC wins at 4 and
+    /// FPC at 8 (21.4 against 15.1).
+    double pixel_max_mean = 12.0;
+    double unsorted_pixel_max_mean = 6.0;
     uint32_t pixel_max_depth = 64;
+
+    /// The schedule for a chunk with these statistics.
+    Schedule pick(double mean_depth, uint32_t max_depth, bool mostly_unsorted) const
+    {
+        const double max_mean = mostly_unsorted ? unsorted_pixel_max_mean : pixel_max_mean;
+        return mean_depth <= max_mean && max_depth <= pixel_max_depth ? Schedule::Pixel
+                                                                      : Schedule::Fragment;
+    }
 
     friend bool operator==(const GpuSchedulePolicy& a, const GpuSchedulePolicy& b)
     {
-        return a.pixel_max_mean == b.pixel_max_mean && a.pixel_max_depth == b.pixel_max_depth;
+        return a.pixel_max_mean == b.pixel_max_mean &&
+               a.unsorted_pixel_max_mean == b.unsorted_pixel_max_mean &&
+               a.pixel_max_depth == b.pixel_max_depth;
     }
     friend bool operator!=(const GpuSchedulePolicy& a, const GpuSchedulePolicy& b)
     {
