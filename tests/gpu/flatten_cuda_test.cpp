@@ -172,6 +172,22 @@ TEST_P(CudaFlattenSuite, EverySchedulesEqualsReference)
         EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
 }
 
+/// The suite's image at about 1.5 samples per non-empty pixel: bands of at most 2 samples per
+/// pixel are classified pixel by pixel in the statistics pass, not in tiles.
+TEST_P(CudaFlattenSuite, ShallowBandsEqualReference)
+{
+    FPC_REQUIRE_CUDA();
+    RandomDeepOptions o = GetParam().options;
+    o.mean_samples = 1.5;
+    const DeepImage deep = fpc_test::random_deep(o);
+    if (o.big_pixel_samples == 0) {
+        ASSERT_LE(deep.sample_count(), 2 * uint64_t(deep.pixel_count()));
+    }
+    const FlatImage ref = fpc_test::reference_of(deep);
+    for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto})
+        EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
+}
+
 TEST_P(CudaFlattenSuite, BandsOfOneThreeAndSevenRowsEqualReference)
 {
     FPC_REQUIRE_CUDA();

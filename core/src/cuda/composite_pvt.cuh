@@ -81,8 +81,31 @@ __device__ __forceinline__ void mark(const BandView& b, int p, uint32_t bits)
         atomicOr(&b.flags[p], bits);
 }
 
-/// mode 0: stored order; sets kUnsorted, kVolume and kTie (kTie of unsorted pixels is cleared by
-/// stats_kernel). mode 1: after sorting; sets kTie of kUnsorted pixels in sorted order.
+/// The class bits sample i of a pixel ending at pend sets, from it and the next sample. mode 0:
+/// stored order; kUnsorted, kVolume and kTie. mode 1: after sorting; kTie in sorted order.
+__device__ __forceinline__ uint32_t sample_bits(const BandView& b, uint32_t i, uint32_t pend,
+                                                int mode)
+{
+    const uint32_t idx = mode == 1 ? b.order[i] : i;
+    const float z = b.z[idx];
+    const float zb = zback_of(b, idx, z);
+    uint32_t bits = mode == 0 && zb > z ? kVolume : 0u;
+    if (i + 1 < pend) {
+        const uint32_t next = mode == 1 ? b.order[i + 1] : i + 1;
+        const float z2 = b.z[next];
+        if (z == z2) {
+            bits |= kTie;
+            if (mode == 0 && zb > zback_of(b, next, z2))
+                bits |= kUnsorted;
+        } else if (mode == 0 && z > z2) {
+            bits |= kUnsorted;
+        }
+    }
+    return bits;
+}
+
+/// sample_bits over tiles of samples, or'ed into the pixels' flags (kTie of unsorted pixels is
+/// cleared by stats_kernel). mode 1 visits kUnsorted pixels only.
 __global__ void __launch_bounds__(kTileThreads) classify_kernel(BandView b, int mode)
 {
     const uint32_t s0 = blockIdx.x * kTile;
@@ -107,24 +130,8 @@ __global__ void __launch_bounds__(kTileThreads) classify_kernel(BandView b, int 
             pend = b.off[p + 1];
             flags = b.flags[p];
         }
-        if (mode == 1 && !(flags & kUnsorted))
-            continue;
-        const uint32_t idx = mode == 1 ? b.order[i] : i;
-        const float z = b.z[idx];
-        const float zb = zback_of(b, idx, z);
-        if (mode == 0 && zb > z)
-            bits |= kVolume;
-        if (i + 1 < pend) {
-            const uint32_t next = mode == 1 ? b.order[i + 1] : i + 1;
-            const float z2 = b.z[next];
-            if (z == z2) {
-                bits |= kTie;
-                if (mode == 0 && zb > zback_of(b, next, z2))
-                    bits |= kUnsorted;
-            } else if (mode == 0 && z > z2) {
-                bits |= kUnsorted;
-            }
-        }
+        if (mode == 0 || (flags & kUnsorted))
+            bits |= sample_bits(b, i, pend, mode);
     }
     mark(b, p, bits);
 }
@@ -151,13 +158,25 @@ __device__ __forceinline__ unsigned long long warp_max(unsigned long long v)
     return v;
 }
 
+/// The class bits of the pixel with samples [s, e) in stored order (classify_kernel's mode 0).
+__device__ __forceinline__ uint32_t pixel_bits(const BandView& b, uint32_t s, uint32_t e)
+{
+    uint32_t bits = 0;
+    for (uint32_t i = s; i < e; ++i)
+        bits |= sample_bits(b, i, e, 0);
+    return bits;
+}
+
 /// Band statistics, bin lists of unsorted pixels (mode 0), general counts (both modes), over a
 /// grid-stride loop of pixels with one set of atomics per block (same-address atomics per warp
 /// would serialise: 2M of them for 64M pixels). mode 0 also clears kTie of unsorted pixels
-/// (their stored order says nothing about ties).
+/// (their stored order says nothing about ties). CLASSIFY (mode 0, shallow bands): each thread
+/// classifies its pixels itself and writes their flags, in place of the flags' clearing, the
+/// tile map and classify_kernel: one read of the offsets and Z instead of three passes.
 constexpr int kStatsThreads = 256;
 constexpr int kStatsFields = 10;
 
+template <bool CLASSIFY>
 __global__ void __launch_bounds__(kStatsThreads)
     stats_kernel(BandView b, DevStats* st, BinLists lists, int mode)
 {
@@ -165,24 +184,25 @@ __global__ void __launch_bounds__(kStatsThreads)
     // samples, rank unsorted, segment unsorted, segment samples
     unsigned long long v[kStatsFields] = {};
     for (uint32_t p = global_thread(); p < uint32_t(b.npix); p += gridDim.x * blockDim.x) {
-        const uint32_t n = b.off[p + 1] - b.off[p];
-        uint32_t f = b.flags[p];
+        const uint32_t s = b.off[p], e = b.off[p + 1], n = e - s;
+        const uint32_t found = CLASSIFY ? pixel_bits(b, s, e) : b.flags[p];
+        uint32_t f = found;
+        if (mode == 0 && (f & kUnsorted))
+            f &= ~kTie; // its ties are found after sorting
+        if (CLASSIFY || f != found)
+            b.flags[p] = f;
         if (mode == 0) {
             v[0] += n > 0;
             v[1] = v[1] > n ? v[1] : n;
             if (f & kUnsorted) {
-                if (f & kTie) {
-                    f &= ~kTie;
-                    b.flags[p] = f;
-                }
                 v[2] += 1;
                 v[3] += n;
+                const bool segment = segment_sort_class(n);
+                v[8] += segment;
+                v[9] += segment ? n : 0u;
                 if (n <= kSmallSort) {
                     v[4] += 1;
                     v[7] += n <= kRankSort;
-                    const bool segment = n > kRankSort && n <= kSegmentSort;
-                    v[8] += segment;
-                    v[9] += segment ? n : 0u;
                 } else {
                     const int bin = sort_bin(n);
                     const unsigned long long slot = atomicAdd(&st->bin_count[bin], 1ull);
@@ -190,7 +210,7 @@ __global__ void __launch_bounds__(kStatsThreads)
                     if (bin == kSortBins - 1)
                         atomicAdd(&st->big_samples, (unsigned long long)n);
                 }
-                continue; // its ties are found after sorting
+                continue;
             }
         }
         if (n > 0 && is_general(f)) {

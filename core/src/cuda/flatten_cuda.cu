@@ -305,6 +305,10 @@ OutputBuffers output_layout(Layout& layout, const ChannelPlan& plan, int npix, u
     return b;
 }
 
+/// Samples per pixel (empty pixels counted) up to which a band is classified pixel by pixel in
+/// the statistics pass: a thread's samples are then few and next to its neighbours'.
+constexpr uint64_t kPixelClassifyMean = 2;
+
 unsigned grid(uint64_t n, unsigned threads = 256)
 {
     return unsigned((n + threads - 1) / threads);
@@ -626,7 +630,12 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
     if (m.npix == 0)
         return;
     const BandView b = m.band();
-    FPC_CUDA_CHECK(cudaMemsetAsync(m.buf.flags, 0, size_t(m.npix) * sizeof(uint32_t), s));
+    // Shallow bands are classified pixel by pixel inside the statistics pass, which writes every
+    // pixel's flags; deeper ones sample-parallel in tiles, or'ing into cleared flags.
+    const bool classify_pixels =
+        m.nsamp > 0 && uint64_t(m.nsamp) <= kPixelClassifyMean * uint64_t(m.npix);
+    if (!classify_pixels)
+        FPC_CUDA_CHECK(cudaMemsetAsync(m.buf.flags, 0, size_t(m.npix) * sizeof(uint32_t), s));
     FPC_CUDA_CHECK(cudaMemsetAsync(m.buf.stats, 0, sizeof(DevStats), s));
 
     std::vector<PassView> passes;
@@ -641,11 +650,23 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         }
         const unsigned tiles = unsigned((uint64_t(m.nsamp) + kTile - 1) / kTile);
         const unsigned stats_grid = std::min(grid(uint64_t(m.npix), kStatsThreads), m.stats_blocks);
-        tile_map_kernel<<<grid(uint64_t(m.npix)), 256, 0, s>>>(b);
-        FPC_CUDA_CHECK_LAUNCH(tile_map_kernel);
-        classify_kernel<<<tiles, kTileThreads, 0, s>>>(b, 0);
-        FPC_CUDA_CHECK_LAUNCH(classify_kernel);
-        stats_kernel<<<stats_grid, kStatsThreads, 0, s>>>(b, m.buf.stats, m.buf.lists, 0);
+        bool tiles_mapped = false; // the tiled kernels need the tile map
+        auto map_tiles = [&] {
+            if (tiles_mapped)
+                return;
+            tile_map_kernel<<<grid(uint64_t(m.npix)), 256, 0, s>>>(b);
+            FPC_CUDA_CHECK_LAUNCH(tile_map_kernel);
+            tiles_mapped = true;
+        };
+        if (classify_pixels) {
+            stats_kernel<true><<<stats_grid, kStatsThreads, 0, s>>>(b, m.buf.stats, m.buf.lists, 0);
+        } else {
+            map_tiles();
+            classify_kernel<<<tiles, kTileThreads, 0, s>>>(b, 0);
+            FPC_CUDA_CHECK_LAUNCH(classify_kernel);
+            stats_kernel<false>
+                <<<stats_grid, kStatsThreads, 0, s>>>(b, m.buf.stats, m.buf.lists, 0);
+        }
         FPC_CUDA_CHECK_LAUNCH(stats_kernel);
         m.read_stats();
         DevStats h = *m.h_stats;
@@ -670,11 +691,13 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             sp.big_samples = h.big_samples;
             void* ws = m.work.reserve(sort_workspace_bytes(sp), s);
             run_sort(b, sp, ws, s);
+            map_tiles();
             classify_kernel<<<tiles, kTileThreads, 0, s>>>(b, 1);
             FPC_CUDA_CHECK_LAUNCH(classify_kernel);
             FPC_CUDA_CHECK(cudaMemsetAsync(&m.buf.stats->general_pixels, 0,
                                            2 * sizeof(unsigned long long), s));
-            stats_kernel<<<stats_grid, kStatsThreads, 0, s>>>(b, m.buf.stats, m.buf.lists, 1);
+            stats_kernel<false>
+                <<<stats_grid, kStatsThreads, 0, s>>>(b, m.buf.stats, m.buf.lists, 1);
             FPC_CUDA_CHECK_LAUNCH(stats_kernel);
             m.read_stats();
             h.general_pixels = m.h_stats->general_pixels;
@@ -698,10 +721,12 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             fused_front = true;
         } else if (uint64_t(h.general_pixels) < h.nonempty) {
             for (const PassView& pv : passes) {
-                if (schedule == Schedule::Pixel)
+                if (schedule == Schedule::Pixel) {
                     launch_ppc<false>(pv.ncol, grid(uint64_t(m.npix)), s, b, pv, fv);
-                else
+                } else {
+                    map_tiles();
                     launch_fpc(pv.ncol, tiles, s, b, pv, m.buf.partials);
+                }
             }
         }
         // General pixels: always fragment-parallel.
