@@ -319,20 +319,22 @@ template <int NC> struct OverOp {
     }
 };
 
-__device__ __forceinline__ void load_items(const float* src, uint32_t i0, bool vector,
-                                           const uint32_t (&idx)[kTileItems],
-                                           float (&out)[kTileItems])
+/// The run of kTileItems samples from i0 (i0 a multiple of 4), two float4 loads.
+__device__ __forceinline__ void load_run(const float* src, uint32_t i0, float (&out)[kTileItems])
 {
-    if (vector) {
-        const float4 u = *reinterpret_cast<const float4*>(src + i0);
-        const float4 v = *reinterpret_cast<const float4*>(src + i0 + 4);
-        out[0] = u.x, out[1] = u.y, out[2] = u.z, out[3] = u.w;
-        out[4] = v.x, out[5] = v.y, out[6] = v.z, out[7] = v.w;
-    } else {
+    const float4 u = *reinterpret_cast<const float4*>(src + i0);
+    const float4 v = *reinterpret_cast<const float4*>(src + i0 + 4);
+    out[0] = u.x, out[1] = u.y, out[2] = u.z, out[3] = u.w;
+    out[4] = v.x, out[5] = v.y, out[6] = v.z, out[7] = v.w;
+}
+
+/// The samples at idx (UINT_MAX: none, 0).
+__device__ __forceinline__ void load_gathered(const float* src, const uint32_t (&idx)[kTileItems],
+                                              float (&out)[kTileItems])
+{
 #pragma unroll
-        for (int k = 0; k < kTileItems; ++k)
-            out[k] = idx[k] != UINT_MAX ? src[idx[k]] : 0.0f;
-    }
+    for (int k = 0; k < kTileItems; ++k)
+        out[k] = idx[k] != UINT_MAX ? src[idx[k]] : 0.0f;
 }
 
 /// A tile of kTile consecutive samples: one block scans them with OverOp keyed by pixel. Pixels
@@ -344,7 +346,7 @@ __global__ void __launch_bounds__(kTileThreads, 2)
     using Seg = OverSeg<NC>;
     using Scan = cub::BlockScan<Seg, kTileThreads>;
     __shared__ typename Scan::TempStorage scan_temp;
-    static_assert(kTileItems == 8, "load_items loads two float4");
+    static_assert(kTileItems == 8, "load_run loads two float4");
 
     const uint32_t s0 = blockIdx.x * kTile;
     const uint32_t s1 = min(b.nsamp, s0 + kTile);
@@ -352,6 +354,18 @@ __global__ void __launch_bounds__(kTileThreads, 2)
     tile_pixels(b, &pf, &pl);
 
     const uint32_t i0 = s0 + threadIdx.x * kTileItems;
+    // A whole run of items is loaded in stored order before the pixel search, so that the loads'
+    // latency overlaps the search's chain of dependent offset loads; items of unsorted pixels
+    // are loaded again through the order below (mostly from the same cache lines).
+    const bool full = i0 + kTileItems <= s1;
+    float a[kTileItems];
+    float c[NC > 0 ? NC : 1][kTileItems];
+    if (full) {
+        load_run(pass.alpha, i0, a);
+#pragma unroll
+        for (int m = 0; m < NC; ++m)
+            load_run(pass.col[m], i0, c[m]);
+    }
     int pix[kTileItems];
     uint32_t idx[kTileItems];
     uint32_t active = 0; // bit k: item k belongs to a simple pixel
@@ -379,14 +393,12 @@ __global__ void __launch_bounds__(kTileThreads, 2)
             }
         }
     }
-    const bool vector = !gather && i0 + kTileItems <= s1;
-
-    float a[kTileItems];
-    float c[NC > 0 ? NC : 1][kTileItems];
-    load_items(pass.alpha, i0, vector, idx, a);
+    if (gather || !full) {
+        load_gathered(pass.alpha, idx, a);
 #pragma unroll
-    for (int m = 0; m < NC; ++m)
-        load_items(pass.col[m], i0, vector, idx, c[m]);
+        for (int m = 0; m < NC; ++m)
+            load_gathered(pass.col[m], idx, c[m]);
+    }
 
     auto element = [&](int k) {
         Seg e;
