@@ -268,16 +268,16 @@ TEST(CudaFlatten, DeviceResidentRunsAgreeAndReportWhatTheyFound)
     EXPECT_EQ(st.schedule, Schedule::Fragment);
 }
 
-/// Auto's choice follows GpuSchedulePolicy: at a mean depth of 10, sorted chunks composite
+/// Auto's choice follows GpuSchedulePolicy: at a mean depth of 8, sorted chunks composite
 /// pixel-parallel and unsorted ones fragment-parallel; results equal the reference either way.
 TEST(CudaFlatten, AutoPicksTheScheduleBySortednessAndDepth)
 {
     FPC_REQUIRE_CUDA();
     const cuda::GpuSchedulePolicy policy;
-    ASSERT_LT(policy.unsorted_pixel_max_mean, 10.0);
-    ASSERT_GE(policy.pixel_max_mean, 10.0);
+    ASSERT_LT(policy.unsorted_pixel_max_mean, 8.0);
+    ASSERT_GE(policy.pixel_max_mean, 8.0);
     const int width = 64, height = 32;
-    const std::vector<uint32_t> counts(size_t(width * height), 10u);
+    const std::vector<uint32_t> counts(size_t(width * height), 8u);
     for (bool unsorted : {false, true}) {
         const DeepImage deep = points_image(width, height, counts, 409, unsorted, 0.2f);
         cuda::Flattener& f = cuda::thread_flattener();

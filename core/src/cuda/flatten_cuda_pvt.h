@@ -20,12 +20,13 @@ namespace cuda {
 /// deepest pixel at most pixel_max_depth); otherwise fragment-parallel. Printable and
 /// comparable (STYLE 7).
 struct GpuSchedulePolicy {
-    /// Measured on an H100 (docs/PERFORMANCE.md, Figure 4 at 64M fragments): on sorted input
-    /// PPC wins at a mean depth of 8 (62.4 G/s against FPC's 40.5) and FPC from 16 on; on
-    /// unsorted input, where PPC reads each pixel through its sorted order, PPC wins at 4 and
-    /// FPC at 8 (21.4 against 15.1).
-    double pixel_max_mean = 12.0;
-    double unsorted_pixel_max_mean = 6.0;
+    /// Measured side by side (docs/PERFORMANCE.md, Figure 4 at 64M fragments): on sorted input
+    /// PPC wins at a mean depth of 8 (H200: 72.7 G/s against FPC's 43.9; H100: 62.4 against
+    /// 40.5) and FPC from 12 on (H200: 46.7 against 28.4); on unsorted input, where PPC reads
+    /// each pixel through its sorted order, PPC wins at 6 (H200: 29.0 against 22.6) and FPC from
+    /// 8 on (H100: 21.4 against 15.1; H200: even) to 12 (H200: 16.0 against 10.4).
+    double pixel_max_mean = 9.0;
+    double unsorted_pixel_max_mean = 7.0;
     uint32_t pixel_max_depth = 64;
 
     /// The schedule for a chunk with these statistics.
