@@ -770,13 +770,29 @@ void Flattener::copy_output(int output, void* device_dst)
                                        m.stream));
 }
 
+Flattener::OutputPlanes Flattener::output_planes() const
+{
+    const Impl& m = *m_impl;
+    OutputPlanes planes;
+    planes.pixels = m.npix;
+    if (m.npix == 0 || m.obuf.out.empty()) // run() carves no outputs for an empty chunk
+        return planes;
+    planes.base = m.obuf.out[0];
+    // output_layout carves the outputs first, one after another: one stride apart.
+    planes.plane_stride = m.obuf.out.size() > 1 ? m.obuf.out[1] - m.obuf.out[0] : m.npix;
+    for (size_t o = 0; o < m.obuf.out.size(); ++o)
+        if (m.obuf.out[o] != planes.base + int64_t(o) * planes.plane_stride)
+            throw Error(ErrorCode::Device, "CUDA flatten: the outputs are not evenly spaced");
+    return planes;
+}
+
 Flattener& thread_flattener()
 {
     thread_local Flattener flattener;
     return flattener;
 }
 
-int chunk_last_row(const DeepImage& src, int y)
+int chunk_last_row(const DeepImage& src, int y, uint64_t max_samples)
 {
     const Box2i& dw = src.data_window();
     const int width = dw.width();
@@ -785,7 +801,7 @@ int chunk_last_row(const DeepImage& src, int y)
     int y1 = y;
     while (y1 < dw.ymax) {
         const int64_t p1 = int64_t(y1 + 2 - dw.ymin) * width;
-        if (p1 - p0 > Flattener::kMaxPixels || off[p1] - off[p0] > Flattener::kChunkSamples)
+        if (p1 - p0 > Flattener::kMaxPixels || off[p1] - off[p0] > max_samples)
             break;
         ++y1;
     }

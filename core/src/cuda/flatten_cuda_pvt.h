@@ -79,6 +79,17 @@ public:
     /// Waits for all work issued on this Flattener's stream.
     void synchronize();
 
+    /// Where the last run()'s outputs lie on the device: output o (flatten_channels order) at
+    /// base + o * plane_stride, the chunk's `pixels` pixels row after row, 4 bytes each (float
+    /// or UINT bits). Valid until the next run(); written on this Flattener's stream
+    /// (synchronize() before reading them from another stream).
+    struct OutputPlanes {
+        const uint32_t* base = nullptr;
+        int64_t plane_stride = 0;
+        int64_t pixels = 0;
+    };
+    OutputPlanes output_planes() const;
+
     const GpuRunStats& stats() const;
 
 private:
@@ -90,8 +101,9 @@ private:
 Flattener& thread_flattener();
 
 /// The last row of the chunk that starts at row y of src: whole rows, as many as one pass of a
-/// Flattener takes (kMaxPixels, kChunkSamples), at least row y.
-int chunk_last_row(const DeepImage& src, int y);
+/// Flattener takes (kMaxPixels, `max_samples`), at least row y. Tests pass a small
+/// `max_samples` to get many chunks.
+int chunk_last_row(const DeepImage& src, int y, uint64_t max_samples = Flattener::kChunkSamples);
 
 } // namespace cuda
 FPC_NAMESPACE_END
