@@ -243,6 +243,40 @@ bool footprints_are_disjoint(const AxisPlan& axis, int input_count)
     return true;
 }
 
+std::vector<std::pair<int, int>> footprints(const AxisPlan& axis)
+{
+    std::vector<std::pair<int, int>> spans(size_t(axis.outputs),
+                                           {std::numeric_limits<int>::max(), -1});
+    const int taps = axis.taps();
+    for (int o = 0; o < axis.outputs; ++o)
+        for (int t = 0; t < taps; ++t) {
+            const size_t k = size_t(o) * size_t(taps) + size_t(t);
+            if (axis.source[k] < 0 || axis.weight[k] == 0.0f)
+                continue;
+            auto& [first, last] = spans[size_t(o)];
+            first = std::min(first, axis.source[k]);
+            last = std::max(last, axis.source[k]);
+        }
+    return spans;
+}
+
+bool merges_by_rows(const ResamplePlan& plan, const Box2i& input_data)
+{
+    if (input_data.empty() || !plan.filter.separable() ||
+        !footprints_are_disjoint(plan.x, input_data.width()) ||
+        !footprints_are_disjoint(plan.y, input_data.height()))
+        return false;
+    int previous_last = -1;
+    for (const auto& [first, last] : footprints(plan.y)) {
+        if (first > last)
+            continue;
+        if (first <= previous_last)
+            return false;
+        previous_last = last;
+    }
+    return true;
+}
+
 bool is_identity(const AxisPlan& axis)
 {
     const int taps = axis.taps();

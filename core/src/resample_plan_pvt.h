@@ -68,6 +68,17 @@ ResamplePlan make_resample_plan(const Box2i& input_data, const Box2i& input_disp
 /// with a non-zero weight (separable plans only).
 bool footprints_are_disjoint(const AxisPlan& axis, int input_count);
 
+/// Per output pixel of a separable axis: the first and last input pixel (data-window index)
+/// that its taps with a non-zero weight read, first > last when none.
+std::vector<std::pair<int, int>> footprints(const AxisPlan& axis);
+
+/// Whether flatten_filtered's merged form can run on chunks of whole input rows (the GPU's):
+/// the input is not empty, the kernel separable, its footprints disjoint on both axes, and
+/// the rows' footprints in order (each non-empty one ends before the next non-empty one
+/// begins), so that a cut between two of them leaves every output row's input rows in one
+/// chunk.
+bool merges_by_rows(const ResamplePlan& plan, const Box2i& input_data);
+
 /// Whether output pixel o of this axis is input pixel o with weight 1 and nothing else, for
 /// every o (separable plans only): a box at the input resolution.
 bool is_identity(const AxisPlan& axis);
