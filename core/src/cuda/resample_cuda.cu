@@ -25,13 +25,14 @@ namespace cuda {
 namespace detail {
 namespace {
 
-/// An image's planes on the device: plane c at base + c * pixels, 4-byte values.
+/// An image's planes on the device: plane c at base + c * stride, 4-byte values. The planes
+/// this file lays out are dense (stride = pixels); a Flattener's outputs are padded.
 struct PlanesView {
     uint32_t* base = nullptr;
-    int64_t pixels = 0;
+    int64_t stride = 0;
 
-    __device__ float* f(int c) const { return reinterpret_cast<float*>(base + c * pixels); }
-    __device__ uint32_t* u(int c) const { return base + c * pixels; }
+    __device__ float* f(int c) const { return reinterpret_cast<float*>(base + c * stride); }
+    __device__ uint32_t* u(int c) const { return base + c * stride; }
 };
 
 /// Linear channels one launch of a gather kernel sums (grid.y walks the groups).
@@ -41,6 +42,7 @@ enum GatherMode : int {
     kRows,    ///< separable pass 1: input rows along x into the output's columns
     kColumns, ///< separable pass 2: pass 1's rows along y into the output
     k2D,      ///< non-separable: the kernel over both axes at once
+    kMerged,  ///< flatten_filtered's merged form: a chunk's composited pixels, weight wy * wx
 };
 
 /// One launch of a gather: which image it reads and writes, the taps of each output pixel, and
@@ -48,9 +50,10 @@ enum GatherMode : int {
 struct GatherView {
     PlanesView in, in_lo, in_hi;       ///< in_lo/in_hi: the input's ranges (pass 2 under clamp)
     PlanesView out, out_lo, out_hi;    ///< out_lo/out_hi: ranges to write (pass 1 under clamp)
-    int out_width = 0, out_height = 0; ///< this pass's output grid
+    int out_width = 0, out_height = 0; ///< this pass's output grid (out_height rows of it)
+    int out_first_row = 0;             ///< kMerged: the output row of the launch's first row
     int in_width = 0;                  ///< row length of the input
-    int first_row = 0; ///< kRows: the input row of output row 0; kColumns: of input row 0
+    int first_row = 0; ///< the input row of: kRows: output row 0; kColumns, kMerged: input row 0
     const int* linear = nullptr;
     int linear_count = 0;
     int z = -1, zback = -1;
@@ -62,9 +65,12 @@ struct GatherView {
     const int* source = nullptr;
     const float* weight = nullptr;
     int taps = 0;
-    // 2D: both axes' sources and kernel offsets (AxisPlan::offset), and the kernel.
+    // 2D and kMerged: both axes' sources; 2D: their kernel offsets (AxisPlan::offset) and the
+    // kernel; kMerged: their weights.
     const int* xsource = nullptr;
     const int* ysource = nullptr;
+    const float* xweight = nullptr;
+    const float* yweight = nullptr;
     const float* xoffset = nullptr;
     const float* yoffset = nullptr;
     int taps_x = 0, taps_y = 0;
@@ -159,9 +165,10 @@ struct TapSums {
 /// also does Z, ZBack and the ids.
 template <int MODE> __global__ void gather_kernel(GatherView g)
 {
-    const int64_t d = int64_t(blockIdx.x) * blockDim.x + threadIdx.x;
-    if (d >= int64_t(g.out_width) * g.out_height)
+    const int64_t local = int64_t(blockIdx.x) * blockDim.x + threadIdx.x;
+    if (local >= int64_t(g.out_width) * g.out_height)
         return;
+    const int64_t d = local + int64_t(g.out_first_row) * g.out_width;
     const int ox = int(d % g.out_width);
     const int oy = int(d / g.out_width);
     const int c0 = int(blockIdx.y) * kGroup;
@@ -183,7 +190,7 @@ template <int MODE> __global__ void gather_kernel(GatherView g)
             sums.tap(g, c0, n, depths, g.weight[k],
                      s >= 0 ? int64_t(s - g.first_row) * g.in_width + ox : -1);
         }
-    } else {
+    } else if (MODE == k2D) {
         double total = 0.0;
         for (int j = 0; j < g.taps_y; ++j) {
             const int sy = g.ysource[oy * g.taps_y + j];
@@ -197,6 +204,18 @@ template <int MODE> __global__ void gather_kernel(GatherView g)
             }
         }
         scale = total != 0.0 ? 1.0 / total : 0.0;
+    } else {
+        // in: the chunk's composited planes, input rows from first_row on. The separable
+        // weights are normalised per axis, so their products sum to 1 too.
+        for (int j = 0; j < g.taps_y; ++j) {
+            const int sy = g.ysource[oy * g.taps_y + j];
+            const float wy = g.yweight[oy * g.taps_y + j];
+            for (int i = 0; wy != 0.0f && i < g.taps_x; ++i) {
+                const int sx = g.xsource[ox * g.taps_x + i];
+                sums.tap(g, c0, n, depths, wy * g.xweight[ox * g.taps_x + i],
+                         sx >= 0 && sy >= 0 ? int64_t(sy - g.first_row) * g.in_width + sx : -1);
+            }
+        }
     }
     sums.write(g, c0, n, depths, d, scale);
 }
@@ -304,7 +323,10 @@ struct Resampler::Impl {
     std::vector<Channel> channels; ///< of the input (and the output)
     Box2i window;                  ///< the input's data window
     uint32_t* planes = nullptr;    ///< the input's planes, channel after channel
-    PlanesView result;             ///< the last filter()'s output
+    PlanesView result;             ///< the last output (filter() or begin_merged())
+    int64_t result_pixels = 0;
+    fpc::detail::ResampleChannels kinds; ///< of `channels`
+    GatherView merged;                   ///< begin_merged()'s launch, less its chunk
 
     Impl()
     {
@@ -329,6 +351,38 @@ struct Resampler::Impl {
         sizing.take<uint32_t>(size_t(pixels) * channels.size() * size_t(copies));
         uint32_t* base = static_cast<uint32_t*>(buffer.reserve(sizing.size(), stream));
         return {base, pixels};
+    }
+
+    /// Uploads the plan's tables (the weights of separable plans, not yet the 2D offsets and
+    /// kernel) and makes room for the output: a launch with the output, the tap tables and
+    /// how each channel is treated, less its input and grid.
+    GatherView prepare(const fpc::detail::ResamplePlan& plan, bool clamp, PlanTables& t)
+    {
+        kinds = fpc::detail::resample_channels(channels);
+        Layout sizing;
+        table_layout(sizing, plan, kinds);
+        Layout carving(tables.reserve(sizing.size(), stream));
+        t = table_layout(carving, plan, kinds);
+        copy_to_device(t.xsource, plan.x.source, stream);
+        copy_to_device(t.ysource, plan.y.source, stream);
+        copy_to_device(t.xweight, plan.x.weight, stream);
+        copy_to_device(t.yweight, plan.y.weight, stream);
+        copy_to_device(t.linear, kinds.linear, stream);
+        copy_to_device(t.ids, kinds.ids, stream);
+        result_pixels = plan.data_window.area();
+        result = planes_in(output, result_pixels, 1);
+        GatherView g;
+        g.out = result;
+        g.linear = t.linear;
+        g.linear_count = int(kinds.linear.size());
+        g.z = kinds.z;
+        g.zback = kinds.zback;
+        g.ids = t.ids;
+        g.id_count = int(kinds.ids.size());
+        g.ranges = clamp;
+        g.out_width = plan.data_window.width();
+        g.out_height = plan.data_window.height();
+        return g;
     }
 
     /// Launches one gather over every group of linear channels.
@@ -373,36 +427,14 @@ void Resampler::upload(const FlatImage& src)
     }
 }
 
-void Resampler::filter(const fpc::detail::ResamplePlan& plan, bool clamp, const DepthFinish* finish)
+void Resampler::filter(const fpc::detail::ResamplePlan& plan, bool clamp)
 {
     Impl& m = *m_impl;
-    cudaStream_t s = m.stream;
-    const fpc::detail::ResampleChannels kinds = fpc::detail::resample_channels(m.channels);
-    Layout sizing;
-    table_layout(sizing, plan, kinds);
-    Layout carving(m.tables.reserve(sizing.size(), s));
-    const PlanTables t = table_layout(carving, plan, kinds);
-    copy_to_device(t.xsource, plan.x.source, s);
-    copy_to_device(t.ysource, plan.y.source, s);
-    copy_to_device(t.linear, kinds.linear, s);
-    copy_to_device(t.ids, kinds.ids, s);
-
+    PlanTables t;
+    const GatherView g = m.prepare(plan, clamp, t);
     const Box2i& out = plan.data_window;
     const PlanesView in{m.planes, m.input_pixels()};
-    const PlanesView to = m.planes_in(m.output, out.area(), 1);
-    GatherView g;
-    g.linear = t.linear;
-    g.linear_count = int(kinds.linear.size());
-    g.z = kinds.z;
-    g.zback = kinds.zback;
-    g.ids = t.ids;
-    g.id_count = int(kinds.ids.size());
-    g.ranges = clamp;
-    g.out_width = out.width();
-    g.out_height = out.height();
     if (plan.filter.separable()) {
-        copy_to_device(t.xweight, plan.x.weight, s);
-        copy_to_device(t.yweight, plan.y.weight, s);
         // Pass 1: every input row that is read, filtered along x to the output's columns, with
         // the range of each sum's taps under clamp.
         const auto [first_row, last_row] = fpc::detail::rows_read(plan.y);
@@ -429,7 +461,6 @@ void Resampler::filter(const fpc::detail::ResamplePlan& plan, bool clamp, const 
         columns_pass.in = mid;
         columns_pass.in_lo = mid_lo;
         columns_pass.in_hi = mid_hi;
-        columns_pass.out = to;
         columns_pass.in_width = out.width();
         columns_pass.first_row = first_row;
         columns_pass.clamp_sums = clamp;
@@ -438,30 +469,70 @@ void Resampler::filter(const fpc::detail::ResamplePlan& plan, bool clamp, const 
         columns_pass.taps = plan.y.taps();
         m.gather<kColumns>(columns_pass);
     } else {
-        copy_to_device(t.xoffset, offsets_of(plan.x), s);
-        copy_to_device(t.yoffset, offsets_of(plan.y), s);
-        copy_to_device(t.kernel_table, plan.filter.table_values(), s);
-        g.in = in;
-        g.out = to;
-        g.in_width = m.window.width();
-        g.clamp_sums = clamp;
-        g.xsource = t.xsource;
-        g.ysource = t.ysource;
-        g.xoffset = t.xoffset;
-        g.yoffset = t.yoffset;
-        g.taps_x = plan.x.taps();
-        g.taps_y = plan.y.taps();
-        g.kernel = kernel_view(plan.filter, t.kernel_table);
-        m.gather<k2D>(g);
+        copy_to_device(t.xoffset, offsets_of(plan.x), m.stream);
+        copy_to_device(t.yoffset, offsets_of(plan.y), m.stream);
+        copy_to_device(t.kernel_table, plan.filter.table_values(), m.stream);
+        GatherView gather_2d = g;
+        gather_2d.in = in;
+        gather_2d.in_width = m.window.width();
+        gather_2d.clamp_sums = clamp;
+        gather_2d.xsource = t.xsource;
+        gather_2d.ysource = t.ysource;
+        gather_2d.xoffset = t.xoffset;
+        gather_2d.yoffset = t.yoffset;
+        gather_2d.taps_x = plan.x.taps();
+        gather_2d.taps_y = plan.y.taps();
+        gather_2d.kernel = kernel_view(plan.filter, t.kernel_table);
+        m.gather<k2D>(gather_2d);
     }
-    if (finish)
-        for (int c : {kinds.z, kinds.zback})
-            if (c >= 0) {
-                float* depth = reinterpret_cast<float*>(to.base + int64_t(c) * to.pixels);
-                finish_depth_kernel<<<blocks_of(to.pixels), 256, 0, s>>>(depth, to.pixels, *finish);
-                FPC_CUDA_CHECK_LAUNCH(finish_depth_kernel);
-            }
-    m.result = to;
+}
+
+void Resampler::begin_merged(const fpc::detail::ResamplePlan& plan,
+                             const std::vector<Channel>& channels, const Box2i& input_data,
+                             bool clamp)
+{
+    if (!plan.filter.separable())
+        throw Error(ErrorCode::InvalidArgument,
+                    "CUDA flatten_filtered: the merged form needs a separable filter, not \"" +
+                        plan.filter.name() + "\"");
+    Impl& m = *m_impl;
+    m.channels = channels;
+    PlanTables t;
+    GatherView& g = m.merged;
+    g = m.prepare(plan, clamp, t);
+    g.in_width = input_data.width();
+    g.clamp_sums = clamp;
+    g.xsource = t.xsource;
+    g.ysource = t.ysource;
+    g.xweight = t.xweight;
+    g.yweight = t.yweight;
+    g.taps_x = plan.x.taps();
+    g.taps_y = plan.y.taps();
+}
+
+void Resampler::merge_rows(const uint32_t* chunk_planes, int64_t plane_stride, int first_row,
+                           int oy0, int oy1)
+{
+    Impl& m = *m_impl;
+    GatherView g = m.merged;
+    // Read only: TapSums reads `in` and writes `out`.
+    g.in = {const_cast<uint32_t*>(chunk_planes), plane_stride};
+    g.first_row = first_row;
+    g.out_first_row = oy0;
+    g.out_height = oy1 - oy0 + 1;
+    m.gather<kMerged>(g);
+}
+
+void Resampler::finish_depths(const DepthFinish& finish)
+{
+    Impl& m = *m_impl;
+    for (int c : {m.kinds.z, m.kinds.zback})
+        if (c >= 0 && m.result_pixels > 0) {
+            float* depth = reinterpret_cast<float*>(m.result.base + int64_t(c) * m.result.stride);
+            finish_depth_kernel<<<blocks_of(m.result_pixels), 256, 0, m.stream>>>(
+                depth, m.result_pixels, finish);
+            FPC_CUDA_CHECK_LAUNCH(finish_depth_kernel);
+        }
 }
 
 void Resampler::download(FlatImage& dst)
@@ -471,8 +542,8 @@ void Resampler::download(FlatImage& dst)
         void* host = dst.channels()[size_t(c)].type == PixelType::Uint
                          ? static_cast<void*>(dst.uints(c))
                          : static_cast<void*>(dst.floats(c));
-        FPC_CUDA_CHECK(cudaMemcpyAsync(host, m.result.base + int64_t(c) * m.result.pixels,
-                                       size_t(m.result.pixels) * sizeof(uint32_t),
+        FPC_CUDA_CHECK(cudaMemcpyAsync(host, m.result.base + int64_t(c) * m.result.stride,
+                                       size_t(m.result_pixels) * sizeof(uint32_t),
                                        cudaMemcpyDeviceToHost, m.stream));
     }
     synchronize();

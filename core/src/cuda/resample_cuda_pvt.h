@@ -9,6 +9,7 @@
 #include <fpc/config.h>
 #include <fpc/flat_image.h>
 
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -40,13 +41,35 @@ public:
     /// reserve_input for src, then its planes copied to the device.
     void upload(const FlatImage& src);
     /// Filters the input by `plan` (made from the input's windows; resample.h's rules) into an
-    /// output on the device with the plan's data window and the input's channels; with
-    /// `finish`, Z and ZBack get the fill and 1/z after the filter. Returns with the work
-    /// issued on this Resampler's stream.
-    void filter(const fpc::detail::ResamplePlan& plan, bool clamp,
-                const DepthFinish* finish = nullptr);
-    /// Copies the last filter()'s output into dst (the plan's windows, the input's channels)
-    /// and waits for it.
+    /// output on the device with the plan's data window and the input's channels. Returns with
+    /// the work issued on this Resampler's stream.
+    void filter(const fpc::detail::ResamplePlan& plan, bool clamp);
+
+    /// flatten_filtered's merged form (resample.h), chunk by chunk of composited input rows,
+    /// with no flat image of the input. begin_merged uploads the tables of `plan` (separable,
+    /// fpc::detail::merges_by_rows; made from the input's windows, `input_data` its data
+    /// window) and makes room for an output with the plan's data window and `channels` (the
+    /// composited planes': flatten_channels order). Throws Error(InvalidArgument) for a
+    /// non-separable plan.
+    void begin_merged(const fpc::detail::ResamplePlan& plan, const std::vector<Channel>& channels,
+                      const Box2i& input_data, bool clamp);
+    /// Computes output rows [oy0, oy1] (indices into the output's data window) of the merged
+    /// form from one chunk of composited input rows: plane c of the chunk at chunk_planes +
+    /// c * plane_stride (Flattener::output_planes), its first row being input row `first_row`
+    /// (an index into the input's data window). Every tap of those output rows with a non-zero
+    /// weight must read a row of the chunk. One thread per output pixel sums wy * wx (float)
+    /// times each input pixel's composited values in double, y taps then x taps (the order of
+    /// cpu/flatten_filtered.cpp), and picks Z, ZBack and ids (and the clamp ranges) as
+    /// filter() does. Issued on this Resampler's stream: the chunk must be written before
+    /// (Flattener::synchronize()) and kept until synchronize().
+    void merge_rows(const uint32_t* chunk_planes, int64_t plane_stride, int first_row, int oy0,
+                    int oy1);
+
+    /// Z and ZBack of the last output (filter() or the merged form) get `finish`. Issued on
+    /// this Resampler's stream.
+    void finish_depths(const DepthFinish& finish);
+    /// Copies the last output (filter() or the merged form) into dst (the plan's windows, the
+    /// output's channels) and waits for it.
     void download(FlatImage& dst);
     /// Waits for all work issued on this Resampler's stream.
     void synchronize();
