@@ -167,7 +167,7 @@ int main(int argc, char** argv)
                 options.filter = fpc::make_filter(name);
                 options.display_window = fpc::parse_resolution(size, deep.display_window());
                 const bool merged = fpc::flatten_filtered_is_merged(
-                    deep.data_window(), deep.display_window(), options, cpu);
+                    deep.data_window(), deep.display_window(), options, {}, cpu);
                 const Timing c = time_backend(deep, options, cpu, o.rounds);
                 std::printf("%-16s %-6s %-7s %9.1f %9.1f %7.2f", name.c_str(), size,
                             merged ? "merged" : "gather", c.filtered, c.plain,

@@ -21,6 +21,9 @@ using fpc::Box2i;
 using fpc::DeepImage;
 using fpc::FlatImage;
 
+/// The CPU's rules, whether or not a GPU is there (Backend::Auto would take it).
+constexpr fpc::Exec k_cpu{fpc::Backend::Cpu, 0};
+
 Box2i box(int x, int y, int w, int h)
 {
     return {x, y, x + w - 1, y + h - 1};
@@ -227,8 +230,8 @@ TEST(FlattenFiltered, MergedFormEqualsCompositeThenFilter)
         for (const Case& c : cases) {
             const DeepImage deep = messy_deep(c.width, c.height, seed++, alphas);
             const fpc::ResampleOptions options = options_for("box", c.size, deep.display_window());
-            ASSERT_TRUE(
-                fpc::flatten_filtered_is_merged(deep.data_window(), deep.display_window(), options))
+            ASSERT_TRUE(fpc::flatten_filtered_is_merged(deep.data_window(), deep.display_window(),
+                                                        options, {}, k_cpu))
                 << c.size;
             const FlatImage got = fpc::flatten_filtered(deep, options, {}, {fpc::Backend::Cpu});
             // Z and ids exactly (the same sample is chosen); colour and alpha to float rounding.
@@ -243,18 +246,26 @@ TEST(FlattenFiltered, WideKernelsCompositeThenGather)
     const DeepImage deep = messy_deep(30, 24, 41, fpc_test::Alphas::PerChannel);
     for (const char* filter : {"lanczos3", "triangle", "radial-lanczos3"}) {
         const fpc::ResampleOptions options = options_for(filter, "50%", deep.display_window());
-        EXPECT_FALSE(
-            fpc::flatten_filtered_is_merged(deep.data_window(), deep.display_window(), options))
+        EXPECT_FALSE(fpc::flatten_filtered_is_merged(deep.data_window(), deep.display_window(),
+                                                     options, {}, k_cpu))
             << filter;
         EXPECT_TRUE(fpc_test::flat_near(fpc::flatten_filtered(deep, options),
                                         composite_then_resample(deep, options), {2e-6, 1e-6}))
             << filter;
     }
-    // Clamp is applied after the gather, so it never merges.
+    // Clamp is applied after the gather, so it never merges on the CPU.
     fpc::ResampleOptions clamped = options_for("box", "50%", deep.display_window());
     clamped.clamp = true;
-    EXPECT_FALSE(
-        fpc::flatten_filtered_is_merged(deep.data_window(), deep.display_window(), clamped));
+    EXPECT_FALSE(fpc::flatten_filtered_is_merged(deep.data_window(), deep.display_window(), clamped,
+                                                 {}, k_cpu));
+    // Nor do depth options other than the defaults: the CPU's merged form has none.
+    fpc::FlattenOptions inverse;
+    inverse.inverse_depth = true;
+    const fpc::ResampleOptions box_options = options_for("box", "50%", deep.display_window());
+    EXPECT_FALSE(fpc::flatten_filtered_is_merged(deep.data_window(), deep.display_window(),
+                                                 box_options, inverse, k_cpu));
+    EXPECT_TRUE(fpc::flatten_filtered_is_merged(deep.data_window(), deep.display_window(),
+                                                box_options, {}, k_cpu));
 }
 
 /// A scene rendered at k times the final resolution: k x k subpixels per final pixel, each with
@@ -268,8 +279,8 @@ TEST(FlattenFiltered, SupersampledInputFlattensToTheFinalSizeInOneStep)
         fpc::ResampleOptions options;
         options.filter = fpc::make_filter("box");
         options.display_window = box(0, 0, final_w, final_h);
-        ASSERT_TRUE(
-            fpc::flatten_filtered_is_merged(deep.data_window(), deep.display_window(), options));
+        ASSERT_TRUE(fpc::flatten_filtered_is_merged(deep.data_window(), deep.display_window(),
+                                                    options, {}, k_cpu));
         const FlatImage got = fpc::flatten_filtered(deep, options, {}, {fpc::Backend::Cpu});
         ASSERT_EQ(got.data_window(), box(0, 0, final_w, final_h));
         EXPECT_TRUE(fpc_test::flat_near(got, composite_then_resample(deep, options), {2e-6, 1e-6}))

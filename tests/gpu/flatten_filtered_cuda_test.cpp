@@ -128,7 +128,7 @@ TEST(CudaFlattenFiltered, SupersampledInputEqualsCpuMergedForm)
             options.filter = fpc::make_filter("box");
             options.display_window = box(0, 0, final_w, final_h);
             ASSERT_TRUE(fpc::flatten_filtered_is_merged(deep.data_window(), deep.display_window(),
-                                                        options, k_cpu));
+                                                        options, {}, k_cpu));
             EXPECT_TRUE(gpu_equals_cpu(deep, options)) << "k = " << k;
             // Other kernels over the subpixels: composite then gather on both.
             options.filter = fpc::make_filter("gaussian", 1.5f);

@@ -100,25 +100,34 @@ Filter resample_filter(const ResampleOptions& options, const Box2i& input_displa
 FlatImage resample(const FlatImage& src, const ResampleOptions& options, const Exec& exec = {});
 
 /// Flattens src and resamples the result in one step: equal to
-/// resample(flatten(src), options), which is how it runs for wide kernels. When the kernel's
-/// footprints do not overlap (each input pixel feeds at most one output pixel, e.g. a box at an
-/// integer shrink ratio: a render at k times the final resolution flattened to the final size),
-/// it uses the paper's merged form instead: the filter weight is folded into every fragment's
-/// composite weight and each output pixel is one sum over the fragments of all its input
-/// pixels, without a full-resolution flat image. Z and ids follow resample's rules. Depths
-/// are filtered as plain z with +inf where a pixel has none; FlattenOptions::empty_depth and
-/// inverse_depth then apply to the filtered Z and ZBack (a pixel all of whose taps lack a depth
-/// gets the fill). When the backend resolves to Cuda (flatten_backend) it runs on the GPU:
-/// composite there, then filter the device-resident result there (both forms: the merged one
-/// as a weighted sum of the composited input pixels), one download.
+/// resample(flatten(src)), which is how it runs for wide kernels. When the kernel's footprints
+/// do not overlap (each input pixel feeds at most one output pixel, e.g. a box at an integer
+/// shrink ratio: a render at k times the final resolution flattened to the final size), it
+/// uses the paper's merged form instead (where flatten_filtered_is_merged says so): the filter
+/// weight is folded into each input pixel's composite and each output pixel is one weighted
+/// sum over its input pixels, without a full-resolution flat image. Z and ids follow
+/// resample's rules. Depths are filtered as plain z with +inf where a pixel has none;
+/// FlattenOptions::empty_depth and inverse_depth then apply to the filtered Z and ZBack (a
+/// pixel all of whose taps lack a depth gets the fill). When the backend resolves to Cuda
+/// (flatten_backend) it runs on the GPU: composite there, then filter there, one download;
+/// its merged form composites chunks of whole input rows and sums each output pixel from its
+/// chunk's composited pixels (the only intermediate is one chunk's composite); otherwise the
+/// composite of the whole input stays on the device and is filtered there.
 FlatImage flatten_filtered(const DeepImage& src, const ResampleOptions& options,
                            const FlattenOptions& flatten_options = {}, const Exec& exec = {});
 
-/// Whether flatten_filtered takes the CPU's merged form for an input with these windows: the
-/// backend resolves to the CPU, the kernel is separable, `clamp` is off, and along each axis no
-/// input pixel has a non-zero weight in two output pixels. Otherwise it composites, then
-/// gathers (on the GPU always).
+/// Whether flatten_filtered takes the merged form for an input with these windows. On the CPU
+/// (flatten_backend resolves to Cpu): the kernel is separable, along each axis no input pixel
+/// has a non-zero weight in two output pixels, `clamp` is off and flatten_options are the
+/// defaults but for colour_matrix (FlattenOptions::has_semantic_options false). On the GPU: the
+/// kernel is separable, the footprints are disjoint along each axis and each output row's input
+/// rows end before the next one's begin, and the input is not empty; clamp and FlattenOptions
+/// do not matter (the CUDA flatten composites each input pixel under them). Otherwise it
+/// composites, then gathers; so does the GPU, beyond what windows tell, when the input rows of
+/// one output row hold more samples than one pass of the CUDA flatten takes (2^27). A box at
+/// the input resolution is the plain flatten either way.
 bool flatten_filtered_is_merged(const Box2i& input_data, const Box2i& input_display,
-                                const ResampleOptions& options, const Exec& exec = {});
+                                const ResampleOptions& options,
+                                const FlattenOptions& flatten_options = {}, const Exec& exec = {});
 
 FPC_NAMESPACE_END

@@ -1,6 +1,6 @@
 // fpc::flatten_filtered: the paper's merged composite-and-filter where the kernel's footprints
 // do not overlap, composite-then-resample otherwise (resample.h); on the GPU when the backend
-// resolves to CUDA (cuda/resample_cuda.h).
+// resolves to CUDA (cuda/resample_cuda.h, which has its own merged form).
 //
 // Merged form: every fragment f of input pixel s gets the weight kappa_s * W_f, where W_f is its
 // composite weight (the paper's T_f, generalised to volumes: cpu::general_weights) and kappa_s
@@ -28,11 +28,12 @@
 FPC_NAMESPACE_BEGIN
 namespace {
 
-bool plan_merges(const detail::ResamplePlan& plan, const Box2i& input_data,
-                 const ResampleOptions& options, const Exec& exec)
+/// Whether the CPU takes its merged form (the backend is the CPU's).
+bool cpu_merges(const detail::ResamplePlan& plan, const Box2i& input_data,
+                const ResampleOptions& options, const FlattenOptions& flatten_options)
 {
-    return resolve_backend(exec.backend) == Backend::Cpu && !options.clamp &&
-           plan.filter.separable() && detail::footprints_are_disjoint(plan.x, input_data.width()) &&
+    return !flatten_options.has_semantic_options() && !options.clamp && plan.filter.separable() &&
+           detail::footprints_are_disjoint(plan.x, input_data.width()) &&
            detail::footprints_are_disjoint(plan.y, input_data.height());
 }
 
@@ -157,10 +158,14 @@ void finish_depths(FlatImage& image, const FlattenOptions& options)
 } // namespace
 
 bool flatten_filtered_is_merged(const Box2i& input_data, const Box2i& input_display,
-                                const ResampleOptions& options, const Exec& exec)
+                                const ResampleOptions& options,
+                                const FlattenOptions& flatten_options, const Exec& exec)
 {
-    return plan_merges(detail::make_resample_plan(input_data, input_display, options), input_data,
-                       options, exec);
+    const detail::ResamplePlan plan =
+        detail::make_resample_plan(input_data, input_display, options);
+    if (flatten_backend(flatten_options, exec.backend) == Backend::Cuda)
+        return detail::merges_by_rows(plan, input_data);
+    return cpu_merges(plan, input_data, options, flatten_options);
 }
 
 FlatImage flatten_filtered(const DeepImage& src, const ResampleOptions& options,
@@ -181,8 +186,7 @@ FlatImage flatten_filtered(const DeepImage& src, const ResampleOptions& options,
         return cuda::flatten_filtered(src, plan, options.clamp, flatten_options);
 #endif
     // The merged form has the default channel policies and z mode only.
-    if (flatten_options.has_semantic_options() ||
-        !plan_merges(plan, src.data_window(), options, exec)) {
+    if (!cpu_merges(plan, src.data_window(), options, flatten_options)) {
         // The front and back folds of resample need plain z and +inf for "no depth": a finite
         // fill would beat real depths, and the least 1/z is the farthest surface.
         FlattenOptions plain_depths = flatten_options;
