@@ -16,10 +16,12 @@
 ///   fpc_gpu_bench filtered [--fragments 16M] [--depth 8] [--reps 7] [--cpu]
 ///       flatten_filtered's cost over the plain flatten, per filter (OpenImageIO's 17) and output
 ///       size (50%, 200%), on fig4's input at one depth. GPU, device-resident (data uploaded
-///       once, nothing downloaded): plain = Flattener::run; filtered = run, copy into the
-///       Resampler's input, filter (what cuda::flatten_filtered does between its upload and its
-///       download). With --cpu, beside it: fpc::flatten against fpc::flatten_filtered on the
-///       CPU (Backend::Cpu, every core, host memory).
+///       once, nothing downloaded): plain = Flattener::run; filtered = what cuda::flatten_filtered
+///       does between its upload and its download, in the form it takes (column "form"):
+///       merged = run, then the merged gather from the Flattener's outputs (the whole input is
+///       one chunk); gather = run, copy into the Resampler's input, filter. With --cpu, beside
+///       it: fpc::flatten against fpc::flatten_filtered on the CPU (Backend::Cpu, every core,
+///       host memory).
 ///   fpc_gpu_bench file IN.exr OUT_DIR
 ///       End to end: decode only, then flatten_exr_file + write_flat_exr with CUDA and with the
 ///       CPU (every core); prints how much of the GPU work hid behind decoding.
@@ -345,22 +347,31 @@ int sorts(int argc, char** argv)
 }
 
 /// Median seconds of one device-resident composite (plan null) or composite then filter by
-/// `plan`, after two warm-ups; the image is uploaded to f already.
+/// `plan`, merged when `merged` (the whole image one chunk), after two warm-ups; the image is
+/// uploaded to f already.
 double time_gpu_filtered(cuda::Flattener& f, cuda::Resampler& r, const DeepImage& image,
-                         const fpc::detail::ResamplePlan* plan, int reps)
+                         const fpc::detail::ResamplePlan* plan, bool merged, int reps)
 {
     const std::vector<Channel> channels = flatten_channels(image.channels());
-    r.reserve_input(channels, image.data_window());
+    if (!merged)
+        r.reserve_input(channels, image.data_window());
     const auto once = [&] {
         f.run({});
         if (!plan) {
             f.synchronize();
             return;
         }
-        for (size_t c = 0; c < channels.size(); ++c)
-            f.copy_output(int(c), r.input_plane(int(c)));
-        f.synchronize();
-        r.filter(*plan, false);
+        if (merged) {
+            f.synchronize();
+            r.begin_merged(*plan, channels, image.data_window(), false);
+            const cuda::Flattener::OutputPlanes planes = f.output_planes();
+            r.merge_rows(planes.base, planes.plane_stride, 0, 0, plan->data_window.height() - 1);
+        } else {
+            for (size_t c = 0; c < channels.size(); ++c)
+                f.copy_output(int(c), r.input_plane(int(c)));
+            f.synchronize();
+            r.filter(*plan, false);
+        }
         r.synchronize();
     };
     once();
@@ -416,7 +427,7 @@ int filtered(int argc, char** argv)
     cuda::Flattener& f = cuda::thread_flattener();
     cuda::Resampler& r = cuda::thread_resampler();
     f.upload(image, w.ymin, w.ymax);
-    const double gpu_plain = time_gpu_filtered(f, r, image, nullptr, reps);
+    const double gpu_plain = time_gpu_filtered(f, r, image, nullptr, false, reps);
     const Exec on_cpu{Backend::Cpu, 0};
     const int cpu_reps = std::max(1, std::min(reps, 3));
     double cpu_plain = 0.0;
@@ -426,8 +437,8 @@ int filtered(int argc, char** argv)
         cpu_plain = median_seconds(cpu_reps, [&] { flatten(flat, image, {}, on_cpu); });
     }
     std::printf("plain flatten: GPU %.3f ms, CPU %.1f ms\n\n", gpu_plain * 1e3, cpu_plain * 1e3);
-    std::printf("%-16s %-5s | %9s %7s | %9s %7s\n", "filter", "size", "GPU ms", "ratio", "CPU ms",
-                "ratio");
+    std::printf("%-16s %-5s %-6s | %9s %7s | %9s %7s\n", "filter", "size", "form", "GPU ms",
+                "ratio", "CPU ms", "ratio");
     for (const std::string& name : filter_names())
         for (const char* size : {"50%", "200%"}) {
             ResampleOptions options;
@@ -435,14 +446,16 @@ int filtered(int argc, char** argv)
             options.display_window = parse_resolution(size, image.display_window());
             const fpc::detail::ResamplePlan plan =
                 fpc::detail::make_resample_plan(w, image.display_window(), options);
-            const double g = time_gpu_filtered(f, r, image, &plan, reps);
+            const bool merged = fpc::detail::merges_by_rows(plan, w);
+            const double g = time_gpu_filtered(f, r, image, &plan, merged, reps);
             double c = 0.0;
             if (cpu) {
                 flatten_filtered(image, options, {}, on_cpu);
                 c = median_seconds(cpu_reps, [&] { flatten_filtered(image, options, {}, on_cpu); });
             }
-            std::printf("%-16s %-5s | %9.3f %7.2f | %9.1f %7.2f\n", name.c_str(), size, g * 1e3,
-                        g / gpu_plain, c * 1e3, cpu ? c / cpu_plain : 0.0);
+            std::printf("%-16s %-5s %-6s | %9.3f %7.2f | %9.1f %7.2f\n", name.c_str(), size,
+                        merged ? "merged" : "gather", g * 1e3, g / gpu_plain, c * 1e3,
+                        cpu ? c / cpu_plain : 0.0);
             std::fflush(stdout);
         }
     std::printf("(ratio = filtered / plain flatten of the same backend)\n");
