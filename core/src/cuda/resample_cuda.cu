@@ -497,6 +497,8 @@ void Resampler::begin_merged(const fpc::detail::ResamplePlan& plan,
                         plan.filter.name() + "\"");
     Impl& m = *m_impl;
     m.channels = channels;
+    m.window = Box2i{};
+    m.planes = nullptr;
     PlanTables t;
     GatherView& g = m.merged;
     g = m.prepare(plan, clamp, t);

@@ -49,8 +49,8 @@ public:
     /// with no flat image of the input. begin_merged uploads the tables of `plan` (separable,
     /// fpc::detail::merges_by_rows; made from the input's windows, `input_data` its data
     /// window) and makes room for an output with the plan's data window and `channels` (the
-    /// composited planes': flatten_channels order). Throws Error(InvalidArgument) for a
-    /// non-separable plan.
+    /// composited planes': flatten_channels order). Earlier input (reserve_input) is lost.
+    /// Throws Error(InvalidArgument) for a non-separable plan.
     void begin_merged(const fpc::detail::ResamplePlan& plan, const std::vector<Channel>& channels,
                       const Box2i& input_data, bool clamp);
     /// Computes output rows [oy0, oy1] (indices into the output's data window) of the merged
