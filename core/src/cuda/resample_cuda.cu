@@ -2,9 +2,11 @@
 // kernel, per axis the input pixel of every tap and the normalised weights) is uploaded, never
 // re-derived here. Separable kernels run as two passes, rows into an image of the output's
 // width, then columns; other kernels as one 2D gather that evaluates the kernel on the device
-// (filter_kernel_pvt.cuh) at the plan's tap offsets. Every output pixel is one thread that
-// visits its taps in the CPU's order (cpu/resample_cpu.cpp), sums in double and picks Z, ZBack
-// and ids by the same comparisons, so results equal the CPU's to float rounding.
+// (filter_kernel_pvt.cuh) at the plan's tap offsets; flatten_filtered's merged form as one
+// gather per chunk of composited rows, with the products of the separable weights
+// (cuda/flatten_filtered_cuda.cpp). Every output pixel is one thread that visits its taps in
+// the CPU's order (cpu/resample_cpu.cpp, cpu/flatten_filtered.cpp), sums in double and picks Z,
+// ZBack and ids by the same comparisons, so results equal the CPU's to float rounding.
 #include "cuda/cuda_check_pvt.cuh"
 #include "cuda/device.h"
 #include "cuda/filter_kernel_pvt.cuh"
