@@ -1,7 +1,7 @@
 /// fpc_gpu_bench: the GPU measurements of docs/PERFORMANCE.md, "GPU".
 ///
 ///   fpc_gpu_bench fig4 [--fragments 1M,64M] [--depths 1,2,4,...,4096] [--reps R] [--cpu]
-///                      [--csv FILE]
+///                      [--csv FILE] [--policy MEAN,UNSORTED_MEAN,MAX_DEPTH]
 ///       The paper's Figure 4: a fixed number of fragments (R, G, B, A half and Z float, point
 ///       samples at distinct depths) scattered at random over a screen region whose size sets the
 ///       mean depth complexity. Fragments per second of the GPU schedules (device-resident: data
@@ -9,7 +9,8 @@
 ///       with --cpu, of fpc::flatten on the CPU (Backend::Cpu, every core), sorted and unsorted.
 ///       Each GPU result is also given as a fraction of the roofline: the bytes that must move
 ///       once (20 per fragment read, 4 + 20 per pixel for offsets and RGBA + Z written) over the
-///       device-to-device copy bandwidth measured in the same run.
+///       device-to-device copy bandwidth measured in the same run. --policy sets Auto's
+///       GpuSchedulePolicy thresholds, to measure candidates side by side.
 ///   fpc_gpu_bench sorts [--fragments 16M] [--depths ...]
 ///       Sort methods on the same unsorted data: the backend's binned sort, CUB's segmented sort
 ///       (64- and 32-bit keys) and a global radix sort on (pixel, Z).
@@ -168,18 +169,19 @@ double median(std::vector<double> v)
 }
 
 /// Median seconds of one device-resident GPU flatten (run + wait), after two warm-ups.
-double time_gpu(cuda::Flattener& f, Schedule schedule, int reps, Schedule* picked)
+double time_gpu(cuda::Flattener& f, Schedule schedule, const cuda::GpuSchedulePolicy& policy,
+                int reps, Schedule* picked)
 {
     FlattenOptions options;
     options.schedule = schedule;
     for (int i = 0; i < 2; ++i) {
-        f.run(options);
+        f.run(options, policy);
         f.synchronize();
     }
     std::vector<double> t;
     for (int i = 0; i < reps; ++i) {
         const auto t0 = Clock::now();
-        f.run(options);
+        f.run(options, policy);
         f.synchronize();
         t.push_back(seconds_since(t0));
     }
@@ -215,10 +217,15 @@ int fig4(int argc, char** argv)
     int reps = 7;
     bool cpu = false;
     std::string csv_path;
+    cuda::GpuSchedulePolicy policy;
     for (int i = 2; i < argc; ++i) {
         const std::string a = argv[i];
         if (a == "--fragments" && i + 1 < argc)
             sizes = parse_list(argv[++i]);
+        else if (a == "--policy" && i + 1 < argc &&
+                 std::sscanf(argv[++i], "%lf,%lf,%u", &policy.pixel_max_mean,
+                             &policy.unsorted_pixel_max_mean, &policy.pixel_max_depth) == 3)
+            continue;
         else if (a == "--depths" && i + 1 < argc)
             depths = parse_list(argv[++i]);
         else if (a == "--reps" && i + 1 < argc)
@@ -236,9 +243,9 @@ int fig4(int argc, char** argv)
     std::printf("device: %s\n", fpc_bench::device_description().c_str());
     std::printf("device-to-device copy: %.3f TB/s (bytes read + written)\n", bw * 1e-12);
     std::printf("policy: %s\n",
-                [] {
+                [&] {
                     std::ostringstream s;
-                    s << cuda::GpuSchedulePolicy{};
+                    s << policy;
                     return s.str();
                 }()
                     .c_str());
@@ -266,9 +273,9 @@ int fig4(int argc, char** argv)
                 const double npix = double(image.pixel_count());
                 const double roof = (n * 20.0 + npix * 24.0) / bw;
                 Schedule picked = Schedule::Auto;
-                const double tp = time_gpu(f, Schedule::Pixel, reps, nullptr);
-                const double tf = time_gpu(f, Schedule::Fragment, reps, nullptr);
-                const double ta = time_gpu(f, Schedule::Auto, reps, &picked);
+                const double tp = time_gpu(f, Schedule::Pixel, policy, reps, nullptr);
+                const double tf = time_gpu(f, Schedule::Fragment, policy, reps, nullptr);
+                const double ta = time_gpu(f, Schedule::Auto, policy, reps, &picked);
                 const uint32_t maxd = f.stats().max_depth;
                 double cp = 0, cf = 0, ca = 0;
                 if (cpu) {
