@@ -247,35 +247,87 @@ __global__ void __launch_bounds__(kStatsThreads)
 
 // ---- pixel-parallel composite (PPC) --------------------------------------------------------
 
-/// One thread walks one simple pixel front to back: T *= (1 - a), C += T_before * c.
+/// Samples a warp of the PPC kernel stages in shared memory per round, per channel; warps whose
+/// pixels hold at most kPpcDirect samples read them straight from global memory.
+constexpr uint32_t kPpcRound = 256;
+constexpr uint32_t kPpcDirect = 128;
+constexpr int kPpcThreads = 256;
+
+/// One thread walks one simple pixel front to back: T *= (1 - a), C += T_before * c. The samples
+/// of a warp's 32 pixels are contiguous. Past kPpcDirect of them the warp stages them in shared
+/// memory, kPpcRound at a time with coalesced loads, and each thread composites its pixel from
+/// there: a thread reading its own pixel straight from global memory strides through cache
+/// lines that its neighbours evict before it comes back to them, which made this schedule fall
+/// from 63 G fragments/s at a mean depth of 8 to 13 at 16 on an H100 (82 staged). Unsorted
+/// pixels read through their order, from shared memory when the warp's samples fit one round.
 /// FRONT: this pass is the image's only one (one alpha group of at most kPassColours colours)
 /// and the options are the defaults, and the kernel also does finish_kernel's work for the
 /// pixels it owns: front Z, front ids, and the outputs of empty and all-zero-alpha pixels; one
 /// read of the pixel instead of two.
-template <int NC, bool FRONT> __global__ void ppc_kernel(BandView b, PassView pass, FinishView fv)
+template <int NC, bool FRONT>
+__global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView pass, FinishView fv)
 {
+    constexpr int kWarps = kPpcThreads / 32;
+    __shared__ float s_alpha[kWarps][kPpcRound];
+    __shared__ float s_col[NC > 0 ? NC : 1][kWarps][kPpcRound];
     const uint32_t p = global_thread();
-    if (p >= uint32_t(b.npix))
-        return;
-    const uint32_t f = b.flags[p];
-    const uint32_t s = b.off[p], e = b.off[p + 1];
-    if (is_general(f) || (!FRONT && s == e))
-        return;
+    const uint32_t lane = threadIdx.x & 31u, warp = threadIdx.x / 32u;
+    const uint32_t p0 = p - lane; // the warp's first pixel
+    if (p0 >= uint32_t(b.npix))
+        return; // the whole warp
+    const bool mine = p < uint32_t(b.npix);
+    const uint32_t f = mine ? b.flags[p] : 0u;
+    const uint32_t s = mine ? b.off[p] : 0u, e = mine ? b.off[p + 1] : 0u;
+    const bool active = mine && !is_general(f) && (FRONT || s != e);
+    const bool unsorted = (f & kUnsorted) != 0;
+
     double t = 1.0;
     double c[NC > 0 ? NC : 1] = {};
     uint32_t found = UINT_MAX; // first sample with non-zero alpha
-    for (uint32_t i = s; i < e; ++i) {
-        const uint32_t idx = stored_index(b, f, i);
-        const float a = pass.alpha[idx];
+    bool done = !active;       // opaque (T = 0): nothing behind contributes (no 0 * Inf)
+    auto composite = [&](uint32_t idx, float a, auto colour) {
         if (FRONT && found == UINT_MAX && a > 0.0f)
             found = idx;
 #pragma unroll
         for (int k = 0; k < NC; ++k)
-            c[k] += t * double(pass.col[k][idx]);
+            c[k] += t * double(colour(k));
         t *= 1.0 - double(a);
-        if (t == 0.0)
-            break; // opaque: nothing behind contributes (no 0 * Inf)
+        done = t == 0.0;
+    };
+    auto composite_from_global = [&] {
+        for (uint32_t i = s; !done && i < e; ++i) {
+            const uint32_t idx = stored_index(b, f, i);
+            composite(idx, pass.alpha[idx], [&](int k) { return pass.col[k][idx]; });
+        }
+    };
+    const uint32_t r0 = b.off[p0], r1 = b.off[min(p0 + 32u, uint32_t(b.npix))];
+    if (r1 - r0 <= kPpcDirect) {
+        composite_from_global();
+    } else {
+        const bool one_round = r1 - r0 <= kPpcRound;
+        for (uint32_t base = r0; base < r1; base += kPpcRound) {
+            const uint32_t n = min(kPpcRound, r1 - base);
+            __syncwarp();
+            for (uint32_t j = lane; j < n; j += 32u) {
+                s_alpha[warp][j] = pass.alpha[base + j];
+#pragma unroll
+                for (int k = 0; k < NC; ++k)
+                    s_col[k][warp][j] = pass.col[k][base + j];
+            }
+            __syncwarp();
+            if (unsorted && !one_round)
+                continue;
+            for (uint32_t i = max(s, base); !done && i < min(e, base + n); ++i) {
+                const uint32_t idx = unsorted ? b.order[i] : i;
+                const uint32_t j = idx - base;
+                composite(idx, s_alpha[warp][j], [&](int k) { return s_col[k][warp][j]; });
+            }
+        }
+        if (unsorted && !one_round)
+            composite_from_global();
     }
+    if (!active)
+        return;
     if (FRONT) {
         write_front(b, fv, p, found);
         if (found == UINT_MAX) { // empty, or only zero alpha: flattens as empty

@@ -319,11 +319,11 @@ void launch_ppc(int ncol, unsigned blocks, cudaStream_t s, const BandView& b, co
                 const FinishView& fv)
 {
     switch (ncol) {
-    case 0: ppc_kernel<0, FRONT><<<blocks, 256, 0, s>>>(b, pv, fv); break;
-    case 1: ppc_kernel<1, FRONT><<<blocks, 256, 0, s>>>(b, pv, fv); break;
-    case 2: ppc_kernel<2, FRONT><<<blocks, 256, 0, s>>>(b, pv, fv); break;
-    case 3: ppc_kernel<3, FRONT><<<blocks, 256, 0, s>>>(b, pv, fv); break;
-    default: ppc_kernel<4, FRONT><<<blocks, 256, 0, s>>>(b, pv, fv); break;
+    case 0: ppc_kernel<0, FRONT><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
+    case 1: ppc_kernel<1, FRONT><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
+    case 2: ppc_kernel<2, FRONT><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
+    case 3: ppc_kernel<3, FRONT><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
+    default: ppc_kernel<4, FRONT><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
     }
     FPC_CUDA_CHECK_LAUNCH(ppc_kernel);
 }
@@ -717,12 +717,13 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         // Simple pixels: the paper's two schedules.
         general_pixels = h.general_pixels;
         if (schedule == Schedule::Pixel && passes.size() == 1 && m.plan.defaults) {
-            launch_ppc<true>(passes[0].ncol, grid(uint64_t(m.npix)), s, b, passes[0], fv);
+            launch_ppc<true>(passes[0].ncol, grid(uint64_t(m.npix), kPpcThreads), s, b, passes[0],
+                             fv);
             fused_front = true;
         } else if (uint64_t(h.general_pixels) < h.nonempty) {
             for (const PassView& pv : passes) {
                 if (schedule == Schedule::Pixel) {
-                    launch_ppc<false>(pv.ncol, grid(uint64_t(m.npix)), s, b, pv, fv);
+                    launch_ppc<false>(pv.ncol, grid(uint64_t(m.npix), kPpcThreads), s, b, pv, fv);
                 } else {
                     map_tiles();
                     launch_fpc(pv.ncol, tiles, s, b, pv, m.buf.partials);
