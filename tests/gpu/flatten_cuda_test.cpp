@@ -268,26 +268,37 @@ TEST(CudaFlatten, DeviceResidentRunsAgreeAndReportWhatTheyFound)
     EXPECT_EQ(st.schedule, Schedule::Fragment);
 }
 
-/// Auto's choice follows GpuSchedulePolicy: at a mean depth of 8, sorted chunks composite
-/// pixel-parallel and unsorted ones fragment-parallel; results equal the reference either way.
-TEST(CudaFlatten, AutoPicksTheScheduleBySortednessAndDepth)
+/// Auto's choice follows GpuSchedulePolicy: at a mean depth of 16, sorted chunks composite
+/// pixel-parallel and unsorted ones fragment-parallel, and chunks of too few pixels to fill the
+/// device fragment-parallel; results equal the reference either way.
+TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
 {
     FPC_REQUIRE_CUDA();
     const cuda::GpuSchedulePolicy policy;
-    ASSERT_LT(policy.unsorted_pixel_max_mean, 8.0);
-    ASSERT_GE(policy.pixel_max_mean, 8.0);
-    const int width = 64, height = 32;
-    const std::vector<uint32_t> counts(size_t(width * height), 8u);
-    for (bool unsorted : {false, true}) {
-        const DeepImage deep = points_image(width, height, counts, 409, unsorted, 0.2f);
+    ASSERT_LT(policy.unsorted_pixel_max_mean, 16.0);
+    ASSERT_GE(policy.pixel_max_mean, 16.0);
+    ASSERT_GE(policy.pixel_max_depth, 16u);
+    struct Case {
+        int width, height;
+        bool unsorted;
+        Schedule expected;
+    };
+    ASSERT_GE(uint64_t(256 * 256), policy.pixel_min_pixels);
+    ASSERT_LT(uint64_t(64 * 32), policy.pixel_min_pixels);
+    for (const Case& c :
+         {Case{256, 256, false, Schedule::Pixel}, Case{256, 256, true, Schedule::Fragment},
+          Case{64, 32, false, Schedule::Fragment}}) {
+        const std::vector<uint32_t> counts(size_t(c.width * c.height), 16u);
+        const DeepImage deep = points_image(c.width, c.height, counts, 409, c.unsorted, 0.2f);
         cuda::Flattener& f = cuda::thread_flattener();
-        f.upload(deep, 0, height - 1);
+        f.upload(deep, 0, c.height - 1);
         f.run(FlattenOptions{}, policy);
         FlatImage flat = poisoned_flat(deep);
         f.download(flat);
         EXPECT_TRUE(near_reference(flat, fpc_test::reference_of(deep), deep));
-        EXPECT_EQ(f.stats().schedule, unsorted ? Schedule::Fragment : Schedule::Pixel)
-            << (unsorted ? "unsorted" : "sorted") << ", " << f.stats();
+        EXPECT_EQ(f.stats().schedule, c.expected)
+            << c.width << "x" << c.height << (c.unsorted ? " unsorted" : " sorted") << ", "
+            << f.stats();
     }
 }
 

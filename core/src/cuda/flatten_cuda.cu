@@ -365,7 +365,8 @@ std::ostream& operator<<(std::ostream& os, const GpuSchedulePolicy& policy)
 {
     return os << "GpuSchedulePolicy{pixel_max_mean=" << policy.pixel_max_mean
               << ", unsorted_pixel_max_mean=" << policy.unsorted_pixel_max_mean
-              << ", pixel_max_depth=" << policy.pixel_max_depth << "}";
+              << ", pixel_max_depth=" << policy.pixel_max_depth
+              << ", pixel_min_pixels=" << policy.pixel_min_pixels << "}";
 }
 
 std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
@@ -709,7 +710,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         Schedule schedule = options.schedule;
         if (schedule == Schedule::Auto) {
             const double mean = h.nonempty ? double(m.nsamp) / double(h.nonempty) : 0.0;
-            schedule = policy.pick(mean, uint32_t(h.max_depth),
+            schedule = policy.pick(h.nonempty, mean, uint32_t(h.max_depth),
                                    2 * h.unsorted_samples >= uint64_t(m.nsamp));
         }
         st.schedule = schedule;

@@ -17,31 +17,39 @@ namespace cuda {
 /// When Schedule::Auto composites a chunk pixel-parallel on the GPU: when its pixels are
 /// shallow and even (mean depth of non-empty pixels at most pixel_max_mean, or
 /// unsorted_pixel_max_mean when at least half the chunk's samples are in unsorted pixels, and
-/// deepest pixel at most pixel_max_depth); otherwise fragment-parallel. Printable and
+/// deepest pixel at most pixel_max_depth) and there are enough of them to fill the device (at
+/// least pixel_min_pixels non-empty ones); otherwise fragment-parallel. Printable and
 /// comparable (STYLE 7).
 struct GpuSchedulePolicy {
-    /// Measured side by side (docs/PERFORMANCE.md, Figure 4 at 64M fragments): on sorted input
-    /// PPC wins at a mean depth of 8 (H200: 72.7 G/s against FPC's 43.9; H100: 62.4 against
-    /// 40.5) and FPC from 12 on (H200: 46.7 against 28.4); on unsorted input, where PPC reads
-    /// each pixel through its sorted order, PPC wins at 6 (H200: 29.0 against 22.6) and FPC from
-    /// 8 on (H100: 21.4 against 15.1; H200: even) to 12 (H200: 16.0 against 10.4).
-    double pixel_max_mean = 9.0;
-    double unsorted_pixel_max_mean = 7.0;
-    uint32_t pixel_max_depth = 64;
+    /// Measured side by side on an H100 (docs/PERFORMANCE.md, Figure 4 at 64M fragments, the
+    /// warp-staged PPC): on sorted input PPC beats FPC up to a mean depth of 64 (at 16: 81.8
+    /// G/s against 44.1; at 64, deepest pixel 105: 62.3 against 58.0) and loses from 96 on
+    /// (48.9 against 62.3); on unsorted input, where PPC reads each pixel through its sorted
+    /// order, PPC wins up to 8 (25.1 against 21.9), the two are even at 10 and FPC wins from 12
+    /// on (15.4 against 13.6 at 16).
+    double pixel_max_mean = 80.0;
+    double unsorted_pixel_max_mean = 11.0;
+    uint32_t pixel_max_depth = 128;
+    /// One thread per pixel: at 1M fragments of mean depth 64 (16,384 pixels) PPC gave 8.7 G/s
+    /// against FPC's 15.8; at 65,536 pixels (mean 16) 18.0 against 15.8; even at 32,942.
+    uint64_t pixel_min_pixels = 49152;
 
     /// The schedule for a chunk with these statistics.
-    Schedule pick(double mean_depth, uint32_t max_depth, bool mostly_unsorted) const
+    Schedule pick(uint64_t nonempty_pixels, double mean_depth, uint32_t max_depth,
+                  bool mostly_unsorted) const
     {
         const double max_mean = mostly_unsorted ? unsorted_pixel_max_mean : pixel_max_mean;
-        return mean_depth <= max_mean && max_depth <= pixel_max_depth ? Schedule::Pixel
-                                                                      : Schedule::Fragment;
+        return nonempty_pixels >= pixel_min_pixels && mean_depth <= max_mean &&
+                       max_depth <= pixel_max_depth
+                   ? Schedule::Pixel
+                   : Schedule::Fragment;
     }
 
     friend bool operator==(const GpuSchedulePolicy& a, const GpuSchedulePolicy& b)
     {
         return a.pixel_max_mean == b.pixel_max_mean &&
                a.unsorted_pixel_max_mean == b.unsorted_pixel_max_mean &&
-               a.pixel_max_depth == b.pixel_max_depth;
+               a.pixel_max_depth == b.pixel_max_depth && a.pixel_min_pixels == b.pixel_min_pixels;
     }
     friend bool operator!=(const GpuSchedulePolicy& a, const GpuSchedulePolicy& b)
     {
