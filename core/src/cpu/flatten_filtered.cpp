@@ -55,7 +55,8 @@ struct MergedPixel {
     }
 };
 
-/// Adds input pixel p with filter weight kappa to the output pixel's sums.
+/// Adds input pixel p (-1: a tap outside the data window, an empty pixel) with filter weight
+/// kappa to the output pixel's sums.
 void add_input_pixel(const cpu::BandAccess& band, int64_t p, float kappa, MergedPixel& out,
                      cpu::PixelScratch& scratch)
 {
@@ -66,7 +67,7 @@ void add_input_pixel(const cpu::BandAccess& band, int64_t p, float kappa, Merged
         out.heaviest = std::fabs(kappa);
         out.id_sample = -1;
     }
-    const uint32_t n = band.samples(p);
+    const uint32_t n = p >= 0 ? band.samples(p) : 0u;
     const int64_t front = n > 0 ? cpu::front_sample(band, p, false) : -1;
     if (front < 0)
         return; // an empty pixel (or all alphas 0) composites to nothing (SPEC.md section 4)
@@ -113,12 +114,13 @@ FlatImage flatten_merged(const DeepImage& src, const detail::ResamplePlan& plan,
                 const size_t ky = size_t(oy) * size_t(taps_y) + size_t(j);
                 const int sy = plan.y.source[ky];
                 const float wy = plan.y.weight[ky];
-                for (int i = 0; sy >= 0 && wy != 0.0f && i < taps_x; ++i) {
+                for (int i = 0; wy != 0.0f && i < taps_x; ++i) {
                     const size_t kx = size_t(ox) * size_t(taps_x) + size_t(i);
                     const int sx = plan.x.source[kx];
-                    if (sx >= 0 && plan.x.weight[kx] != 0.0f)
-                        add_input_pixel(band, int64_t(sy) * src_width + sx, wy * plan.x.weight[kx],
-                                        pixel, scratch);
+                    if (plan.x.weight[kx] != 0.0f)
+                        add_input_pixel(band,
+                                        sx >= 0 && sy >= 0 ? int64_t(sy) * src_width + sx : -1,
+                                        wy * plan.x.weight[kx], pixel, scratch);
                 }
             }
             const int64_t d = int64_t(oy) * out_width + ox;
