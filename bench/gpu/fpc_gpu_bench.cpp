@@ -1,7 +1,7 @@
 /// fpc_gpu_bench: the GPU measurements of docs/PERFORMANCE.md, "GPU".
 ///
 ///   fpc_gpu_bench fig4 [--fragments 1M,64M] [--depths 1,2,4,...,4096] [--reps R] [--cpu]
-///                      [--csv FILE] [--policy MEAN,UNSORTED_MEAN,MAX_DEPTH]
+///                      [--csv FILE] [--policy MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS]]
 ///       The paper's Figure 4: a fixed number of fragments (R, G, B, A half and Z float, point
 ///       samples at distinct depths) scattered at random over a screen region whose size sets the
 ///       mean depth complexity. Fragments per second of the GPU schedules (device-resident: data
@@ -208,6 +208,22 @@ double time_cpu(const DeepImage& image, Schedule schedule, int reps, bool warm_u
     return median(t);
 }
 
+/// "MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS]" into policy's thresholds; false (policy
+/// unchanged) for anything else.
+bool parse_policy(const char* text, cuda::GpuSchedulePolicy& policy)
+{
+    cuda::GpuSchedulePolicy p = policy;
+    unsigned long long min_pixels = p.pixel_min_pixels;
+    char rest = 0;
+    const int n = std::sscanf(text, "%lf,%lf,%u,%llu%c", &p.pixel_max_mean,
+                              &p.unsorted_pixel_max_mean, &p.pixel_max_depth, &min_pixels, &rest);
+    if (n != 3 && n != 4)
+        return false;
+    p.pixel_min_pixels = min_pixels;
+    policy = p;
+    return true;
+}
+
 int fig4(int argc, char** argv)
 {
     std::vector<uint64_t> sizes = {uint64_t(1) << 20, uint64_t(64) << 20};
@@ -222,11 +238,13 @@ int fig4(int argc, char** argv)
         const std::string a = argv[i];
         if (a == "--fragments" && i + 1 < argc)
             sizes = parse_list(argv[++i]);
-        else if (a == "--policy" && i + 1 < argc &&
-                 std::sscanf(argv[++i], "%lf,%lf,%u", &policy.pixel_max_mean,
-                             &policy.unsorted_pixel_max_mean, &policy.pixel_max_depth) == 3)
-            continue;
-        else if (a == "--depths" && i + 1 < argc)
+        else if (a == "--policy" && i + 1 < argc) {
+            if (!parse_policy(argv[++i], policy)) {
+                std::cerr << "fig4: --policy takes MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS], not "
+                          << argv[i] << "\n";
+                return 2;
+            }
+        } else if (a == "--depths" && i + 1 < argc)
             depths = parse_list(argv[++i]);
         else if (a == "--reps" && i + 1 < argc)
             reps = std::atoi(argv[++i]);

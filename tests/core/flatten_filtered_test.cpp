@@ -241,39 +241,12 @@ TEST(FlattenFiltered, MergedFormEqualsCompositeThenFilter)
         }
 }
 
-/// `image` without its Z and ZBack channels, in another display window.
-DeepImage without_depth(const DeepImage& image, const Box2i& display)
-{
-    std::vector<fpc::ChannelSpec> kept;
-    std::vector<int> from;
-    for (int c = 0; c < image.channel_count(); ++c) {
-        const fpc::Channel& ch = image.channels()[size_t(c)];
-        if (ch.role != fpc::ChannelRole::Z && ch.role != fpc::ChannelRole::ZBack) {
-            kept.push_back({ch.name, ch.type});
-            from.push_back(c);
-        }
-    }
-    DeepImage out(image.data_window(), display, fpc::make_channel_table(kept));
-    std::vector<uint32_t> counts(size_t(image.pixel_count()));
-    for (int64_t p = 0; p < image.pixel_count(); ++p)
-        counts[size_t(p)] = image.samples_in_pixel(p);
-    out.set_sample_counts(counts.data());
-    const size_t n = image.sample_count();
-    for (size_t k = 0; k < from.size(); ++k) {
-        if (kept[k].type == fpc::PixelType::Uint)
-            std::memcpy(out.uints(int(k)), image.uints(from[k]), n * sizeof(uint32_t));
-        else
-            std::memcpy(out.floats(int(k)), image.floats(from[k]), n * sizeof(float));
-    }
-    return out;
-}
-
 /// Without Z the ids come from the heaviest tap, and a tap outside the data window is an empty
 /// pixel that can be the heaviest (resample.h): the merged form takes the ids the gather takes.
 TEST(FlattenFiltered, MergedFormWithoutDepthTakesTheGathersIds)
 {
-    const DeepImage deep =
-        without_depth(messy_deep(20, 14, 31, fpc_test::Alphas::Single), box(-1, -1, 22, 16));
+    const DeepImage deep = fpc_test::without_depth(messy_deep(20, 14, 31, fpc_test::Alphas::Single),
+                                                   box(-1, -1, 22, 16));
     const fpc::ResampleOptions options = options_for("box", "50%", deep.display_window());
     ASSERT_TRUE(fpc::flatten_filtered_is_merged(deep.data_window(), deep.display_window(), options,
                                                 {}, k_cpu));

@@ -173,7 +173,7 @@ TEST_P(CudaFlattenSuite, EverySchedulesEqualsReference)
 }
 
 /// The suite's image at about 1.5 samples per non-empty pixel: bands of at most 2 samples per
-/// pixel are classified pixel by pixel in the statistics pass, not in tiles.
+/// pixel on average are classified pixel by pixel in the statistics pass, not in tiles.
 TEST_P(CudaFlattenSuite, ShallowBandsEqualReference)
 {
     FPC_REQUIRE_CUDA();

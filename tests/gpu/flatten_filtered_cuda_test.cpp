@@ -280,6 +280,22 @@ TEST(CudaFlattenFiltered, MergedFormEqualsCpuForBoxShrinks)
         }
 }
 
+/// Without Z the ids come from the heaviest tap, which can be a tap outside the data window (an
+/// empty pixel): the GPU's merged form takes the CPU's ids.
+TEST(CudaFlattenFiltered, MergedFormWithoutDepthEqualsCpu)
+{
+    FPC_REQUIRE_CUDA();
+    const Box2i data = box(0, 0, 20, 14), display = box(-1, -1, 22, 16);
+    const DeepImage deep =
+        fpc_test::without_depth(messy_deep(data, data, 410, fpc_test::Alphas::PerChannel), display);
+    fpc::ResampleOptions options;
+    options.filter = fpc::make_filter("box");
+    options.display_window = fpc::parse_resolution("50%", display);
+    ASSERT_TRUE(fpc::flatten_filtered_is_merged(data, display, options, {}, k_cuda));
+    ASSERT_TRUE(fpc::flatten_filtered_is_merged(data, display, options, {}, k_cpu));
+    EXPECT_TRUE(gpu_equals_cpu(deep, options));
+}
+
 TEST(CudaFlattenFiltered, MergedFormIsIndependentOfChunking)
 {
     FPC_REQUIRE_CUDA();

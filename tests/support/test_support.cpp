@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <sstream>
 #include <stdexcept>
@@ -202,6 +203,32 @@ fpc::DeepImage band_of(const fpc::DeepImage& image, int y0, int y1)
             std::copy_n(image.floats(c) + first, band.sample_count(), band.floats(c));
     }
     return band;
+}
+
+fpc::DeepImage without_depth(const fpc::DeepImage& image, const fpc::Box2i& display)
+{
+    std::vector<fpc::ChannelSpec> kept;
+    std::vector<int> from;
+    for (int c = 0; c < image.channel_count(); ++c) {
+        const fpc::Channel& ch = image.channels()[size_t(c)];
+        if (ch.role != fpc::ChannelRole::Z && ch.role != fpc::ChannelRole::ZBack) {
+            kept.push_back({ch.name, ch.type});
+            from.push_back(c);
+        }
+    }
+    fpc::DeepImage out(image.data_window(), display, fpc::make_channel_table(kept));
+    std::vector<uint32_t> counts(size_t(image.pixel_count()));
+    for (int64_t p = 0; p < image.pixel_count(); ++p)
+        counts[size_t(p)] = image.samples_in_pixel(p);
+    out.set_sample_counts(counts.data());
+    const size_t n = image.sample_count();
+    for (size_t k = 0; k < from.size(); ++k) {
+        if (kept[k].type == fpc::PixelType::Uint)
+            std::memcpy(out.uints(int(k)), image.uints(from[k]), n * sizeof(uint32_t));
+        else
+            std::memcpy(out.floats(int(k)), image.floats(from[k]), n * sizeof(float));
+    }
+    return out;
 }
 
 } // namespace fpc_test

@@ -124,8 +124,8 @@ FlatImage flatten_filtered(const DeepImage& src, const ResampleOptions& options,
 /// rows end before the next one's begin, and the input is not empty; clamp and FlattenOptions
 /// do not matter (the CUDA flatten composites each input pixel under them). Otherwise it
 /// composites, then gathers; so does the GPU, beyond what windows tell, when the input rows of
-/// one output row hold more samples than one pass of the CUDA flatten takes (2^27). A box at
-/// the input resolution is the plain flatten either way.
+/// one output row hold more samples or pixels than one pass of the CUDA flatten takes (2^27
+/// each). A box at the input resolution is the plain flatten either way.
 bool flatten_filtered_is_merged(const Box2i& input_data, const Box2i& input_display,
                                 const ResampleOptions& options,
                                 const FlattenOptions& flatten_options = {}, const Exec& exec = {});
