@@ -3,9 +3,10 @@
 // resolves to CUDA (cuda/resample_cuda.h, which has its own merged form).
 //
 // Merged form: every fragment f of input pixel s gets the weight kappa_s * W_f, where W_f is its
-// composite weight (the paper's T_f, generalised to volumes: cpu::general_weights) and kappa_s
-// the filter weight of s in its one output pixel; each output pixel is then one sum over all the
-// fragments of all its input pixels. No full-resolution flat image is made.
+// composite weight (the paper's T_f: cpu::simple_sums; generalised to volumes and coincident
+// depths: cpu::general_weights) and kappa_s the filter weight of s in its one output pixel;
+// each output pixel is then one sum over all the fragments of all its input pixels. No
+// full-resolution flat image is made.
 #include "cpu/band_access_pvt.h"
 #include "cpu/colour_matrix_pvt.h"
 #include "cpu/pixel_composite_pvt.h"
@@ -78,11 +79,18 @@ void add_input_pixel(const cpu::BandAccess& band, int64_t p, float kappa, Merged
     } else if (heaviest) {
         out.id_sample = int64_t(first) + front;
     }
-    cpu::general_weights(band, p, scratch);
+    // Sorted point samples at distinct depths, the common case, composite in one pass as in
+    // the plain flatten; the continuous formulation takes the others.
+    const bool simple = cpu::is_simple_pixel(band, p);
+    if (simple)
+        cpu::simple_sums(band, p, scratch);
+    else
+        cpu::general_weights(band, p, scratch);
     for (int g = 0; g < band.groups(); ++g)
         out.alpha[size_t(g)] += double(kappa) * scratch.group_alpha[size_t(g)];
     for (size_t c = 0; c < band.colour.size(); ++c)
-        out.colour[c] += double(kappa) * cpu::weighted_colour(band, p, c, scratch);
+        out.colour[c] +=
+            double(kappa) * (simple ? scratch.sums[c] : cpu::weighted_colour(band, p, c, scratch));
 }
 
 /// The merged form under the default policies and z mode, and `colour_matrix` if any: the

@@ -28,17 +28,12 @@ bool is_simple_pixel(const BandAccess& band, int64_t p)
     return true;
 }
 
-void flatten_simple_pixel(const BandAccess& band, int64_t p, PixelScratch& s)
+void simple_sums(const BandAccess& band, int64_t p, PixelScratch& s)
 {
     const uint64_t first = band.offsets[p];
     const uint64_t last = band.offsets[p + 1];
-    const int64_t d = band.dst_index(p);
-    const int64_t front = front_sample(band, p, true);
-    if (front < 0) {
-        write_empty_pixel(band, p);
-        return;
-    }
     s.sums.assign(band.colour.size(), 0.0);
+    s.group_alpha.resize(size_t(band.groups()));
     for (int g = 0; g < band.groups(); ++g) {
         const float* alpha = band.alpha[g];
         const std::vector<int>& colours = band.group_colours[size_t(g)];
@@ -49,8 +44,21 @@ void flatten_simple_pixel(const BandAccess& band, int64_t p, PixelScratch& s)
             const double a = alpha[i];
             t = is_opaque(a) ? 0.0 : t * (1.0 - a);
         }
-        write_group_alpha(band, g, p, 1.0 - t);
+        s.group_alpha[size_t(g)] = 1.0 - t;
     }
+}
+
+void flatten_simple_pixel(const BandAccess& band, int64_t p, PixelScratch& s)
+{
+    const int64_t d = band.dst_index(p);
+    const int64_t front = front_sample(band, p, true);
+    if (front < 0) {
+        write_empty_pixel(band, p);
+        return;
+    }
+    simple_sums(band, p, s);
+    for (int g = 0; g < band.groups(); ++g)
+        write_group_alpha(band, g, p, s.group_alpha[size_t(g)]);
     for (size_t c = 0; c < band.colour.size(); ++c)
         band.colour_out[c][d] = float(s.sums[c]);
     write_front_values(band, p, front);

@@ -13,7 +13,7 @@ namespace cpu {
 /// Scratch memory one thread reuses from pixel to pixel.
 struct PixelScratch {
     std::vector<double> weights;     ///< groups * n, in stored sample order
-    std::vector<double> sums;        ///< per colour channel
+    std::vector<double> sums;        ///< per colour channel (simple_sums)
     std::vector<double> group_alpha; ///< per group
     double filtered_depth = 0.0;     ///< filtered z mode: composited tidy midpoints
     std::vector<double> positions;
@@ -26,8 +26,12 @@ struct PixelScratch {
 /// then transmittance alone gives the weights.
 bool is_simple_pixel(const BandAccess& band, int64_t p);
 
-/// Flattens a simple pixel in one pass per alpha group: colour += T_k * c_k, T_k the exclusive
-/// product of (1 - a), stopping once T reaches 0. Writes every output of the pixel.
+/// Composites a simple pixel in one pass per alpha group: colour += T_k * c_k, T_k the
+/// exclusive product of (1 - a), stopping once T reaches 0; leaves the colour sums in
+/// scratch.sums and each group's alpha in scratch.group_alpha.
+void simple_sums(const BandAccess& band, int64_t p, PixelScratch& scratch);
+
+/// simple_sums, then every output of the pixel written.
 void flatten_simple_pixel(const BandAccess& band, int64_t p, PixelScratch& scratch);
 
 /// Weights of any pixel by the continuous formulation (events at distinct depths).
