@@ -11,7 +11,6 @@
 #include <fpc/flatten_reference.h>
 #include <fpc/resample.h>
 
-#include <cstring>
 #include <limits>
 #include <random>
 
@@ -27,25 +26,6 @@ constexpr fpc::Exec k_cpu{fpc::Backend::Cpu, 0};
 Box2i box(int x, int y, int w, int h)
 {
     return {x, y, x + w - 1, y + h - 1};
-}
-
-/// A copy of `image` with another display window.
-DeepImage with_display(const DeepImage& image, const Box2i& display)
-{
-    DeepImage out(image.data_window(), display, image.channels());
-    std::vector<uint32_t> counts(size_t(image.pixel_count()));
-    for (int64_t p = 0; p < image.pixel_count(); ++p)
-        counts[size_t(p)] = image.samples_in_pixel(p);
-    out.set_sample_counts(counts.data());
-    const size_t n = image.sample_count();
-    for (int c = 0; c < image.channel_count(); ++c) {
-        if (image.channels()[size_t(c)].type == fpc::PixelType::Uint)
-            std::memcpy(out.uints(c), image.uints(c), n * sizeof(uint32_t));
-        else
-            std::memcpy(out.floats(c), image.floats(c), n * sizeof(float));
-    }
-    out.set_state(image.state());
-    return out;
 }
 
 /// Point samples at strictly increasing depths, one alpha, no transparent emitters: the inputs
@@ -135,7 +115,7 @@ TEST(FlattenFiltered, TidyInputsEqualOiiotoolFlattenThenResize)
     for (const Case& c : cases) {
         DeepImage deep = tidy_deep(c.width, c.height, seed++, c.xmin, c.ymin);
         if (!c.display.empty())
-            deep = with_display(deep, c.display);
+            deep = fpc_test::with_display(deep, c.display);
         const std::string dir = fpc_test::scratch_dir("flatten_filtered_oiiotool");
         const FlatImage ref = oiiotool_flatten_resize(dir, deep, c.filter, c.size);
         const FlatImage got =

@@ -205,17 +205,13 @@ fpc::DeepImage band_of(const fpc::DeepImage& image, int y0, int y1)
     return band;
 }
 
-fpc::DeepImage without_depth(const fpc::DeepImage& image, const fpc::Box2i& display)
+namespace {
+
+/// The channels `from` of `image` (their specs `kept`), with another display window.
+fpc::DeepImage copy_channels(const fpc::DeepImage& image, const fpc::Box2i& display,
+                             const std::vector<fpc::ChannelSpec>& kept,
+                             const std::vector<int>& from)
 {
-    std::vector<fpc::ChannelSpec> kept;
-    std::vector<int> from;
-    for (int c = 0; c < image.channel_count(); ++c) {
-        const fpc::Channel& ch = image.channels()[size_t(c)];
-        if (ch.role != fpc::ChannelRole::Z && ch.role != fpc::ChannelRole::ZBack) {
-            kept.push_back({ch.name, ch.type});
-            from.push_back(c);
-        }
-    }
     fpc::DeepImage out(image.data_window(), display, fpc::make_channel_table(kept));
     std::vector<uint32_t> counts(size_t(image.pixel_count()));
     for (int64_t p = 0; p < image.pixel_count(); ++p)
@@ -229,6 +225,38 @@ fpc::DeepImage without_depth(const fpc::DeepImage& image, const fpc::Box2i& disp
             std::memcpy(out.floats(int(k)), image.floats(from[k]), n * sizeof(float));
     }
     return out;
+}
+
+/// The channels of `image` that `keep` accepts, with another display window.
+template <class Keep>
+fpc::DeepImage copy_channels_if(const fpc::DeepImage& image, const fpc::Box2i& display, Keep keep)
+{
+    std::vector<fpc::ChannelSpec> kept;
+    std::vector<int> from;
+    for (int c = 0; c < image.channel_count(); ++c) {
+        const fpc::Channel& ch = image.channels()[size_t(c)];
+        if (keep(ch)) {
+            kept.push_back({ch.name, ch.type});
+            from.push_back(c);
+        }
+    }
+    return copy_channels(image, display, kept, from);
+}
+
+} // namespace
+
+fpc::DeepImage with_display(const fpc::DeepImage& image, const fpc::Box2i& display)
+{
+    fpc::DeepImage out = copy_channels_if(image, display, [](const fpc::Channel&) { return true; });
+    out.set_state(image.state());
+    return out;
+}
+
+fpc::DeepImage without_depth(const fpc::DeepImage& image, const fpc::Box2i& display)
+{
+    return copy_channels_if(image, display, [](const fpc::Channel& ch) {
+        return ch.role != fpc::ChannelRole::Z && ch.role != fpc::ChannelRole::ZBack;
+    });
 }
 
 } // namespace fpc_test

@@ -58,6 +58,9 @@ fpc::DeepImage make_deep(const std::vector<fpc::ChannelSpec>& specs,
 /// Rows [y0, y1] of an image as a band of its own, as a file reader would deliver it.
 fpc::DeepImage band_of(const fpc::DeepImage& image, int y0, int y1);
 
+/// A copy of `image` with another display window.
+fpc::DeepImage with_display(const fpc::DeepImage& image, const fpc::Box2i& display);
+
 /// `image` without its Z and ZBack channels (samples in stored order), with another display
 /// window.
 fpc::DeepImage without_depth(const fpc::DeepImage& image, const fpc::Box2i& display);
