@@ -2,6 +2,7 @@
 ///
 ///   fpc_gpu_bench fig4 [--fragments 1M,64M] [--depths 1,2,4,...,4096] [--reps R] [--cpu]
 ///                      [--csv FILE] [--policy MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS]]
+///                      [--opaque SHARE]
 ///       The paper's Figure 4: a fixed number of fragments (R, G, B, A half and Z float, point
 ///       samples at distinct depths) scattered at random over a screen region whose size sets the
 ///       mean depth complexity. Fragments per second of the GPU schedules (device-resident: data
@@ -10,7 +11,8 @@
 ///       Each GPU result is also given as a fraction of the roofline: the bytes that must move
 ///       once (20 per fragment read, 4 + 20 per pixel for offsets and RGBA + Z written) over the
 ///       device-to-device copy bandwidth measured in the same run. --policy sets Auto's
-///       GpuSchedulePolicy thresholds, to measure candidates side by side.
+///       GpuSchedulePolicy thresholds, to measure candidates side by side; --opaque makes that
+///       share of the samples opaque (alpha 1), where the schedules may stop reading a pixel.
 ///   fpc_gpu_bench sorts [--fragments 16M] [--depths ...]
 ///       Sort methods on the same unsorted data: the backend's binned sort, CUB's segmented sort
 ///       (64- and 32-bit keys) and a global radix sort on (pixel, Z).
@@ -91,8 +93,9 @@ std::vector<uint64_t> parse_list(const std::string& s)
 
 /// `fragments` fragments over a region of about fragments/depth pixels: each pixel draws a
 /// Poisson(depth) count (the law of uniform scattering), per-row generators (thread-independent).
-/// Depths are distinct within a pixel and sorted; alpha in [0.01, 0.2].
-DeepImage scatter(uint64_t fragments, double depth, uint64_t seed)
+/// Depths are distinct within a pixel and sorted; alpha in [0.01, 0.2], or 1 for a share
+/// `opaque` of the samples (production surfaces, behind which nothing needs reading).
+DeepImage scatter(uint64_t fragments, double depth, uint64_t seed, double opaque = 0.0)
 {
     const double pixels = std::max(1.0, double(fragments) / depth);
     const int width = std::max(1, int(std::ceil(std::sqrt(pixels))));
@@ -130,7 +133,7 @@ DeepImage scatter(uint64_t fragments, double depth, uint64_t seed)
                     z[k] = std::nextafter(z[k - 1], 2e3f);
             for (uint32_t k = 0; k < n; ++k) {
                 const uint64_t i = first + k;
-                const float a = 0.01f + 0.19f * unit(rng);
+                const float a = unit(rng) < opaque ? 1.0f : 0.01f + 0.19f * unit(rng);
                 image.floats(3)[i] = a;
                 for (int c = 0; c < 3; ++c)
                     image.floats(c)[i] = a * unit(rng);
@@ -234,10 +237,13 @@ int fig4(int argc, char** argv)
     bool cpu = false;
     std::string csv_path;
     cuda::GpuSchedulePolicy policy;
+    double opaque = 0.0;
     for (int i = 2; i < argc; ++i) {
         const std::string a = argv[i];
         if (a == "--fragments" && i + 1 < argc)
             sizes = parse_list(argv[++i]);
+        else if (a == "--opaque" && i + 1 < argc)
+            opaque = std::atof(argv[++i]);
         else if (a == "--policy" && i + 1 < argc) {
             if (!parse_policy(argv[++i], policy)) {
                 std::cerr << "fig4: --policy takes MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS], not "
@@ -281,7 +287,7 @@ int fig4(int argc, char** argv)
     cuda::Flattener& f = cuda::thread_flattener();
     for (uint64_t size : sizes) {
         for (uint64_t depth : depths) {
-            DeepImage image = scatter(size, double(depth), 1234 + depth);
+            DeepImage image = scatter(size, double(depth), 1234 + depth, opaque);
             for (int order = 0; order < 2; ++order) {
                 if (order == 1)
                     shuffle_pixels(image, 99 + depth);

@@ -263,13 +263,13 @@ constexpr int kPpcThreads = 256;
 /// FRONT: this pass is the image's only one (one alpha group of at most kPassColours colours)
 /// and the options are the defaults, and the kernel also does finish_kernel's work for the
 /// pixels it owns: front Z, front ids, and the outputs of empty and all-zero-alpha pixels; one
-/// read of the pixel instead of two.
-template <int NC, bool FRONT>
+/// read of the pixel instead of two. STAGED false: every warp reads directly, and the kernel
+/// takes no shared memory (full occupancy, for chunks of at most kPpcDirect / 32 samples per
+/// pixel on average).
+template <int NC, bool FRONT, bool STAGED>
 __global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView pass, FinishView fv)
 {
     constexpr int kWarps = kPpcThreads / 32;
-    __shared__ float s_alpha[kWarps][kPpcRound];
-    __shared__ float s_col[NC > 0 ? NC : 1][kWarps][kPpcRound];
     const uint32_t p = global_thread();
     const uint32_t lane = threadIdx.x & 31u, warp = threadIdx.x / 32u;
     const uint32_t p0 = p - lane; // the warp's first pixel
@@ -301,11 +301,15 @@ __global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView p
         }
     };
     const uint32_t r0 = b.off[p0], r1 = b.off[min(p0 + 32u, uint32_t(b.npix))];
-    if (r1 - r0 <= kPpcDirect) {
+    if (!STAGED || r1 - r0 <= kPpcDirect) {
         composite_from_global();
-    } else {
+    } else if constexpr (STAGED) {
+        __shared__ float s_alpha[kWarps][kPpcRound];
+        __shared__ float s_col[NC > 0 ? NC : 1][kWarps][kPpcRound];
         const bool one_round = r1 - r0 <= kPpcRound;
         for (uint32_t base = r0; base < r1; base += kPpcRound) {
+            if (__all_sync(0xffffffffu, done))
+                break; // every pixel of the warp is opaque or finished: read no further
             const uint32_t n = min(kPpcRound, r1 - base);
             __syncwarp();
             for (uint32_t j = lane; j < n; j += 32u) {

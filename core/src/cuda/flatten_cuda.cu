@@ -314,18 +314,30 @@ unsigned grid(uint64_t n, unsigned threads = 256)
     return unsigned((n + threads - 1) / threads);
 }
 
-template <bool FRONT>
+template <bool FRONT, bool STAGED>
 void launch_ppc(int ncol, unsigned blocks, cudaStream_t s, const BandView& b, const PassView& pv,
                 const FinishView& fv)
 {
     switch (ncol) {
-    case 0: ppc_kernel<0, FRONT><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
-    case 1: ppc_kernel<1, FRONT><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
-    case 2: ppc_kernel<2, FRONT><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
-    case 3: ppc_kernel<3, FRONT><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
-    default: ppc_kernel<4, FRONT><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
+    case 0: ppc_kernel<0, FRONT, STAGED><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
+    case 1: ppc_kernel<1, FRONT, STAGED><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
+    case 2: ppc_kernel<2, FRONT, STAGED><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
+    case 3: ppc_kernel<3, FRONT, STAGED><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
+    default: ppc_kernel<4, FRONT, STAGED><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
     }
     FPC_CUDA_CHECK_LAUNCH(ppc_kernel);
+}
+
+/// The PPC kernel for a chunk: staged in shared memory past kPpcDirect / 32 samples per pixel
+/// on average, else without shared memory (its warps would nearly all read directly anyway).
+template <bool FRONT>
+void launch_ppc(int ncol, unsigned blocks, cudaStream_t s, const BandView& b, const PassView& pv,
+                const FinishView& fv)
+{
+    if (uint64_t(b.nsamp) * 32u > uint64_t(b.npix) * kPpcDirect)
+        launch_ppc<FRONT, true>(ncol, blocks, s, b, pv, fv);
+    else
+        launch_ppc<FRONT, false>(ncol, blocks, s, b, pv, fv);
 }
 
 void launch_fpc(int ncol, unsigned tiles, cudaStream_t s, const BandView& b, const PassView& pv,

@@ -360,7 +360,7 @@ __global__ void segment_bounds_kernel(BandView b, uint32_t* begin, uint32_t* end
         return;
     const uint32_t s = b.off[p], e = b.off[p + 1];
     begin[p] = s;
-    end[p] = in_class(b, p, s, e, kRankSort, kSegmentSort) ? e : s;
+    end[p] = (b.flags[p] & kUnsorted) && segment_sort_class(e - s) ? e : s;
 }
 
 /// Keys (Z) and stored indices of every sample, coalesced (the sort reads only its segments').
