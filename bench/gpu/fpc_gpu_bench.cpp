@@ -1,7 +1,8 @@
 /// fpc_gpu_bench: the GPU measurements of docs/PERFORMANCE.md, "GPU".
 ///
 ///   fpc_gpu_bench fig4 [--fragments 1M,64M] [--depths 1,2,4,...,4096] [--reps R] [--cpu]
-///                      [--csv FILE] [--policy MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS]]
+///                      [--csv FILE]
+///                      [--policy MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS[,ONE_PASS_MEAN]]]
 ///                      [--opaque SHARE]
 ///       The paper's Figure 4: a fixed number of fragments (R, G, B, A half and Z float, point
 ///       samples at distinct depths) scattered at random over a screen region whose size sets the
@@ -211,16 +212,17 @@ double time_cpu(const DeepImage& image, Schedule schedule, int reps, bool warm_u
     return median(t);
 }
 
-/// "MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS]" into policy's thresholds; false (policy
-/// unchanged) for anything else.
+/// "MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS[,ONE_PASS_MEAN]]" into policy's thresholds; false
+/// (policy unchanged) for anything else.
 bool parse_policy(const char* text, cuda::GpuSchedulePolicy& policy)
 {
     cuda::GpuSchedulePolicy p = policy;
     unsigned long long min_pixels = p.pixel_min_pixels;
     char rest = 0;
-    const int n = std::sscanf(text, "%lf,%lf,%u,%llu%c", &p.pixel_max_mean,
-                              &p.unsorted_pixel_max_mean, &p.pixel_max_depth, &min_pixels, &rest);
-    if (n != 3 && n != 4)
+    const int n = std::sscanf(text, "%lf,%lf,%u,%llu,%lf%c", &p.pixel_max_mean,
+                              &p.unsorted_pixel_max_mean, &p.pixel_max_depth, &min_pixels,
+                              &p.one_pass_max_mean, &rest);
+    if (n < 3 || n > 5)
         return false;
     p.pixel_min_pixels = min_pixels;
     policy = p;
@@ -246,7 +248,8 @@ int fig4(int argc, char** argv)
             opaque = std::atof(argv[++i]);
         else if (a == "--policy" && i + 1 < argc) {
             if (!parse_policy(argv[++i], policy)) {
-                std::cerr << "fig4: --policy takes MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS], not "
+                std::cerr << "fig4: --policy takes "
+                             "MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS[,ONE_PASS_MEAN]], not "
                           << argv[i] << "\n";
                 return 2;
             }

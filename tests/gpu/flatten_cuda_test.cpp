@@ -467,6 +467,91 @@ TEST(CudaFlatten, UnsortedFirstBinPixelsWithoutTheSegmentedSortEqualReference)
         EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
 }
 
+/// A shallow band (at most 2 samples per pixel on average) under the default options, run on a
+/// Flattener so that its statistics show which pixels the one pass (shallow_pvt.cuh) finished:
+/// every kind it takes and every kind it leaves is here, and the result equals the reference.
+/// Pixels of 0-2 samples, some of 5-32 (composited from memory), a few longer ones and, in
+/// every 37th pixel, two samples at one depth (coincident: the general path); with a ZBack
+/// channel, every 41st pixel holds a volume.
+void check_one_pass(bool unsorted, bool zback)
+{
+    const int width = 96, height = 40;
+    std::mt19937_64 rng(unsorted ? 411 : 412);
+    std::vector<uint32_t> counts(size_t(width * height));
+    for (size_t p = 0; p < counts.size(); ++p)
+        counts[p] = p % 151 == 0 ? uint32_t(33 + rng() % 60)
+                    : p % 47 == 0  ? uint32_t(5 + rng() % 28)
+                                   : uint32_t(rng() % 3);
+    DeepImage deep = points_image(width, height, counts, unsorted ? 413 : 414, unsorted, 0.3f);
+    ASSERT_LE(deep.sample_count(), 2 * uint64_t(deep.pixel_count()));
+    for (int64_t p = 0; p < deep.pixel_count(); p += 37)
+        if (deep.samples_in_pixel(p) >= 2)
+            deep.floats(4)[deep.offsets()[p] + 1] = deep.floats(4)[deep.offsets()[p]];
+    if (zback) {
+        deep = with_point_zback(deep);
+        for (int64_t p = 0; p < deep.pixel_count(); p += 41)
+            if (deep.samples_in_pixel(p) > 0)
+                deep.floats(5)[deep.offsets()[p]] += 0.0005f;
+    }
+    const FlatImage ref = fpc_test::reference_of(deep);
+    cuda::Flattener& f = cuda::thread_flattener();
+    f.upload(deep, 0, height - 1);
+    for (Schedule schedule : {Schedule::Pixel, Schedule::Auto}) {
+        FlattenOptions options;
+        options.schedule = schedule;
+        f.run(options);
+        FlatImage flat = poisoned_flat(deep);
+        f.download(flat);
+        EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule);
+        const cuda::GpuRunStats& st = f.stats();
+        EXPECT_GT(st.one_pass_pixels, st.nonempty_pixels * 17 / 20) << st;
+        EXPECT_LT(st.one_pass_pixels, st.nonempty_pixels) << st;
+        EXPECT_GT(st.general_pixels, 0) << st;
+        EXPECT_EQ(st.one_pass_sorted > 0, unsorted) << st;
+        EXPECT_EQ(st.unsorted_pixels > 0, unsorted) << st;
+    }
+}
+
+TEST(CudaFlatten, OnePassOverShallowSortedBandsEqualsReference)
+{
+    FPC_REQUIRE_CUDA();
+    check_one_pass(false, false);
+}
+TEST(CudaFlatten, OnePassOverShallowUnsortedBandsEqualsReference)
+{
+    FPC_REQUIRE_CUDA();
+    check_one_pass(true, false);
+}
+TEST(CudaFlatten, OnePassOverShallowBandsWithVolumesEqualsReference)
+{
+    FPC_REQUIRE_CUDA();
+    check_one_pass(true, true);
+}
+
+/// Figure 4's shallow input (point samples at distinct depths, at most 32 per pixel): the one
+/// pass finishes every pixel, sorted or not, and nothing runs after it.
+TEST(CudaFlatten, OnePassFinishesEverySimpleShallowPixel)
+{
+    FPC_REQUIRE_CUDA();
+    const int width = 128, height = 64;
+    std::mt19937_64 rng(415);
+    std::vector<uint32_t> counts(size_t(width * height));
+    for (size_t p = 0; p < counts.size(); ++p)
+        counts[p] = p % 31 == 0 ? uint32_t(rng() % 33) : uint32_t(rng() % 3);
+    for (bool unsorted : {false, true}) {
+        const DeepImage deep = points_image(width, height, counts, 416, unsorted, 0.5f);
+        cuda::Flattener& f = cuda::thread_flattener();
+        f.upload(deep, 0, height - 1);
+        f.run(FlattenOptions{});
+        FlatImage flat = poisoned_flat(deep);
+        f.download(flat);
+        EXPECT_TRUE(near_reference(flat, fpc_test::reference_of(deep), deep));
+        const cuda::GpuRunStats& st = f.stats();
+        EXPECT_EQ(st.one_pass_pixels, st.nonempty_pixels) << st;
+        EXPECT_EQ(st.unsorted_pixels + st.general_pixels, 0) << st;
+    }
+}
+
 TEST(CudaFlattenLarge, PixelsOf1To100000SamplesUnsorted)
 {
     FPC_REQUIRE_CUDA();

@@ -18,12 +18,19 @@ enum : uint32_t {
     kUnsorted = 1u, ///< stored order is not (Z, ZBack) order: read samples through `order`
     kVolume = 2u,   ///< holds a volume sample (ZBack > Z)
     kTie = 4u,      ///< two consecutive samples (in sorted order) share Z
+    kDone = 8u,     ///< composited and finished by shallow_kernel: every later pass skips it
 };
 
 /// Pixels that need the general (volumetric, merging) path; all others are "simple".
 __host__ __device__ inline bool is_general(uint32_t flags)
 {
     return (flags & (kVolume | kTie)) != 0;
+}
+
+/// Simple pixels that a composite pass still has to do.
+__host__ __device__ inline bool is_simple_pending(uint32_t flags)
+{
+    return (flags & (kVolume | kTie | kDone)) == 0;
 }
 
 /// Colour channels one pass over an alpha group composites.
@@ -76,20 +83,24 @@ struct PassView {
     int depth_col = -1;
 };
 
-/// Statistics of a band that the host reads back to plan the next steps.
+/// Statistics of a band that the host reads back to plan the next steps. The fields up to
+/// done_unsorted are summed per block (Tally, in this order); the bins are appended to directly.
 struct DevStats {
     unsigned long long nonempty;
     unsigned long long max_depth;
     unsigned long long unsorted_pixels;
     unsigned long long unsorted_samples;
-    unsigned long long small_unsorted;       ///< unsorted pixels of <= kSmallSort samples
-    unsigned long long rank_unsorted;        ///< of those, pixels of <= kRankSort samples
-    unsigned long long segment_unsorted;     ///< of kRankSort+1..kSegmentSort samples
-    unsigned long long segment_samples;      ///< the samples of those
-    unsigned long long bin_count[kSortBins]; ///< larger unsorted pixels, per bin
-    unsigned long long big_samples;          ///< samples of the last bin's pixels
+    unsigned long long small_unsorted;   ///< unsorted pixels of <= kSmallSort samples
+    unsigned long long rank_unsorted;    ///< of those, pixels of <= kRankSort samples
+    unsigned long long segment_unsorted; ///< of kRankSort+1..kSegmentSort samples
+    unsigned long long segment_samples;  ///< the samples of those
     unsigned long long general_pixels;
     unsigned long long general_samples;
+    unsigned long long done_pixels;   ///< non-empty pixels finished by shallow_kernel (kDone)
+    unsigned long long done_samples;  ///< their samples
+    unsigned long long done_unsorted; ///< of those, pixels it sorted itself
+    unsigned long long bin_count[kSortBins]; ///< larger unsorted pixels, per bin
+    unsigned long long big_samples;          ///< samples of the last bin's pixels
 };
 
 /// Bin of an unsorted pixel of n > kSmallSort samples: bin k holds (2^(k+6), 2^(k+7)].

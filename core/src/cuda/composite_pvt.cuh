@@ -9,6 +9,7 @@
 
 #include <climits>
 #include <cmath>
+#include <cstddef>
 
 FPC_NAMESPACE_BEGIN
 namespace cuda {
@@ -167,85 +168,178 @@ __device__ __forceinline__ uint32_t pixel_bits(const BandView& b, uint32_t s, ui
     return bits;
 }
 
+/// A thread's share of a band's DevStats over the pixels it visits, summed per block and added
+/// to the band's with one set of atomics per block (same-address atomics per warp would
+/// serialise: 2M of them for 64M pixels). Every thread of the block calls flush().
+struct Tally {
+    /// Indices of v (named apart from the class bits: `f & kUnsorted` below means the bit).
+    enum Field {
+        kNonemptyPixels,
+        kMaxDepth,
+        kUnsortedPixels,
+        kUnsortedSamples,
+        kSmallUnsorted,
+        kRankUnsorted,
+        kSegmentUnsorted,
+        kSegmentSamples,
+        kGeneralPixels,
+        kGeneralSamples,
+        kDonePixels,
+        kDoneSamples,
+        kDoneUnsorted,
+        kFields
+    };
+    /// 32 bits: a chunk holds at most 2^27 samples and pixels (Flattener::kMaxSamples).
+    uint32_t v[kFields] = {};
+
+    __device__ __forceinline__ void pixel(uint32_t n)
+    {
+        v[kNonemptyPixels] += n > 0;
+        v[kMaxDepth] = v[kMaxDepth] > n ? v[kMaxDepth] : n;
+    }
+
+    /// Pixel p of n samples with class bits f, still to composite. mode 0: unsorted pixels go to
+    /// their sort classes (the larger ones to the bin lists), the others count as general when
+    /// they are; mode 1 (after sorting): general counts only.
+    __device__ __forceinline__ void classified(DevStats* st, const BinLists& lists, uint32_t p,
+                                               uint32_t n, uint32_t f, int mode)
+    {
+        if (mode == 0 && (f & kUnsorted)) {
+            v[kUnsortedPixels] += 1;
+            v[kUnsortedSamples] += n;
+            const bool segment = segment_sort_class(n);
+            v[kSegmentUnsorted] += segment;
+            v[kSegmentSamples] += segment ? n : 0u;
+            if (n <= kSmallSort) {
+                v[kSmallUnsorted] += 1;
+                v[kRankUnsorted] += n <= kRankSort;
+            } else {
+                const int bin = sort_bin(n);
+                const unsigned long long slot = atomicAdd(&st->bin_count[bin], 1ull);
+                lists.list[bin][slot] = p;
+                if (bin == kSortBins - 1)
+                    atomicAdd(&st->big_samples, (unsigned long long)n);
+            }
+            return;
+        }
+        if (n > 0 && is_general(f)) {
+            v[kGeneralPixels] += 1;
+            v[kGeneralSamples] += n;
+        }
+    }
+
+    /// A pixel of n samples composited and finished in place (kDone).
+    __device__ __forceinline__ void done(uint32_t n, bool was_unsorted)
+    {
+        v[kDonePixels] += n > 0;
+        v[kDoneSamples] += n;
+        v[kDoneUnsorted] += was_unsorted;
+    }
+
+    template <int THREADS> __device__ void flush(DevStats* st)
+    {
+        __shared__ unsigned long long s_v[THREADS / 32][kFields];
+#pragma unroll
+        for (int k = 0; k < kFields; ++k) {
+            const unsigned long long w = k == kMaxDepth ? warp_max(v[k]) : warp_sum(v[k]);
+            if ((threadIdx.x & 31) == 0)
+                s_v[threadIdx.x / 32][k] = w;
+        }
+        __syncthreads();
+        if (threadIdx.x >= kFields)
+            return;
+        const int k = threadIdx.x;
+        unsigned long long t = 0;
+        for (int w = 0; w < THREADS / 32; ++w)
+            t = k == kMaxDepth ? (t > s_v[w][k] ? t : s_v[w][k]) : t + s_v[w][k];
+        if (!t)
+            return;
+        unsigned long long* field = &st->nonempty + k; // DevStats begins with the fields, in order
+        if (k == kMaxDepth)
+            atomicMax(field, t);
+        else
+            atomicAdd(field, t);
+    }
+};
+static_assert(offsetof(DevStats, done_unsorted) ==
+                  Tally::kDoneUnsorted * sizeof(unsigned long long),
+              "DevStats begins with Tally's fields, in Tally's order");
+
 /// Band statistics, bin lists of unsorted pixels (mode 0), general counts (both modes), over a
-/// grid-stride loop of pixels with one set of atomics per block (same-address atomics per warp
-/// would serialise: 2M of them for 64M pixels). mode 0 also clears kTie of unsorted pixels
-/// (their stored order says nothing about ties). CLASSIFY (mode 0, shallow bands): each thread
-/// classifies its pixels itself and writes their flags, in place of the flags' clearing, the
-/// tile map and classify_kernel: one read of the offsets and Z instead of three passes.
+/// grid-stride loop of pixels. mode 0 also clears kTie of unsorted pixels (their stored order
+/// says nothing about ties). CLASSIFY (mode 0, shallow bands): each thread classifies its pixels
+/// itself and writes their flags, in place of the flags' clearing, the tile map and
+/// classify_kernel: one read of the offsets and Z instead of three passes.
 constexpr int kStatsThreads = 256;
-constexpr int kStatsFields = 10;
+
+/// The flags of a pixel found to have class bits f in stored order (mode 0): the ties of an
+/// unsorted pixel are found after sorting.
+__device__ __forceinline__ uint32_t stored_order_flags(uint32_t f)
+{
+    return (f & kUnsorted) ? f & ~kTie : f;
+}
 
 template <bool CLASSIFY>
 __global__ void __launch_bounds__(kStatsThreads)
     stats_kernel(BandView b, DevStats* st, BinLists lists, int mode)
 {
-    // nonempty, max depth, unsorted pixels, unsorted samples, small unsorted, general, general
-    // samples, rank unsorted, segment unsorted, segment samples
-    unsigned long long v[kStatsFields] = {};
+    Tally tally;
     for (uint32_t p = global_thread(); p < uint32_t(b.npix); p += gridDim.x * blockDim.x) {
         const uint32_t s = b.off[p], e = b.off[p + 1], n = e - s;
         const uint32_t found = CLASSIFY ? pixel_bits(b, s, e) : b.flags[p];
-        uint32_t f = found;
-        if (mode == 0 && (f & kUnsorted))
-            f &= ~kTie; // its ties are found after sorting
+        const uint32_t f = mode == 0 ? stored_order_flags(found) : found;
         if (CLASSIFY || f != found)
             b.flags[p] = f;
-        if (mode == 0) {
-            v[0] += n > 0;
-            v[1] = v[1] > n ? v[1] : n;
-            if (f & kUnsorted) {
-                v[2] += 1;
-                v[3] += n;
-                const bool segment = segment_sort_class(n);
-                v[8] += segment;
-                v[9] += segment ? n : 0u;
-                if (n <= kSmallSort) {
-                    v[4] += 1;
-                    v[7] += n <= kRankSort;
-                } else {
-                    const int bin = sort_bin(n);
-                    const unsigned long long slot = atomicAdd(&st->bin_count[bin], 1ull);
-                    lists.list[bin][slot] = p;
-                    if (bin == kSortBins - 1)
-                        atomicAdd(&st->big_samples, (unsigned long long)n);
-                }
-                continue;
-            }
-        }
-        if (n > 0 && is_general(f)) {
-            v[5] += 1;
-            v[6] += n;
-        }
+        if (mode == 0)
+            tally.pixel(n);
+        tally.classified(st, lists, p, n, f, mode);
     }
-    __shared__ unsigned long long s_v[kStatsThreads / 32][kStatsFields];
-#pragma unroll
-    for (int k = 0; k < kStatsFields; ++k)
-        v[k] = k == 1 ? warp_max(v[k]) : warp_sum(v[k]);
-    if ((threadIdx.x & 31) == 0)
-        for (int k = 0; k < kStatsFields; ++k)
-            s_v[threadIdx.x / 32][k] = v[k];
-    __syncthreads();
-    if (threadIdx.x < kStatsFields) {
-        const int k = threadIdx.x;
-        unsigned long long t = 0;
-        for (int w = 0; w < kStatsThreads / 32; ++w)
-            t = k == 1 ? (t > s_v[w][k] ? t : s_v[w][k]) : t + s_v[w][k];
-        if (t) {
-            unsigned long long* field[kStatsFields] = {&st->nonempty,         &st->max_depth,
-                                                       &st->unsorted_pixels,  &st->unsorted_samples,
-                                                       &st->small_unsorted,   &st->general_pixels,
-                                                       &st->general_samples,  &st->rank_unsorted,
-                                                       &st->segment_unsorted, &st->segment_samples};
-            if (k == 1)
-                atomicMax(field[k], t);
-            else
-                atomicAdd(field[k], t);
-        }
-    }
+    tally.flush<kStatsThreads>(st);
 }
 
-// ---- pixel-parallel composite (PPC) --------------------------------------------------------
+// ---- pixel-parallel composite (PPC)
+
+/// One pixel's simple composite, front to back: T *= (1 - a), C += T_before * c, in double,
+/// stopping at T = 0 (nothing behind an opaque sample contributes: no 0 * Inf). FRONT also keeps
+/// the first sample with non-zero alpha, for the fused finish (write_front).
+template <int NC, bool FRONT> struct FrontToBack {
+    double t = 1.0;
+    double c[NC > 0 ? NC : 1] = {};
+    uint32_t found = UINT_MAX;
+    bool done = false;
+
+    template <class Colour> __device__ __forceinline__ void add(uint32_t idx, float a, Colour colour)
+    {
+        if (FRONT && found == UINT_MAX && a > 0.0f)
+            found = idx;
+#pragma unroll
+        for (int k = 0; k < NC; ++k)
+            c[k] += t * double(colour(k));
+        t *= 1.0 - double(a);
+        done = t == 0.0;
+    }
+
+    /// The pass's outputs of pixel p; under FRONT also front Z, front ids and the outputs of an
+    /// empty or all-zero-alpha pixel (which flattens as empty).
+    __device__ __forceinline__ void store(const BandView& b, const PassView& pass,
+                                          const FinishView& fv, uint32_t p)
+    {
+        if (FRONT) {
+            write_front(b, fv, p, found);
+            if (found == UINT_MAX) {
+                t = 1.0;
+#pragma unroll
+                for (int k = 0; k < NC; ++k)
+                    c[k] = 0.0;
+            }
+        }
+        if (pass.alpha_out)
+            pass.alpha_out[p] = float(1.0 - t);
+#pragma unroll
+        for (int k = 0; k < NC; ++k)
+            pass.col_out[k][p] = float(c[k]);
+    }
+};
 
 /// Samples a warp of the PPC kernel stages in shared memory per round, per channel; warps whose
 /// pixels hold at most kPpcDirect samples read them straight from global memory.
@@ -278,26 +372,15 @@ __global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView p
     const bool mine = p < uint32_t(b.npix);
     const uint32_t f = mine ? b.flags[p] : 0u;
     const uint32_t s = mine ? b.off[p] : 0u, e = mine ? b.off[p + 1] : 0u;
-    const bool active = mine && !is_general(f) && (FRONT || s != e);
+    const bool active = mine && is_simple_pending(f) && (FRONT || s != e);
     const bool unsorted = (f & kUnsorted) != 0;
 
-    double t = 1.0;
-    double c[NC > 0 ? NC : 1] = {};
-    uint32_t found = UINT_MAX; // first sample with non-zero alpha
-    bool done = !active;       // opaque (T = 0): nothing behind contributes (no 0 * Inf)
-    auto composite = [&](uint32_t idx, float a, auto colour) {
-        if (FRONT && found == UINT_MAX && a > 0.0f)
-            found = idx;
-#pragma unroll
-        for (int k = 0; k < NC; ++k)
-            c[k] += t * double(colour(k));
-        t *= 1.0 - double(a);
-        done = t == 0.0;
-    };
+    FrontToBack<NC, FRONT> sum;
+    sum.done = !active;
     auto composite_from_global = [&] {
-        for (uint32_t i = s; !done && i < e; ++i) {
+        for (uint32_t i = s; !sum.done && i < e; ++i) {
             const uint32_t idx = stored_index(b, f, i);
-            composite(idx, pass.alpha[idx], [&](int k) { return pass.col[k][idx]; });
+            sum.add(idx, pass.alpha[idx], [&](int k) { return pass.col[k][idx]; });
         }
     };
     const uint32_t r0 = b.off[p0], r1 = b.off[min(p0 + 32u, uint32_t(b.npix))];
@@ -308,7 +391,7 @@ __global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView p
         __shared__ float s_col[NC > 0 ? NC : 1][kWarps][kPpcRound];
         const bool one_round = r1 - r0 <= kPpcRound;
         for (uint32_t base = r0; base < r1; base += kPpcRound) {
-            if (__all_sync(0xffffffffu, done))
+            if (__all_sync(0xffffffffu, sum.done))
                 break; // every pixel of the warp is opaque or finished: read no further
             const uint32_t n = min(kPpcRound, r1 - base);
             __syncwarp();
@@ -321,31 +404,17 @@ __global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView p
             __syncwarp();
             if (unsorted && !one_round)
                 continue;
-            for (uint32_t i = max(s, base); !done && i < min(e, base + n); ++i) {
+            for (uint32_t i = max(s, base); !sum.done && i < min(e, base + n); ++i) {
                 const uint32_t idx = unsorted ? b.order[i] : i;
                 const uint32_t j = idx - base;
-                composite(idx, s_alpha[warp][j], [&](int k) { return s_col[k][warp][j]; });
+                sum.add(idx, s_alpha[warp][j], [&](int k) { return s_col[k][warp][j]; });
             }
         }
         if (unsorted && !one_round)
             composite_from_global();
     }
-    if (!active)
-        return;
-    if (FRONT) {
-        write_front(b, fv, p, found);
-        if (found == UINT_MAX) { // empty, or only zero alpha: flattens as empty
-            t = 1.0;
-#pragma unroll
-            for (int k = 0; k < NC; ++k)
-                c[k] = 0.0;
-        }
-    }
-    if (pass.alpha_out)
-        pass.alpha_out[p] = float(1.0 - t);
-#pragma unroll
-    for (int k = 0; k < NC; ++k)
-        pass.col_out[k][p] = float(c[k]);
+    if (active)
+        sum.store(b, pass, fv, p);
 }
 
 // ---- fragment-parallel composite (FPC) -----------------------------------------------------
@@ -439,7 +508,7 @@ __global__ void __launch_bounds__(kTileThreads, 2)
             p = next_pixel(b.off, p, pl, i);
             const uint32_t f = b.flags[p];
             pix[k] = p;
-            if (!is_general(f))
+            if (is_simple_pending(f))
                 active |= 1u << k;
             if (f & kUnsorted) {
                 gather = true;
@@ -517,7 +586,7 @@ __global__ void fpc_fixup_kernel(BandView b, PassView pass, FpcPartials part, ui
     const uint32_t s0 = t * kTile, s1 = min(b.nsamp, s0 + kTile);
     const int p = b.tile_last[t];
     const uint32_t ps = b.off[p], pe = b.off[p + 1];
-    if (ps < s0 || pe <= s1 || is_general(b.flags[p]))
+    if (ps < s0 || pe <= s1 || !is_simple_pending(b.flags[p]))
         return; // not a simple pixel that begins in tile t and continues
     double tr = part.tail_t[t];
     double c[NC > 0 ? NC : 1];

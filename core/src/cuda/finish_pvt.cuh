@@ -134,7 +134,7 @@ __global__ void finish_kernel(BandView b, FinishView fv)
     if (p >= uint32_t(b.npix))
         return;
     const uint32_t f = b.flags[p];
-    if (fv.general_only && !is_general(f))
+    if ((f & kDone) || (fv.general_only && !is_general(f)))
         return;
     const uint32_t s = b.off[p], e = b.off[p + 1];
     uint32_t found = UINT_MAX; // first visible sample in sorted order

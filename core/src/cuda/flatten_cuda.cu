@@ -9,6 +9,7 @@
 #include "cuda/flatten_cuda.h"
 #include "cuda/flatten_cuda_pvt.h"
 #include "cuda/general_pvt.cuh"
+#include "cuda/shallow_pvt.cuh"
 #include "cuda/sort_pvt.cuh"
 #include "cuda/workspace_pvt.cuh"
 #include "flatten_layout_pvt.h"
@@ -340,6 +341,34 @@ void launch_ppc(int ncol, unsigned blocks, cudaStream_t s, const BandView& b, co
         launch_ppc<FRONT, false>(ncol, blocks, s, b, pv, fv);
 }
 
+/// shallow_kernel over a band, a grid of as many blocks as the device holds at once (its loop
+/// strides over the pixels; the statistics take one set of atomics per block).
+template <int NC, bool MARK>
+void launch_shallow(int sms, cudaStream_t s, const BandView& b, const PassView& pv,
+                    const FinishView& fv, DevStats* st, const BinLists& lists)
+{
+    int per_sm = 0;
+    FPC_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(
+        &per_sm, shallow_kernel<NC, MARK>, kShallowThreads, 0));
+    const unsigned blocks =
+        std::min(grid(uint64_t(b.npix), kShallowThreads), unsigned(std::max(1, per_sm) * sms));
+    shallow_kernel<NC, MARK><<<blocks, kShallowThreads, 0, s>>>(b, pv, fv, st, lists);
+    FPC_CUDA_CHECK_LAUNCH(shallow_kernel);
+}
+
+/// The first one pass (outputs); the marking one takes no colours.
+void launch_shallow(int ncol, int sms, cudaStream_t s, const BandView& b, const PassView& pv,
+                    const FinishView& fv, DevStats* st, const BinLists& lists)
+{
+    switch (ncol) {
+    case 0: launch_shallow<0, false>(sms, s, b, pv, fv, st, lists); break;
+    case 1: launch_shallow<1, false>(sms, s, b, pv, fv, st, lists); break;
+    case 2: launch_shallow<2, false>(sms, s, b, pv, fv, st, lists); break;
+    case 3: launch_shallow<3, false>(sms, s, b, pv, fv, st, lists); break;
+    default: launch_shallow<4, false>(sms, s, b, pv, fv, st, lists); break;
+    }
+}
+
 void launch_fpc(int ncol, unsigned tiles, cudaStream_t s, const BandView& b, const PassView& pv,
                 const FpcPartials& part)
 {
@@ -378,7 +407,8 @@ std::ostream& operator<<(std::ostream& os, const GpuSchedulePolicy& policy)
     return os << "GpuSchedulePolicy{pixel_max_mean=" << policy.pixel_max_mean
               << ", unsorted_pixel_max_mean=" << policy.unsorted_pixel_max_mean
               << ", pixel_max_depth=" << policy.pixel_max_depth
-              << ", pixel_min_pixels=" << policy.pixel_min_pixels << "}";
+              << ", pixel_min_pixels=" << policy.pixel_min_pixels
+              << ", one_pass_max_mean=" << policy.one_pass_max_mean << "}";
 }
 
 std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
@@ -387,6 +417,7 @@ std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
               << " samples=" << s.samples << " max_depth=" << s.max_depth
               << " unsorted=" << s.unsorted_pixels << "/" << s.unsorted_samples
               << " general=" << s.general_pixels << "/" << s.general_samples
+              << " one_pass=" << s.one_pass_pixels << " (sorted " << s.one_pass_sorted << ")"
               << " schedule=" << to_string(s.schedule);
 }
 
@@ -404,7 +435,8 @@ struct Flattener::Impl {
     int width = 0, xmin = 0, y0 = 0, y1 = -1;
     int npix = 0;
     uint32_t nsamp = 0;
-    unsigned stats_blocks = 1024; ///< grid of the stats kernel: a few blocks per multiprocessor
+    int sms = 1;
+    unsigned stats_blocks = 1024; ///< grid of the stats kernel: as many blocks as run at once
 
     // The last run.
     ChannelPlan plan;
@@ -418,10 +450,11 @@ struct Flattener::Impl {
                         "CUDA flatten: no usable CUDA device (" + device_status() + ")");
         FPC_CUDA_CHECK(cudaStreamCreateWithFlags(&stream, cudaStreamNonBlocking));
         FPC_CUDA_CHECK(cudaMallocHost(&h_stats, sizeof(DevStats)));
-        int device = 0, sms = 0;
+        int device = 0;
         FPC_CUDA_CHECK(cudaGetDevice(&device));
         FPC_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device));
-        stats_blocks = unsigned(std::max(1, sms) * 4);
+        sms = std::max(1, sms);
+        stats_blocks = unsigned(sms * 8); // 8 blocks of kStatsThreads fill a multiprocessor
     }
     ~Impl()
     {
@@ -643,17 +676,23 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
     if (m.npix == 0)
         return;
     const BandView b = m.band();
-    // Shallow bands are classified pixel by pixel inside the statistics pass, which writes every
-    // pixel's flags; deeper ones sample-parallel in tiles, or'ing into cleared flags.
+    // Shallow chunks under the fused PPC's conditions take the one pass, which finishes most of
+    // their pixels (and marks and classifies all of them when it leaves some); other shallow ones
+    // are classified pixel by pixel in the statistics pass, which writes every pixel's flags.
+    // Deeper ones sample-parallel in tiles, or'ing into cleared flags.
     const bool classify_pixels =
         m.nsamp > 0 && uint64_t(m.nsamp) <= kPixelClassifyMean * uint64_t(m.npix);
-    if (!classify_pixels)
-        FPC_CUDA_CHECK(cudaMemsetAsync(m.buf.flags, 0, size_t(m.npix) * sizeof(uint32_t), s));
     FPC_CUDA_CHECK(cudaMemsetAsync(m.buf.stats, 0, sizeof(DevStats), s));
 
     std::vector<PassView> passes;
     FinishView fv = m.prepare_outputs(passes);
-    bool fused_front = false; // a single PPC pass also wrote Z, ids and empty pixels
+    const bool one_front_pass = passes.size() == 1 && m.plan.defaults;
+    const bool one_pass = m.nsamp > 0 &&
+                          double(m.nsamp) <= policy.one_pass_max_mean * double(m.npix) &&
+                          one_front_pass && options.schedule != Schedule::Fragment;
+    if (!one_pass && !classify_pixels)
+        FPC_CUDA_CHECK(cudaMemsetAsync(m.buf.flags, 0, size_t(m.npix) * sizeof(uint32_t), s));
+    bool fused_front = false; // the PPC pass (or the one pass) also wrote Z, ids and empty pixels
     uint64_t general_pixels = 0;
     if (m.nsamp > 0) {
         if (m.plan.filtered) {
@@ -671,22 +710,38 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             FPC_CUDA_CHECK_LAUNCH(tile_map_kernel);
             tiles_mapped = true;
         };
-        if (classify_pixels) {
-            stats_kernel<true><<<stats_grid, kStatsThreads, 0, s>>>(b, m.buf.stats, m.buf.lists, 0);
+        if (one_pass) {
+            launch_shallow(passes[0].ncol, m.sms, s, b, passes[0], fv, m.buf.stats, m.buf.lists);
+            m.read_stats();
+            if (m.h_stats->done_pixels < m.h_stats->nonempty) { // pixels left: mark and classify
+                FPC_CUDA_CHECK(cudaMemsetAsync(m.buf.stats, 0, sizeof(DevStats), s));
+                launch_shallow<0, true>(m.sms, s, b, passes[0], fv, m.buf.stats, m.buf.lists);
+                m.read_stats();
+            }
         } else {
-            map_tiles();
-            classify_kernel<<<tiles, kTileThreads, 0, s>>>(b, 0);
-            FPC_CUDA_CHECK_LAUNCH(classify_kernel);
-            stats_kernel<false>
-                <<<stats_grid, kStatsThreads, 0, s>>>(b, m.buf.stats, m.buf.lists, 0);
+            if (classify_pixels) {
+                stats_kernel<true>
+                    <<<stats_grid, kStatsThreads, 0, s>>>(b, m.buf.stats, m.buf.lists, 0);
+            } else {
+                map_tiles();
+                classify_kernel<<<tiles, kTileThreads, 0, s>>>(b, 0);
+                FPC_CUDA_CHECK_LAUNCH(classify_kernel);
+                stats_kernel<false>
+                    <<<stats_grid, kStatsThreads, 0, s>>>(b, m.buf.stats, m.buf.lists, 0);
+            }
+            FPC_CUDA_CHECK_LAUNCH(stats_kernel);
+            m.read_stats();
         }
-        FPC_CUDA_CHECK_LAUNCH(stats_kernel);
-        m.read_stats();
         DevStats h = *m.h_stats;
         st.nonempty_pixels = int64_t(h.nonempty);
         st.max_depth = uint32_t(h.max_depth);
         st.unsorted_pixels = int64_t(h.unsorted_pixels);
         st.unsorted_samples = h.unsorted_samples;
+        st.one_pass_pixels = int64_t(h.done_pixels);
+        st.one_pass_sorted = int64_t(h.done_unsorted);
+        // What the one pass left: pixels the passes below composite.
+        const uint64_t rest_pixels = h.nonempty - h.done_pixels;
+        const uint64_t rest_samples = m.nsamp - h.done_samples;
 
         if (h.unsorted_pixels > 0) {
             SortPlan sp;
@@ -720,20 +775,24 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         st.general_samples = h.general_samples;
 
         Schedule schedule = options.schedule;
-        if (schedule == Schedule::Auto) {
-            const double mean = h.nonempty ? double(m.nsamp) / double(h.nonempty) : 0.0;
-            schedule = policy.pick(h.nonempty, mean, uint32_t(h.max_depth),
-                                   2 * h.unsorted_samples >= uint64_t(m.nsamp));
+        if (schedule == Schedule::Auto && rest_pixels == 0) {
+            schedule = Schedule::Pixel; // the one pass was pixel-parallel
+        } else if (schedule == Schedule::Auto) {
+            const double mean = rest_pixels ? double(rest_samples) / double(rest_pixels) : 0.0;
+            schedule = policy.pick(rest_pixels, mean, uint32_t(h.max_depth),
+                                   2 * h.unsorted_samples >= rest_samples);
         }
         st.schedule = schedule;
 
         // Simple pixels: the paper's two schedules.
         general_pixels = h.general_pixels;
-        if (schedule == Schedule::Pixel && passes.size() == 1 && m.plan.defaults) {
+        if (rest_pixels == 0) {
+            fused_front = one_pass; // the one pass finished every pixel
+        } else if (schedule == Schedule::Pixel && one_front_pass) {
             launch_ppc<true>(passes[0].ncol, grid(uint64_t(m.npix), kPpcThreads), s, b, passes[0],
                              fv);
             fused_front = true;
-        } else if (uint64_t(h.general_pixels) < h.nonempty) {
+        } else if (uint64_t(h.general_pixels) < rest_pixels) {
             for (const PassView& pv : passes) {
                 if (schedule == Schedule::Pixel) {
                     launch_ppc<false>(pv.ncol, grid(uint64_t(m.npix), kPpcThreads), s, b, pv, fv);

@@ -33,6 +33,10 @@ struct GpuSchedulePolicy {
     /// One thread per pixel: at 1M fragments of mean depth 64 (16,384 pixels) PPC gave 8.7 G/s
     /// against FPC's 15.8; at 65,536 pixels (mean 16) 18.0 against 15.8; even at 32,942.
     uint64_t pixel_min_pixels = 49152;
+    /// Chunks of at most this many samples per pixel (empty pixels counted) go through the one
+    /// pass that sorts, composites and finishes each short pixel in one read (shallow_pvt.cuh),
+    /// under Auto and Pixel when the options are the defaults and one compositing pass does.
+    double one_pass_max_mean = 2.0;
 
     /// The schedule for a chunk with these statistics.
     Schedule pick(uint64_t nonempty_pixels, double mean_depth, uint32_t max_depth,
@@ -49,7 +53,8 @@ struct GpuSchedulePolicy {
     {
         return a.pixel_max_mean == b.pixel_max_mean &&
                a.unsorted_pixel_max_mean == b.unsorted_pixel_max_mean &&
-               a.pixel_max_depth == b.pixel_max_depth && a.pixel_min_pixels == b.pixel_min_pixels;
+               a.pixel_max_depth == b.pixel_max_depth && a.pixel_min_pixels == b.pixel_min_pixels &&
+               a.one_pass_max_mean == b.one_pass_max_mean;
     }
     friend bool operator!=(const GpuSchedulePolicy& a, const GpuSchedulePolicy& b)
     {
@@ -68,6 +73,10 @@ struct GpuRunStats {
     uint64_t unsorted_samples = 0;
     int64_t general_pixels = 0; ///< pixels with volumes or coincident depths
     uint64_t general_samples = 0;
+    /// Non-empty pixels the one pass over a shallow band finished (shallow_pvt.cuh), and how
+    /// many of them it sorted itself; the counts above are of the pixels it left.
+    int64_t one_pass_pixels = 0;
+    int64_t one_pass_sorted = 0;
     Schedule schedule = Schedule::Auto; ///< the schedule that ran (never Auto)
 };
 std::ostream& operator<<(std::ostream& os, const GpuRunStats& stats);

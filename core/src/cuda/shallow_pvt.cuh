@@ -1,0 +1,176 @@
+// The one-pass flatten of shallow bands: each thread sorts, composites and finishes its pixels in
+// one read of them. The few it cannot take (volumes, coincident depths, long pixels) are left
+// to the usual passes, after a second pass over the band (run only when there are such pixels)
+// marks which pixels the first one finished and classifies the others. Included by
+// flatten_cuda.cu.
+#pragma once
+
+#include "cuda/band_pvt.cuh"
+#include "cuda/composite_pvt.cuh"
+#include "cuda/finish_pvt.cuh"
+
+#include <climits>
+#include <cstdint>
+
+FPC_NAMESPACE_BEGIN
+namespace cuda {
+namespace detail {
+
+/// Pixels of up to kShallowMax samples are taken; unsorted ones are composited in depth order by
+/// selection (each step scans the pixel for the next depth: n^2 reads, mostly from L1).
+constexpr uint32_t kShallowMax = 32;
+constexpr int kShallowThreads = 256;
+
+/// Composites unsorted pixel [s, e) in depth order, each step taking the nearest depth beyond
+/// the last one; false for two samples at one depth (the general path's). All steps run, also
+/// behind an opaque sample, so that every tie is seen.
+template <int NC>
+__device__ bool composite_by_selection(const BandView& b, const PassView& pass, uint32_t s,
+                                       uint32_t e, FrontToBack<NC, true>& sum)
+{
+    float last = 0.0f;
+    for (uint32_t step = s; step < e; ++step) {
+        float best = 0.0f;
+        uint32_t at = e;
+        bool twice = false;
+        for (uint32_t i = s; i < e; ++i) {
+            const float z = b.z[i];
+            if (step != s && !(z > last))
+                continue;
+            if (at == e || z < best) {
+                best = z;
+                at = i;
+                twice = false;
+            } else if (z == best) {
+                twice = true;
+            }
+        }
+        if (twice)
+            return false;
+        if (!sum.done)
+            sum.add(at, pass.alpha[at], [&](int k) { return pass.col[k][at]; });
+        last = best;
+    }
+    return true;
+}
+
+/// Composites unsorted pixel [s, e) of at most kRankedMax samples in depth order: its depths
+/// held in registers, each sample's rank (depths below it) says when it comes; false for two
+/// samples at one depth.
+constexpr uint32_t kRankedMax = 4;
+
+template <int NC>
+__device__ __forceinline__ bool composite_ranked(const BandView& b, const PassView& pass,
+                                                 uint32_t s, uint32_t e, FrontToBack<NC, true>& sum)
+{
+    const uint32_t n = e - s;
+    float z[kRankedMax];
+#pragma unroll
+    for (uint32_t j = 0; j < kRankedMax; ++j)
+        z[j] = j < n ? b.z[s + j] : 0.0f;
+    uint32_t ranks = 0; // 8 bits per sample
+#pragma unroll
+    for (uint32_t i = 0; i < kRankedMax; ++i) {
+        uint32_t below = i < n ? 0u : 255u; // none of the pixel's ranks
+#pragma unroll
+        for (uint32_t j = 0; j < kRankedMax; ++j) {
+            if (i < n && j < n && i != j) {
+                if (z[j] == z[i])
+                    return false;
+                below += z[j] < z[i];
+            }
+        }
+        ranks |= below << (8 * i);
+    }
+#pragma unroll
+    for (uint32_t r = 0; r < kRankedMax; ++r) {
+        uint32_t at = s;
+#pragma unroll
+        for (uint32_t i = 0; i < kRankedMax; ++i)
+            at = ((ranks >> (8 * i)) & 255u) == r ? s + i : at;
+        if (r < n && !sum.done)
+            sum.add(at, pass.alpha[at], [&](int k) { return pass.col[k][at]; });
+    }
+    return true;
+}
+
+/// Whether the one pass finishes pixel [s, e), and if so its composite in sum: at most
+/// kShallowMax point samples (ZBack not beyond Z) at distinct depths, none NaN; anything else is
+/// left to the usual passes. The decision depends on depths alone. Like the PPC kernel, a thread
+/// walks its pixel front to back, reading alpha and colours until it is opaque and every depth
+/// (to check the order); a pixel found out of order starts again by selection.
+template <int NC>
+__device__ __forceinline__ bool composite_shallow(const BandView& b, const PassView& pass,
+                                                  uint32_t s, uint32_t e,
+                                                  FrontToBack<NC, true>& sum, bool& was_unsorted)
+{
+    if (e - s > kShallowMax)
+        return false;
+    bool in_order = true;
+    float last = 0.0f;
+    for (uint32_t i = s; i < e; ++i) {
+        const float z = b.z[i];
+        if (!((b.zback ? b.zback[i] : z) <= z))
+            return false; // a volume, or NaN
+        in_order = in_order && (i == s || z > last);
+        last = z;
+        if (in_order && !sum.done)
+            sum.add(i, pass.alpha[i], [&](int k) { return pass.col[k][i]; });
+    }
+    if (in_order)
+        return true;
+    was_unsorted = true;
+    sum = FrontToBack<NC, true>{};
+    return e - s <= kRankedMax ? composite_ranked<NC>(b, pass, s, e, sum)
+                               : composite_by_selection<NC>(b, pass, s, e, sum);
+}
+
+/// The one pass over a shallow band under the default options, with one compositing pass (the
+/// fused PPC's conditions), grid-stride over the pixels. Every pixel it can finish gets its
+/// outputs; the band's statistics get every pixel's count and the finished ones. It writes no
+/// flags: most bands are finished whole, and nothing reads them then.
+///
+/// MARK, the second pass, run only when the first left pixels: the same decisions again, writing
+/// kDone into the flags of the finished pixels and the class bits and statistics
+/// stats_kernel<true> gives the others (sort classes among them), for the passes that follow. No
+/// outputs.
+template <int NC, bool MARK>
+__global__ void __launch_bounds__(kShallowThreads)
+    shallow_kernel(BandView b, PassView pass, FinishView fv, DevStats* st, BinLists lists)
+{
+    Tally tally;
+    const uint32_t stride = gridDim.x * blockDim.x;
+    // The next pixel's offsets are loaded before this one is composited: their latency overlaps
+    // the samples' instead of adding to it.
+    uint32_t p = global_thread();
+    uint32_t next_s = p < uint32_t(b.npix) ? b.off[p] : 0u;
+    uint32_t next_e = p < uint32_t(b.npix) ? b.off[p + 1] : 0u;
+    for (; p < uint32_t(b.npix); p += stride) {
+        const uint32_t s = next_s, e = next_e;
+        if (p + stride < uint32_t(b.npix)) {
+            next_s = b.off[p + stride];
+            next_e = b.off[p + stride + 1];
+        }
+        tally.pixel(e - s);
+        FrontToBack<NC, true> sum;
+        bool was_unsorted = false;
+        const bool finished = composite_shallow<NC>(b, pass, s, e, sum, was_unsorted);
+        if (finished)
+            tally.done(e - s, was_unsorted);
+        if (!MARK) {
+            if (finished)
+                sum.store(b, pass, fv, p);
+        } else if (finished) {
+            b.flags[p] = kDone;
+        } else {
+            const uint32_t f = stored_order_flags(pixel_bits(b, s, e));
+            b.flags[p] = f;
+            tally.classified(st, lists, p, e - s, f, 0);
+        }
+    }
+    tally.flush<kShallowThreads>(st);
+}
+
+} // namespace detail
+} // namespace cuda
+FPC_NAMESPACE_END
