@@ -173,7 +173,8 @@ TEST_P(CudaFlattenSuite, EverySchedulesEqualsReference)
 }
 
 /// The suite's image at about 1.5 samples per non-empty pixel: bands of at most 2 samples per
-/// pixel on average are classified pixel by pixel in the statistics pass, not in tiles.
+/// pixel on average take the one pass under Pixel and Auto (shallow_pvt.cuh) and are classified
+/// pixel by pixel in the statistics pass under Fragment, not in tiles.
 TEST_P(CudaFlattenSuite, ShallowBandsEqualReference)
 {
     FPC_REQUIRE_CUDA();
@@ -483,7 +484,8 @@ void check_one_pass(bool unsorted, bool zback)
                     : p % 47 == 0  ? uint32_t(5 + rng() % 28)
                                    : uint32_t(rng() % 3);
     DeepImage deep = points_image(width, height, counts, unsorted ? 413 : 414, unsorted, 0.3f);
-    ASSERT_LE(deep.sample_count(), 2 * uint64_t(deep.pixel_count()));
+    ASSERT_LE(double(deep.sample_count()),
+              cuda::GpuSchedulePolicy{}.one_pass_max_mean * double(deep.pixel_count()));
     for (int64_t p = 0; p < deep.pixel_count(); p += 37)
         if (deep.samples_in_pixel(p) >= 2)
             deep.floats(4)[deep.offsets()[p] + 1] = deep.floats(4)[deep.offsets()[p]];
@@ -529,20 +531,24 @@ TEST(CudaFlatten, OnePassOverShallowBandsWithVolumesEqualsReference)
 }
 
 /// Figure 4's shallow input (point samples at distinct depths, at most 32 per pixel): the one
-/// pass finishes every pixel, sorted or not, and nothing runs after it.
-TEST(CudaFlatten, OnePassFinishesEverySimpleShallowPixel)
+/// pass finishes every pixel, sorted or not, and nothing runs after it. At about 1.5 samples
+/// per pixel under the default policy, and at about 4 under a policy that takes the one pass
+/// that deep (unsorted pixels of more than 4 samples, composited by selection, are common).
+void check_one_pass_finishes(uint32_t spread, double one_pass_max_mean)
 {
-    FPC_REQUIRE_CUDA();
     const int width = 128, height = 64;
     std::mt19937_64 rng(415);
     std::vector<uint32_t> counts(size_t(width * height));
     for (size_t p = 0; p < counts.size(); ++p)
-        counts[p] = p % 31 == 0 ? uint32_t(rng() % 33) : uint32_t(rng() % 3);
+        counts[p] = p % 31 == 0 ? uint32_t(rng() % 33) : uint32_t(rng() % spread);
+    cuda::GpuSchedulePolicy policy;
+    policy.one_pass_max_mean = one_pass_max_mean;
     for (bool unsorted : {false, true}) {
         const DeepImage deep = points_image(width, height, counts, 416, unsorted, 0.5f);
+        ASSERT_LE(double(deep.sample_count()), one_pass_max_mean * double(deep.pixel_count()));
         cuda::Flattener& f = cuda::thread_flattener();
         f.upload(deep, 0, height - 1);
-        f.run(FlattenOptions{});
+        f.run(FlattenOptions{}, policy);
         FlatImage flat = poisoned_flat(deep);
         f.download(flat);
         EXPECT_TRUE(near_reference(flat, fpc_test::reference_of(deep), deep));
@@ -550,6 +556,13 @@ TEST(CudaFlatten, OnePassFinishesEverySimpleShallowPixel)
         EXPECT_EQ(st.one_pass_pixels, st.nonempty_pixels) << st;
         EXPECT_EQ(st.unsorted_pixels + st.general_pixels, 0) << st;
     }
+}
+
+TEST(CudaFlatten, OnePassFinishesEverySimpleShallowPixel)
+{
+    FPC_REQUIRE_CUDA();
+    check_one_pass_finishes(3, cuda::GpuSchedulePolicy{}.one_pass_max_mean);
+    check_one_pass_finishes(8, 4.5);
 }
 
 TEST(CudaFlattenLarge, PixelsOf1To100000SamplesUnsorted)
