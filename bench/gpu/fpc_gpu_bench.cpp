@@ -219,9 +219,9 @@ bool parse_policy(const char* text, cuda::GpuSchedulePolicy& policy)
     cuda::GpuSchedulePolicy p = policy;
     unsigned long long min_pixels = p.pixel_min_pixels;
     char rest = 0;
-    const int n = std::sscanf(text, "%lf,%lf,%u,%llu,%lf%c", &p.pixel_max_mean,
-                              &p.unsorted_pixel_max_mean, &p.pixel_max_depth, &min_pixels,
-                              &p.one_pass_max_mean, &rest);
+    const int n =
+        std::sscanf(text, "%lf,%lf,%u,%llu,%lf%c", &p.pixel_max_mean, &p.unsorted_pixel_max_mean,
+                    &p.pixel_max_depth, &min_pixels, &p.one_pass_max_mean, &rest);
     if (n < 3 || n > 5)
         return false;
     p.pixel_min_pixels = min_pixels;

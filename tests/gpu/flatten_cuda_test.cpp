@@ -480,9 +480,9 @@ void check_one_pass(bool unsorted, bool zback)
     std::mt19937_64 rng(unsorted ? 411 : 412);
     std::vector<uint32_t> counts(size_t(width * height));
     for (size_t p = 0; p < counts.size(); ++p)
-        counts[p] = p % 151 == 0 ? uint32_t(33 + rng() % 60)
-                    : p % 47 == 0  ? uint32_t(5 + rng() % 28)
-                                   : uint32_t(rng() % 3);
+        counts[p] = p % 151 == 0  ? uint32_t(33 + rng() % 60)
+                    : p % 47 == 0 ? uint32_t(5 + rng() % 28)
+                                  : uint32_t(rng() % 3);
     DeepImage deep = points_image(width, height, counts, unsorted ? 413 : 414, unsorted, 0.3f);
     ASSERT_LE(double(deep.sample_count()),
               cuda::GpuSchedulePolicy{}.one_pass_max_mean * double(deep.pixel_count()));

@@ -308,7 +308,8 @@ template <int NC, bool FRONT> struct FrontToBack {
     uint32_t found = UINT_MAX;
     bool done = false;
 
-    template <class Colour> __device__ __forceinline__ void add(uint32_t idx, float a, Colour colour)
+    template <class Colour>
+    __device__ __forceinline__ void add(uint32_t idx, float a, Colour colour)
     {
         if (FRONT && found == UINT_MAX && a > 0.0f)
             found = idx;

@@ -348,8 +348,8 @@ void launch_shallow(int sms, cudaStream_t s, const BandView& b, const PassView& 
                     const FinishView& fv, DevStats* st, const BinLists& lists)
 {
     int per_sm = 0;
-    FPC_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(
-        &per_sm, shallow_kernel<NC, MARK>, kShallowThreads, 0));
+    FPC_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, shallow_kernel<NC, MARK>,
+                                                                 kShallowThreads, 0));
     const unsigned blocks =
         std::min(grid(uint64_t(b.npix), kShallowThreads), unsigned(std::max(1, per_sm) * sms));
     shallow_kernel<NC, MARK><<<blocks, kShallowThreads, 0, s>>>(b, pv, fv, st, lists);

@@ -35,7 +35,10 @@ struct GpuSchedulePolicy {
     uint64_t pixel_min_pixels = 49152;
     /// Chunks of at most this many samples per pixel (empty pixels counted) go through the one
     /// pass that sorts, composites and finishes each short pixel in one read (shallow_pvt.cuh),
-    /// under Auto and Pixel when the options are the defaults and one compositing pass does.
+    /// under Auto and Pixel when the options are the defaults and one compositing pass does. On
+    /// an H100 at depth 1 it gave 52.8 G/s against 33.6 sorted, 24.1 against 15.6 unsorted. It
+    /// is faster on sorted input at 3-4 as well (H200: 110.7 against 63.4 at 3). But its
+    /// in-thread sorts lose to the band sorts on unsorted input there (16.1 against 25.2).
     double one_pass_max_mean = 2.0;
 
     /// The schedule for a chunk with these statistics.
