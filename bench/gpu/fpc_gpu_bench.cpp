@@ -213,18 +213,29 @@ double time_cpu(const DeepImage& image, Schedule schedule, int reps, bool warm_u
 }
 
 /// "MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS[,ONE_PASS_MEAN]]" into policy's thresholds; false
-/// (policy unchanged) for anything else.
+/// (policy unchanged) for anything else, a field with trailing characters among it.
 bool parse_policy(const char* text, cuda::GpuSchedulePolicy& policy)
 {
-    cuda::GpuSchedulePolicy p = policy;
-    unsigned long long min_pixels = p.pixel_min_pixels;
-    char rest = 0;
-    const int n =
-        std::sscanf(text, "%lf,%lf,%u,%llu,%lf%c", &p.pixel_max_mean, &p.unsorted_pixel_max_mean,
-                    &p.pixel_max_depth, &min_pixels, &p.one_pass_max_mean, &rest);
-    if (n < 3 || n > 5)
+    std::vector<double> v;
+    std::stringstream ss(text);
+    std::string field;
+    while (std::getline(ss, field, ',')) {
+        char* end = nullptr;
+        v.push_back(std::strtod(field.c_str(), &end));
+        if (field.empty() || *end != '\0' || !(v.back() >= 0.0))
+            return false;
+    }
+    if (v.size() < 3 || v.size() > 5 || v[2] != std::floor(v[2]) ||
+        (v.size() > 3 && v[3] != std::floor(v[3])))
         return false;
-    p.pixel_min_pixels = min_pixels;
+    cuda::GpuSchedulePolicy p = policy;
+    p.pixel_max_mean = v[0];
+    p.unsorted_pixel_max_mean = v[1];
+    p.pixel_max_depth = uint32_t(v[2]);
+    if (v.size() > 3)
+        p.pixel_min_pixels = uint64_t(v[3]);
+    if (v.size() > 4)
+        p.one_pass_max_mean = v[4];
     policy = p;
     return true;
 }

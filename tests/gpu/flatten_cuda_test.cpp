@@ -472,8 +472,8 @@ TEST(CudaFlatten, UnsortedFirstBinPixelsWithoutTheSegmentedSortEqualReference)
 /// Flattener so that its statistics show which pixels the one pass (shallow_pvt.cuh) finished:
 /// every kind it takes and every kind it leaves is here, and the result equals the reference.
 /// Pixels of 0-2 samples, some of 5-32 (composited from memory), a few longer ones and, in
-/// every 37th pixel, two samples at one depth (coincident: the general path); with a ZBack
-/// channel, every 41st pixel holds a volume.
+/// every 37th pixel, two samples at one depth (coincident: the general path); opaque and
+/// transparent samples, and -0 beside +0; with a ZBack channel, every 41st pixel holds a volume.
 void check_one_pass(bool unsorted, bool zback)
 {
     const int width = 96, height = 40;
@@ -489,6 +489,19 @@ void check_one_pass(bool unsorted, bool zback)
     for (int64_t p = 0; p < deep.pixel_count(); p += 37)
         if (deep.samples_in_pixel(p) >= 2)
             deep.floats(4)[deep.offsets()[p] + 1] = deep.floats(4)[deep.offsets()[p]];
+    // Opaque and transparent samples: every 13th pixel's first stored sample is opaque (nothing
+    // behind it counts, but every depth still decides the order), every 17th's has alpha 0.
+    for (int64_t p = 0; p < deep.pixel_count(); ++p)
+        if (deep.samples_in_pixel(p) > 0 && (p % 13 == 0 || p % 17 == 0))
+            deep.floats(3)[deep.offsets()[p]] = p % 13 == 0 ? 1.0f : 0.0f;
+    // -0 and +0 in one pixel: one depth, coincident samples for the general path.
+    for (int64_t p = 1; p < deep.pixel_count(); ++p) {
+        if (deep.samples_in_pixel(p) >= 2 && p % 37 != 0 && p % 41 != 0) {
+            deep.floats(4)[deep.offsets()[p]] = -0.0f;
+            deep.floats(4)[deep.offsets()[p] + 1] = 0.0f;
+            break;
+        }
+    }
     if (zback) {
         deep = with_point_zback(deep);
         for (int64_t p = 0; p < deep.pixel_count(); p += 41)
@@ -511,6 +524,10 @@ void check_one_pass(bool unsorted, bool zback)
         EXPECT_GT(st.general_pixels, 0) << st;
         EXPECT_EQ(st.one_pass_sorted > 0, unsorted) << st;
         EXPECT_EQ(st.unsorted_pixels > 0, unsorted) << st;
+        // Under Auto the few pixels left (fewer than pixel_min_pixels) go fragment-parallel, so
+        // both ways of finishing what the one pass leaves run here.
+        EXPECT_EQ(st.schedule, schedule == Schedule::Auto ? Schedule::Fragment : Schedule::Pixel)
+            << st;
     }
 }
 
@@ -554,6 +571,7 @@ void check_one_pass_finishes(uint32_t spread, double one_pass_max_mean)
         EXPECT_TRUE(near_reference(flat, fpc_test::reference_of(deep), deep));
         const cuda::GpuRunStats& st = f.stats();
         EXPECT_EQ(st.one_pass_pixels, st.nonempty_pixels) << st;
+        EXPECT_EQ(st.one_pass_sorted > 0, unsorted) << st;
         EXPECT_EQ(st.unsorted_pixels + st.general_pixels, 0) << st;
     }
 }

@@ -261,8 +261,24 @@ struct Tally {
             atomicAdd(field, t);
     }
 };
-static_assert(offsetof(DevStats, done_unsorted) ==
-                  Tally::kDoneUnsorted * sizeof(unsigned long long),
+/// Where Tally's field f lands in DevStats (flush adds it at &nonempty + f).
+constexpr size_t tally_offset(Tally::Field f)
+{
+    return size_t(f) * sizeof(unsigned long long);
+}
+static_assert(offsetof(DevStats, nonempty) == tally_offset(Tally::kNonemptyPixels) &&
+                  offsetof(DevStats, max_depth) == tally_offset(Tally::kMaxDepth) &&
+                  offsetof(DevStats, unsorted_pixels) == tally_offset(Tally::kUnsortedPixels) &&
+                  offsetof(DevStats, unsorted_samples) == tally_offset(Tally::kUnsortedSamples) &&
+                  offsetof(DevStats, small_unsorted) == tally_offset(Tally::kSmallUnsorted) &&
+                  offsetof(DevStats, rank_unsorted) == tally_offset(Tally::kRankUnsorted) &&
+                  offsetof(DevStats, segment_unsorted) == tally_offset(Tally::kSegmentUnsorted) &&
+                  offsetof(DevStats, segment_samples) == tally_offset(Tally::kSegmentSamples) &&
+                  offsetof(DevStats, general_pixels) == tally_offset(Tally::kGeneralPixels) &&
+                  offsetof(DevStats, general_samples) == tally_offset(Tally::kGeneralSamples) &&
+                  offsetof(DevStats, done_pixels) == tally_offset(Tally::kDonePixels) &&
+                  offsetof(DevStats, done_samples) == tally_offset(Tally::kDoneSamples) &&
+                  offsetof(DevStats, done_unsorted) == tally_offset(Tally::kDoneUnsorted),
               "DevStats begins with Tally's fields, in Tally's order");
 
 /// Band statistics, bin lists of unsorted pixels (mode 0), general counts (both modes), over a
