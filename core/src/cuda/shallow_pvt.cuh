@@ -9,7 +9,6 @@
 #include "cuda/composite_pvt.cuh"
 #include "cuda/finish_pvt.cuh"
 
-#include <climits>
 #include <cstdint>
 
 FPC_NAMESPACE_BEGIN
