@@ -376,7 +376,9 @@ constexpr int kPpcThreads = 256;
 /// pixels it owns: front Z, front ids, and the outputs of empty and all-zero-alpha pixels; one
 /// read of the pixel instead of two. STAGED false: every warp reads directly, and the kernel
 /// takes no shared memory (full occupancy, for chunks of at most kPpcDirect / 32 samples per
-/// pixel on average).
+/// pixel on average). The composite keeps its own locals rather than FrontToBack's members:
+/// with FrontToBack the same kernel (same registers) ran 3-12 % slower at mean depths 16-64 on
+/// an H100 (docs/PERFORMANCE.md, "Sixth run").
 template <int NC, bool FRONT, bool STAGED>
 __global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView pass, FinishView fv)
 {
@@ -392,12 +394,23 @@ __global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView p
     const bool active = mine && is_simple_pending(f) && (FRONT || s != e);
     const bool unsorted = (f & kUnsorted) != 0;
 
-    FrontToBack<NC, FRONT> sum;
-    sum.done = !active;
+    double t = 1.0;
+    double c[NC > 0 ? NC : 1] = {};
+    uint32_t found = UINT_MAX; // first sample with non-zero alpha
+    bool done = !active;       // opaque (T = 0): nothing behind contributes (no 0 * Inf)
+    auto composite = [&](uint32_t idx, float a, auto colour) {
+        if (FRONT && found == UINT_MAX && a > 0.0f)
+            found = idx;
+#pragma unroll
+        for (int k = 0; k < NC; ++k)
+            c[k] += t * double(colour(k));
+        t *= 1.0 - double(a);
+        done = t == 0.0;
+    };
     auto composite_from_global = [&] {
-        for (uint32_t i = s; !sum.done && i < e; ++i) {
+        for (uint32_t i = s; !done && i < e; ++i) {
             const uint32_t idx = stored_index(b, f, i);
-            sum.add(idx, pass.alpha[idx], [&](int k) { return pass.col[k][idx]; });
+            composite(idx, pass.alpha[idx], [&](int k) { return pass.col[k][idx]; });
         }
     };
     const uint32_t r0 = b.off[p0], r1 = b.off[min(p0 + 32u, uint32_t(b.npix))];
@@ -408,7 +421,7 @@ __global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView p
         __shared__ float s_col[NC > 0 ? NC : 1][kWarps][kPpcRound];
         const bool one_round = r1 - r0 <= kPpcRound;
         for (uint32_t base = r0; base < r1; base += kPpcRound) {
-            if (__all_sync(0xffffffffu, sum.done))
+            if (__all_sync(0xffffffffu, done))
                 break; // every pixel of the warp is opaque or finished: read no further
             const uint32_t n = min(kPpcRound, r1 - base);
             __syncwarp();
@@ -421,17 +434,31 @@ __global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView p
             __syncwarp();
             if (unsorted && !one_round)
                 continue;
-            for (uint32_t i = max(s, base); !sum.done && i < min(e, base + n); ++i) {
+            for (uint32_t i = max(s, base); !done && i < min(e, base + n); ++i) {
                 const uint32_t idx = unsorted ? b.order[i] : i;
                 const uint32_t j = idx - base;
-                sum.add(idx, s_alpha[warp][j], [&](int k) { return s_col[k][warp][j]; });
+                composite(idx, s_alpha[warp][j], [&](int k) { return s_col[k][warp][j]; });
             }
         }
         if (unsorted && !one_round)
             composite_from_global();
     }
-    if (active)
-        sum.store(b, pass, fv, p);
+    if (!active)
+        return;
+    if (FRONT) {
+        write_front(b, fv, p, found);
+        if (found == UINT_MAX) { // empty, or only zero alpha: flattens as empty
+            t = 1.0;
+#pragma unroll
+            for (int k = 0; k < NC; ++k)
+                c[k] = 0.0;
+        }
+    }
+    if (pass.alpha_out)
+        pass.alpha_out[p] = float(1.0 - t);
+#pragma unroll
+    for (int k = 0; k < NC; ++k)
+        pass.col_out[k][p] = float(c[k]);
 }
 
 // ---- fragment-parallel composite (FPC) -----------------------------------------------------
