@@ -315,49 +315,6 @@ __global__ void __launch_bounds__(kStatsThreads)
 
 // ---- pixel-parallel composite (PPC)
 
-/// One pixel's simple composite, front to back: T *= (1 - a), C += T_before * c, in double,
-/// stopping at T = 0 (nothing behind an opaque sample contributes: no 0 * Inf). FRONT also keeps
-/// the first sample with non-zero alpha, for the fused finish (write_front).
-template <int NC, bool FRONT> struct FrontToBack {
-    double t = 1.0;
-    double c[NC > 0 ? NC : 1] = {};
-    uint32_t found = UINT_MAX;
-    bool done = false;
-
-    template <class Colour>
-    __device__ __forceinline__ void add(uint32_t idx, float a, Colour colour)
-    {
-        if (FRONT && found == UINT_MAX && a > 0.0f)
-            found = idx;
-#pragma unroll
-        for (int k = 0; k < NC; ++k)
-            c[k] += t * double(colour(k));
-        t *= 1.0 - double(a);
-        done = t == 0.0;
-    }
-
-    /// The pass's outputs of pixel p; under FRONT also front Z, front ids and the outputs of an
-    /// empty or all-zero-alpha pixel (which flattens as empty).
-    __device__ __forceinline__ void store(const BandView& b, const PassView& pass,
-                                          const FinishView& fv, uint32_t p)
-    {
-        if (FRONT) {
-            write_front(b, fv, p, found);
-            if (found == UINT_MAX) {
-                t = 1.0;
-#pragma unroll
-                for (int k = 0; k < NC; ++k)
-                    c[k] = 0.0;
-            }
-        }
-        if (pass.alpha_out)
-            pass.alpha_out[p] = float(1.0 - t);
-#pragma unroll
-        for (int k = 0; k < NC; ++k)
-            pass.col_out[k][p] = float(c[k]);
-    }
-};
-
 /// Samples a warp of the PPC kernel stages in shared memory per round, per channel; warps whose
 /// pixels hold at most kPpcDirect samples read them straight from global memory.
 constexpr uint32_t kPpcRound = 256;
@@ -376,9 +333,9 @@ constexpr int kPpcThreads = 256;
 /// pixels it owns: front Z, front ids, and the outputs of empty and all-zero-alpha pixels; one
 /// read of the pixel instead of two. STAGED false: every warp reads directly, and the kernel
 /// takes no shared memory (full occupancy, for chunks of at most kPpcDirect / 32 samples per
-/// pixel on average). The composite keeps its own locals rather than FrontToBack's members:
-/// with FrontToBack the same kernel (same registers) ran 3-12 % slower at mean depths 16-64 on
-/// an H100 (docs/PERFORMANCE.md, "Sixth run").
+/// pixel on average). The composite keeps its own locals rather than the one pass's FrontToBack
+/// (shallow_pvt.cuh): with its members the same kernel (same registers) ran 3-12 % slower at
+/// mean depths 16-64 on an H100 (docs/PERFORMANCE.md, "Sixth run").
 template <int NC, bool FRONT, bool STAGED>
 __global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView pass, FinishView fv)
 {

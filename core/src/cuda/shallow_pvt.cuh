@@ -9,11 +9,53 @@
 #include "cuda/composite_pvt.cuh"
 #include "cuda/finish_pvt.cuh"
 
+#include <climits>
 #include <cstdint>
 
 FPC_NAMESPACE_BEGIN
 namespace cuda {
 namespace detail {
+
+/// One pixel's simple composite, front to back: T *= (1 - a), C += T_before * c, in double,
+/// stopping at T = 0 (nothing behind an opaque sample contributes: no 0 * Inf); it also keeps
+/// the first sample with non-zero alpha, for the pixel's finish (write_front).
+template <int NC> struct FrontToBack {
+    double t = 1.0;
+    double c[NC > 0 ? NC : 1] = {};
+    uint32_t found = UINT_MAX;
+    bool done = false;
+
+    template <class Colour>
+    __device__ __forceinline__ void add(uint32_t idx, float a, Colour colour)
+    {
+        if (found == UINT_MAX && a > 0.0f)
+            found = idx;
+#pragma unroll
+        for (int k = 0; k < NC; ++k)
+            c[k] += t * double(colour(k));
+        t *= 1.0 - double(a);
+        done = t == 0.0;
+    }
+
+    /// The pass's outputs of pixel p, front Z and front ids, and the outputs of an empty or
+    /// all-zero-alpha pixel (which flattens as empty).
+    __device__ __forceinline__ void store(const BandView& b, const PassView& pass,
+                                          const FinishView& fv, uint32_t p)
+    {
+        write_front(b, fv, p, found);
+        if (found == UINT_MAX) {
+            t = 1.0;
+#pragma unroll
+            for (int k = 0; k < NC; ++k)
+                c[k] = 0.0;
+        }
+        if (pass.alpha_out)
+            pass.alpha_out[p] = float(1.0 - t);
+#pragma unroll
+        for (int k = 0; k < NC; ++k)
+            pass.col_out[k][p] = float(c[k]);
+    }
+};
 
 /// Pixels of up to kShallowMax samples are taken; unsorted ones are composited in depth order by
 /// selection (each step scans the pixel for the next depth: n^2 reads, mostly from L1).
@@ -25,7 +67,7 @@ constexpr int kShallowThreads = 256;
 /// behind an opaque sample, so that every tie is seen.
 template <int NC>
 __device__ bool composite_by_selection(const BandView& b, const PassView& pass, uint32_t s,
-                                       uint32_t e, FrontToBack<NC, true>& sum)
+                                       uint32_t e, FrontToBack<NC>& sum)
 {
     float last = 0.0f;
     for (uint32_t step = s; step < e; ++step) {
@@ -60,7 +102,7 @@ constexpr uint32_t kRankedMax = 4;
 
 template <int NC>
 __device__ __forceinline__ bool composite_ranked(const BandView& b, const PassView& pass,
-                                                 uint32_t s, uint32_t e, FrontToBack<NC, true>& sum)
+                                                 uint32_t s, uint32_t e, FrontToBack<NC>& sum)
 {
     const uint32_t n = e - s;
     float z[kRankedMax];
@@ -100,8 +142,8 @@ __device__ __forceinline__ bool composite_ranked(const BandView& b, const PassVi
 /// (to check the order); a pixel found out of order starts again by selection.
 template <int NC>
 __device__ __forceinline__ bool composite_shallow(const BandView& b, const PassView& pass,
-                                                  uint32_t s, uint32_t e,
-                                                  FrontToBack<NC, true>& sum, bool& was_unsorted)
+                                                  uint32_t s, uint32_t e, FrontToBack<NC>& sum,
+                                                  bool& was_unsorted)
 {
     if (e - s > kShallowMax)
         return false;
@@ -119,7 +161,7 @@ __device__ __forceinline__ bool composite_shallow(const BandView& b, const PassV
     if (in_order)
         return true;
     was_unsorted = true;
-    sum = FrontToBack<NC, true>{};
+    sum = FrontToBack<NC>{};
     return e - s <= kRankedMax ? composite_ranked<NC>(b, pass, s, e, sum)
                                : composite_by_selection<NC>(b, pass, s, e, sum);
 }
@@ -151,7 +193,7 @@ __global__ void __launch_bounds__(kShallowThreads)
             next_e = b.off[p + stride + 1];
         }
         tally.pixel(e - s);
-        FrontToBack<NC, true> sum;
+        FrontToBack<NC> sum;
         bool was_unsorted = false;
         const bool finished = composite_shallow<NC>(b, pass, s, e, sum, was_unsorted);
         if (finished)
