@@ -3,7 +3,7 @@
 ///   fpc_gpu_bench fig4 [--fragments 1M,64M] [--depths 1,2,4,...,4096] [--reps R] [--cpu]
 ///                      [--csv FILE]
 ///                      [--policy MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS[,ONE_PASS_MEAN]]]
-///                      [--opaque SHARE]
+///                      [--opaque SHARE] [--order sorted|unsorted] [--auto-only]
 ///       The paper's Figure 4: a fixed number of fragments (R, G, B, A half and Z float, point
 ///       samples at distinct depths) scattered at random over a screen region whose size sets the
 ///       mean depth complexity. Fragments per second of the GPU schedules (device-resident: data
@@ -14,6 +14,8 @@
 ///       device-to-device copy bandwidth measured in the same run. --policy sets Auto's
 ///       GpuSchedulePolicy thresholds, to measure candidates side by side; --opaque makes that
 ///       share of the samples opaque (alpha 1), where the schedules may stop reading a pixel.
+///       --order keeps one of the two inputs and --auto-only times Auto alone (PPC and FPC print
+///       0), so that a profiler's kernel list is one schedule's runs: 2 warm-ups + R.
 ///   fpc_gpu_bench sorts [--fragments 16M] [--depths ...]
 ///       Sort methods on the same unsorted data: the backend's binned sort, CUB's segmented sort
 ///       (64- and 32-bit keys) and a global radix sort on (pixel, Z).
@@ -53,6 +55,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <string>
@@ -251,10 +254,22 @@ int fig4(int argc, char** argv)
     std::string csv_path;
     cuda::GpuSchedulePolicy policy;
     double opaque = 0.0;
+    bool orders[2] = {true, true}; // sorted, unsorted
+    bool auto_only = false;
     for (int i = 2; i < argc; ++i) {
         const std::string a = argv[i];
         if (a == "--fragments" && i + 1 < argc)
             sizes = parse_list(argv[++i]);
+        else if (a == "--order" && i + 1 < argc) {
+            const std::string o = argv[++i];
+            if (o != "sorted" && o != "unsorted") {
+                std::cerr << "fig4: --order takes sorted or unsorted, not " << o << "\n";
+                return 2;
+            }
+            orders[0] = o == "sorted";
+            orders[1] = o == "unsorted";
+        } else if (a == "--auto-only")
+            auto_only = true;
         else if (a == "--opaque" && i + 1 < argc)
             opaque = std::atof(argv[++i]);
         else if (a == "--policy" && i + 1 < argc) {
@@ -303,6 +318,8 @@ int fig4(int argc, char** argv)
         for (uint64_t depth : depths) {
             DeepImage image = scatter(size, double(depth), 1234 + depth, opaque);
             for (int order = 0; order < 2; ++order) {
+                if (!orders[order])
+                    continue;
                 if (order == 1)
                     shuffle_pixels(image, 99 + depth);
                 const Box2i& w = image.data_window();
@@ -311,8 +328,11 @@ int fig4(int argc, char** argv)
                 const double npix = double(image.pixel_count());
                 const double roof = (n * 20.0 + npix * 24.0) / bw;
                 Schedule picked = Schedule::Auto;
-                const double tp = time_gpu(f, Schedule::Pixel, policy, reps, nullptr);
-                const double tf = time_gpu(f, Schedule::Fragment, policy, reps, nullptr);
+                const double inf = std::numeric_limits<double>::infinity();
+                const double tp =
+                    auto_only ? inf : time_gpu(f, Schedule::Pixel, policy, reps, nullptr);
+                const double tf =
+                    auto_only ? inf : time_gpu(f, Schedule::Fragment, policy, reps, nullptr);
                 const double ta = time_gpu(f, Schedule::Auto, policy, reps, &picked);
                 const uint32_t maxd = f.stats().max_depth;
                 double cp = 0, cf = 0, ca = 0;
