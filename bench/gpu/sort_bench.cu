@@ -125,9 +125,8 @@ SortTimes time_sorts(const fpc::DeepImage& image, int reps)
             ++segment_pixels;
             segment_samples += c;
         }
-        if (c <= kSmallSort) {
-            ++plan.small_pixels;
-            plan.rank_pixels += c <= kRankSort;
+        if (c <= kRankSort) {
+            ++plan.rank_pixels;
         } else {
             const int bin = sort_bin(c);
             lists[bin].push_back(uint32_t(p));

@@ -413,8 +413,8 @@ DeepImage with_point_zback(const DeepImage& image)
 }
 
 /// Unsorted pixels in every sort class, mostly of 33 to 128 samples (33-112 is the class CUB's
-/// segmented sort takes when it holds a good share of the band, 33-64 the tile merge sort's
-/// otherwise, 65-128 the first block radix sort's), at every class edge too, with repeated
+/// segmented sort takes when it holds a good share of the band, else the block radix sorts'
+/// first two bins, 33-64 and 65-128), at every class edge too, with repeated
 /// depths (stable ties) in some pixels; without and with a ZBack channel (32- and 64-bit keys).
 void check_every_sort_class(bool zback)
 {
@@ -452,16 +452,17 @@ TEST(CudaFlatten, UnsortedPixelsOfEverySortClassWithZBackEqualReference)
     check_every_sort_class(true);
 }
 
-/// Unsorted pixels of 65-112 samples that hold too small a share of the band for CUB's
-/// segmented sort (deep pixels hold the rest): the first block radix sort takes them.
-TEST(CudaFlatten, UnsortedFirstBinPixelsWithoutTheSegmentedSortEqualReference)
+/// Unsorted pixels of 33-112 samples that hold too small a share of the band for CUB's
+/// segmented sort (deep pixels hold the rest): the first two block radix sorts take them, on
+/// 32-bit keys (the sort-class test above has them only with ZBack).
+TEST(CudaFlatten, UnsortedFirstBinsPixelsWithoutTheSegmentedSortEqualReference)
 {
     FPC_REQUIRE_CUDA();
     const int width = 32, height = 8;
     std::mt19937_64 rng(407);
     std::vector<uint32_t> counts(size_t(width * height));
     for (size_t p = 0; p < counts.size(); ++p)
-        counts[p] = p % 4 == 0 ? uint32_t(65 + rng() % 48) : uint32_t(1500 + rng() % 100);
+        counts[p] = p % 4 == 0 ? uint32_t(33 + rng() % 80) : uint32_t(1500 + rng() % 100);
     const DeepImage deep = points_image(width, height, counts, 408, true, 0.01f);
     const FlatImage ref = fpc_test::reference_of(deep);
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment})

@@ -39,22 +39,23 @@ constexpr int kPassColours = 4;
 /// Sort classes of unsorted pixels: <= kRankSort samples are ranked in place (every sample
 /// counts the keys before it, a memory-speed sort for shallow pixels); without ZBack, pixels of
 /// kRankSort+1..kSegmentSort samples go to CUB's segmented sort on 32-bit keys when they hold a
-/// good share of the band; otherwise <= kSmallSort samples are packed into tiles of that many
-/// samples and merge-sorted per tile; larger pixels are sorted one block per pixel, radix in
-/// shared memory, binned by size up to kBlockSortMax; above it, CUB's segmented sort on 64-bit
-/// keys. kSegmentSort is CUB's "medium segment" size on sm_86 and later for 4-byte keys and
+/// good share of the band; the others are listed by size (bins of a power of two, from
+/// kRankSort) and sorted one block per pixel, radix in shared memory, up to kBlockSortMax;
+/// above it, CUB's segmented sort on 64-bit keys. The lists keep a sort's work that of its
+/// pixels: the merge-sorted tiles of 64 samples they replaced went over the whole band, also
+/// for the 2 pixels of 33-64 samples in the 5.6M of a Poisson band of mean 12.
+/// kSegmentSort is CUB's "medium segment" size on sm_86 and later for 4-byte keys and
 /// values (16 threads of 7 items, cub/device/dispatch/tuning/tuning_segmented_sort.cuh, CUDA
 /// 13): up to it CUB merge-sorts a segment in one sub-warp's registers (an H100 sorted pixels of
 /// about 65 samples at 46 G samples/s, twice the block radix sort's 24); beyond it CUB takes a
 /// block per segment and full radix passes (1.5 G samples/s at about 129).
 constexpr uint32_t kRankSort = 32;
-constexpr uint32_t kSmallSort = 64;
 constexpr uint32_t kSegmentSort = 112;
 constexpr uint32_t kBlockSortMax = 8192;
-/// (64, 128], (128, 256], ... (4096, 8192], above 8192.
-constexpr int kSortBins = 8;
-static_assert(kSegmentSort >= kSmallSort && kSegmentSort <= 2 * kSmallSort,
-              "the segmented sort takes every small pixel it can and part of the first bin only");
+/// (32, 64], (64, 128], ... (4096, 8192], above 8192.
+constexpr int kSortBins = 9;
+static_assert(kSegmentSort >= 2 * kRankSort && kSegmentSort <= 4 * kRankSort,
+              "the segmented sort takes every pixel of the first bin and part of the second only");
 
 /// A band on the device: offsets rebased to the band (npix + 1 values), planar channels.
 struct BandView {
@@ -90,8 +91,7 @@ struct DevStats {
     unsigned long long max_depth;
     unsigned long long unsorted_pixels;
     unsigned long long unsorted_samples;
-    unsigned long long small_unsorted;   ///< unsorted pixels of <= kSmallSort samples
-    unsigned long long rank_unsorted;    ///< of those, pixels of <= kRankSort samples
+    unsigned long long rank_unsorted;    ///< unsorted pixels of <= kRankSort samples
     unsigned long long segment_unsorted; ///< of kRankSort+1..kSegmentSort samples
     unsigned long long segment_samples;  ///< the samples of those
     unsigned long long general_pixels;
@@ -103,15 +103,21 @@ struct DevStats {
     unsigned long long big_samples;          ///< samples of the last bin's pixels
 };
 
-/// Bin of an unsorted pixel of n > kSmallSort samples: bin k holds (2^(k+6), 2^(k+7)].
+/// Bin of an unsorted pixel of n > kRankSort samples: bin k holds (2^(k+5), 2^(k+6)], the last
+/// every larger pixel.
 __host__ __device__ inline int sort_bin(uint32_t n)
 {
     int bin = 0;
-    for (uint32_t top = 2 * kSmallSort; bin < kSortBins - 1 && n > top; top *= 2)
+    for (uint32_t top = 2 * kRankSort; bin < kSortBins - 1 && n > top; top *= 2)
         ++bin;
     return bin;
 }
-static_assert(kSmallSort << (kSortBins - 1) == kBlockSortMax,
+/// The samples every pixel of bin k has more of.
+__host__ __device__ constexpr uint32_t bin_floor(int bin)
+{
+    return kRankSort << bin;
+}
+static_assert(bin_floor(kSortBins - 1) == kBlockSortMax,
               "the block-sorted bins end at kBlockSortMax");
 
 /// Whether an unsorted pixel of n samples is one CUB's segmented sort may take (SortPlan).

@@ -5,6 +5,7 @@
 #include "cuda/band_pvt.cuh"
 #include "cuda/finish_pvt.cuh"
 
+#include <cooperative_groups.h>
 #include <cub/block/block_scan.cuh>
 
 #include <climits>
@@ -14,6 +15,8 @@
 FPC_NAMESPACE_BEGIN
 namespace cuda {
 namespace detail {
+
+namespace cg = cooperative_groups;
 
 /// Samples per block of the tiled (sample-parallel) kernels.
 constexpr int kTileThreads = 256;
@@ -178,7 +181,6 @@ struct Tally {
         kMaxDepth,
         kUnsortedPixels,
         kUnsortedSamples,
-        kSmallUnsorted,
         kRankUnsorted,
         kSegmentUnsorted,
         kSegmentSamples,
@@ -198,6 +200,19 @@ struct Tally {
         v[kMaxDepth] = v[kMaxDepth] > n ? v[kMaxDepth] : n;
     }
 
+    /// A place in the list of `bin` counted by *count: one atomic per warp and bin (at a mean
+    /// depth of 32 a band lists a million pixels in the first bin, which same-address atomics
+    /// would serialise).
+    __device__ __forceinline__ static unsigned long long list_slot(unsigned long long* count,
+                                                                   int bin)
+    {
+        const cg::coalesced_group same = cg::labeled_partition(cg::coalesced_threads(), bin);
+        unsigned long long first = 0;
+        if (same.thread_rank() == 0)
+            first = atomicAdd(count, (unsigned long long)same.size());
+        return same.shfl(first, 0) + same.thread_rank();
+    }
+
     /// Pixel p of n samples with class bits f, still to composite. mode 0: unsorted pixels go to
     /// their sort classes (the larger ones to the bin lists), the others count as general when
     /// they are; mode 1 (after sorting): general counts only.
@@ -210,13 +225,11 @@ struct Tally {
             const bool segment = segment_sort_class(n);
             v[kSegmentUnsorted] += segment;
             v[kSegmentSamples] += segment ? n : 0u;
-            if (n <= kSmallSort) {
-                v[kSmallUnsorted] += 1;
-                v[kRankUnsorted] += n <= kRankSort;
+            if (n <= kRankSort) {
+                v[kRankUnsorted] += 1;
             } else {
                 const int bin = sort_bin(n);
-                const unsigned long long slot = atomicAdd(&st->bin_count[bin], 1ull);
-                lists.list[bin][slot] = p;
+                lists.list[bin][list_slot(&st->bin_count[bin], bin)] = p;
                 if (bin == kSortBins - 1)
                     atomicAdd(&st->big_samples, (unsigned long long)n);
             }
@@ -270,7 +283,6 @@ static_assert(offsetof(DevStats, nonempty) == tally_offset(Tally::kNonemptyPixel
                   offsetof(DevStats, max_depth) == tally_offset(Tally::kMaxDepth) &&
                   offsetof(DevStats, unsorted_pixels) == tally_offset(Tally::kUnsortedPixels) &&
                   offsetof(DevStats, unsorted_samples) == tally_offset(Tally::kUnsortedSamples) &&
-                  offsetof(DevStats, small_unsorted) == tally_offset(Tally::kSmallUnsorted) &&
                   offsetof(DevStats, rank_unsorted) == tally_offset(Tally::kRankUnsorted) &&
                   offsetof(DevStats, segment_unsorted) == tally_offset(Tally::kSegmentUnsorted) &&
                   offsetof(DevStats, segment_samples) == tally_offset(Tally::kSegmentSamples) &&

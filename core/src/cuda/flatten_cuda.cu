@@ -276,9 +276,8 @@ InputBuffers input_layout(Layout& layout, const std::vector<Channel>& channels, 
     b.tile_first = layout.take<int>(tiles);
     b.tile_last = layout.take<int>(tiles);
     b.stats = layout.take<DevStats>(1);
-    const size_t list_capacity = nsamp / (kSmallSort + 1) + 1;
     for (int bin = 0; bin < kSortBins; ++bin)
-        b.lists.list[bin] = layout.take<uint32_t>(list_capacity);
+        b.lists.list[bin] = layout.take<uint32_t>(nsamp / (bin_floor(bin) + 1) + 1);
     b.alpha_ptrs = layout.take<const float*>(alphas + 1);
     return b;
 }
@@ -745,7 +744,6 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
 
         if (h.unsorted_pixels > 0) {
             SortPlan sp;
-            sp.small_pixels = h.small_unsorted;
             sp.rank_pixels = h.rank_unsorted;
             // CUB's segmented sort pays a pass over every pixel: only for a good share.
             if (!b.zback && h.segment_samples * 8 >= m.nsamp)

@@ -4,43 +4,22 @@
 #include "cuda/sort_pvt.cuh"
 #include "cuda/workspace_pvt.cuh"
 
-#include <cub/block/block_merge_sort.cuh>
 #include <cub/block/block_radix_sort.cuh>
 #include <cub/device/device_scan.cuh>
 #include <cub/device/device_segmented_sort.cuh>
-
-#include <climits>
 
 FPC_NAMESPACE_BEGIN
 namespace cuda {
 namespace detail {
 namespace {
 
-// ---- keys -------------------------------------------------------------------------------
-
-/// A sample of a tile of small pixels: pixel first, then (Z, ZBack), then stored index (which
-/// makes every key distinct, so the sort is stable by construction).
-struct TileKey {
-    uint32_t pixel;
-    uint32_t idx;
-    uint64_t zkey;
-};
-struct TileKeyLess {
-    __device__ __forceinline__ bool operator()(const TileKey& a, const TileKey& b) const
-    {
-        if (a.pixel != b.pixel)
-            return a.pixel < b.pixel;
-        if (a.zkey != b.zkey)
-            return a.zkey < b.zkey;
-        return a.idx < b.idx;
-    }
-};
-
 __device__ __forceinline__ uint64_t sample_key(const BandView& b, uint32_t i)
 {
     const float z = b.z[i];
     return depth_key(z, zback_of(b, i, z));
 }
+
+// ---- the shallowest pixels: ranks in shared memory ---------------------------------------
 
 /// First pixel p in [lo, npix] with off[p] >= i.
 __device__ __forceinline__ int first_pixel_at_or_after(const uint32_t* off, int lo, int npix,
@@ -56,16 +35,6 @@ __device__ __forceinline__ int first_pixel_at_or_after(const uint32_t* off, int 
     }
     return lo;
 }
-
-/// Whether pixel p (samples [s, e)) is an unsorted pixel of the class (lo, hi] samples.
-__device__ __forceinline__ bool in_class(const BandView& b, int p, uint32_t s, uint32_t e,
-                                         uint32_t lo, uint32_t hi)
-{
-    const uint32_t n = e - s;
-    return n > lo && n <= hi && (b.flags[p] & kUnsorted);
-}
-
-// ---- the shallowest pixels: ranks in shared memory ---------------------------------------
 
 constexpr int kRankThreads = 256;
 constexpr uint32_t kRankTile = 2048; ///< samples whose pixels' starts one block owns
@@ -94,7 +63,7 @@ __global__ void __launch_bounds__(kRankThreads) rank_sort_kernel(BandView b)
     __syncthreads();
     for (int p = s_pa + int(threadIdx.x); p <= s_pb; p += kRankThreads) {
         const uint32_t s = b.off[p], e = b.off[p + 1];
-        if (in_class(b, p, s, e, 1, kRankSort))
+        if (e - s <= kRankSort && (b.flags[p] & kUnsorted))
             for (uint32_t i = s; i < e; ++i)
                 s_seg[i - t0] = ((s - t0) << 16) | (e - s);
     }
@@ -116,105 +85,6 @@ __global__ void __launch_bounds__(kRankThreads) rank_sort_kernel(BandView b)
         }
         b.order[t0 + start + rank] = t0 + j;
     }
-}
-
-// ---- small pixels: tiles of kSmallSort samples -------------------------------------------
-
-constexpr int kTileThreads = 32;
-constexpr int kTileItems = 4; // capacity 128 = 2 * kSmallSort (see below)
-static_assert(kTileThreads * kTileItems >= 2 * int(kSmallSort), "tile capacity");
-
-/// Tile keys: pixel first, then (Z, ZBack), then stored index (which makes every key distinct,
-/// so the sort is stable by construction). Without a ZBack channel the three fit one 64-bit
-/// word, the tile being less than 2^11 samples long: (pixel start - r0) << 43 | Z key << 11 |
-/// (index - r0), which halves the shared memory the merge sort moves.
-struct PackedKeyLess {
-    __device__ __forceinline__ bool operator()(uint64_t a, uint64_t b) const { return a < b; }
-};
-struct PackedTileKeys {
-    using Key = uint64_t;
-    using Less = PackedKeyLess;
-    __device__ static Key padding() { return ~0ull; }
-    __device__ static Key make(const BandView& b, uint32_t r0, uint32_t start, uint32_t i,
-                               bool mine)
-    {
-        const uint64_t z = mine ? order_key(b.z[i]) : 0u;
-        return (uint64_t(start - r0) << 43) | (z << 11) | uint64_t(i - r0);
-    }
-    __device__ static uint32_t index(Key k, uint32_t r0) { return r0 + uint32_t(k & 0x7ffu); }
-};
-static_assert(2 * kSmallSort <= (1u << 11), "packed tile keys hold positions in 11 bits");
-
-struct WideTileKeys {
-    using Key = TileKey;
-    using Less = TileKeyLess;
-    __device__ static Key padding() { return TileKey{UINT_MAX, UINT_MAX, ~0ull}; }
-    __device__ static Key make(const BandView& b, uint32_t, uint32_t start, uint32_t i, bool mine)
-    {
-        return TileKey{start, i, mine ? sample_key(b, i) : 0ull};
-    }
-    __device__ static uint32_t index(const Key& k, uint32_t) { return k.idx; }
-};
-
-/// Tile t owns the unsorted pixels of kRankSort+1..kSmallSort samples that start in samples
-/// [t*kSmallSort, (t+1)*kSmallSort). They span less than 2*kSmallSort samples, and only whole
-/// small pixels lie between them, so one block sorts them all at once by (pixel, Z, ZBack,
-/// index). The other pixels in that span keep their order (their key is (pixel, 0, index)).
-template <class Keys> __global__ void __launch_bounds__(kTileThreads) tile_sort_kernel(BandView b)
-{
-    using Key = typename Keys::Key;
-    using Sort = cub::BlockMergeSort<Key, kTileThreads, kTileItems>;
-    __shared__ typename Sort::TempStorage temp;
-    __shared__ int s_pa, s_pb;
-    __shared__ unsigned int s_r0, s_r1;
-
-    const uint32_t t0 = blockIdx.x * kSmallSort;
-    const uint32_t t1 = min(b.nsamp, t0 + kSmallSort);
-    if (threadIdx.x == 0) {
-        s_pa = first_pixel_at_or_after(b.off, 0, b.npix, t0);
-        s_pb = first_pixel_at_or_after(b.off, s_pa, b.npix, t1) - 1;
-        s_r0 = UINT_MAX;
-        s_r1 = 0;
-    }
-    __syncthreads();
-    const int pa = s_pa, pb = s_pb;
-    for (int p = pa + int(threadIdx.x); p <= pb; p += kTileThreads) {
-        const uint32_t s = b.off[p], e = b.off[p + 1];
-        if (in_class(b, p, s, e, kRankSort, kSmallSort)) {
-            atomicMin(&s_r0, s);
-            atomicMax(&s_r1, e);
-        }
-    }
-    __syncthreads();
-    const uint32_t r0 = s_r0, r1 = s_r1;
-    if (r0 == UINT_MAX)
-        return; // uniform: no small unsorted pixel starts in this tile
-
-    Key keys[kTileItems];
-    bool mine[kTileItems]; // position i0 + k belongs to a pixel of this class
-    const uint32_t i0 = r0 + threadIdx.x * kTileItems;
-    int p = i0 < r1 ? find_pixel(b.off, pa, pb, i0) : pb;
-#pragma unroll
-    for (int k = 0; k < kTileItems; ++k) {
-        const uint32_t i = i0 + k;
-        mine[k] = false;
-        if (i >= r1) {
-            keys[k] = Keys::padding();
-            continue;
-        }
-        if (b.off[p + 1] <= i)
-            p = find_pixel(b.off, p + 1, pb, i);
-        const uint32_t s = b.off[p], e = b.off[p + 1];
-        mine[k] = in_class(b, p, s, e, kRankSort, kSmallSort);
-        keys[k] = Keys::make(b, r0, s, i, mine[k]);
-    }
-    Sort(temp).Sort(keys, typename Keys::Less());
-    // Whole pixels: sorted rank k sits at position r0 + k. Positions of other pixels (already
-    // sorted, or ranked by rank_sort_kernel) are left alone.
-#pragma unroll
-    for (int k = 0; k < kTileItems; ++k)
-        if (mine[k])
-            b.order[i0 + k] = Keys::index(keys[k], r0);
 }
 
 // ---- medium pixels: one block per pixel, radix-sorted in shared memory --------------------
@@ -257,7 +127,8 @@ __device__ __forceinline__ int bit_width(uint64_t v)
 }
 
 /// One block sorts one pixel of at most THREADS * ITEMS samples, unless it has at most
-/// `sorted_up_to` samples (CUB's segmented sort sorted those of the first bin). CUB's block radix
+/// `sorted_up_to` samples (CUB's segmented sort sorted those: the first bin, which is then not
+/// launched, and part of the second). CUB's block radix
 /// sort is stable for a blocked arrangement, so loading the samples in stored order keeps ties in
 /// stored order without an index in the key; the value is the sample's position in its pixel.
 /// Only the bits in which the pixel's keys differ are sorted (real depths share their high
@@ -330,23 +201,25 @@ void launch_pixel_sort(const BandView& b, const uint32_t* list, uint64_t count,
     FPC_CUDA_CHECK_LAUNCH(pixel_radix_sort_kernel);
 }
 
-/// The block-sorted bins, (64, 128] up to (4096, 8192] samples.
+/// The block-sorted bins, (32, 64] up to (4096, 8192] samples; the first is all the segmented
+/// sort's when it ran.
 template <class Key>
 void run_pixel_sorts(const BandView& b, const SortPlan& plan, cudaStream_t stream)
 {
-    static_assert(kSortBins == 8, "one launch per block-sorted bin");
+    static_assert(kSortBins == 9, "one launch per block-sorted bin");
     const uint32_t sorted_up_to = plan.segment_pixels > 0 ? kSegmentSort : 0;
     auto bin = [&](int k, auto launch) {
-        if (plan.bin_count[k] > 0)
+        if (plan.bin_count[k] > 0 && bin_floor(k + 1) > sorted_up_to)
             launch(b, plan.bin_list[k], plan.bin_count[k], sorted_up_to, stream);
     };
-    bin(0, launch_pixel_sort<Key, 32, 4>);
-    bin(1, launch_pixel_sort<Key, 64, 4>);
-    bin(2, launch_pixel_sort<Key, 128, 4>);
-    bin(3, launch_pixel_sort<Key, 256, 4>);
-    bin(4, launch_pixel_sort<Key, 256, 8>);
-    bin(5, launch_pixel_sort<Key, 512, 8>);
-    bin(6, launch_pixel_sort<Key, 512, 16>);
+    bin(0, launch_pixel_sort<Key, 32, 2>);
+    bin(1, launch_pixel_sort<Key, 32, 4>);
+    bin(2, launch_pixel_sort<Key, 64, 4>);
+    bin(3, launch_pixel_sort<Key, 128, 4>);
+    bin(4, launch_pixel_sort<Key, 256, 4>);
+    bin(5, launch_pixel_sort<Key, 256, 8>);
+    bin(6, launch_pixel_sort<Key, 512, 8>);
+    bin(7, launch_pixel_sort<Key, 512, 16>);
 }
 
 // ---- short pixels without ZBack: CUB's segmented sort on 32-bit keys ----------------------
@@ -491,15 +364,6 @@ void run_sort(const BandView& b, const SortPlan& plan, void* workspace, cudaStre
         FPC_CUDA_CHECK(cub::DeviceSegmentedSort::StableSortPairs(
             buf.seg_temp, bytes, buf.seg_keys, buf.seg_keys_out, buf.seg_vals, b.order,
             int64_t(b.nsamp), int64_t(b.npix), buf.seg_begin, buf.seg_end, stream));
-    }
-    // The tiles take the small pixels the ranks did not, unless the segmented sort took them.
-    if (plan.segment_pixels == 0 && plan.small_pixels > plan.rank_pixels) {
-        const unsigned tiles = unsigned((uint64_t(b.nsamp) + kSmallSort - 1) / kSmallSort);
-        if (b.zback)
-            tile_sort_kernel<WideTileKeys><<<tiles, kTileThreads, 0, stream>>>(b);
-        else
-            tile_sort_kernel<PackedTileKeys><<<tiles, kTileThreads, 0, stream>>>(b);
-        FPC_CUDA_CHECK_LAUNCH(tile_sort_kernel);
     }
     if (b.zback)
         run_pixel_sorts<uint64_t>(b, plan, stream);
