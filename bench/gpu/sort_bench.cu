@@ -155,10 +155,28 @@ SortTimes time_sorts(const fpc::DeepImage& image, int reps)
         plan.bin_count[bin] = lists[bin].size();
         plan.bin_list[bin] = d_lists[bin];
     }
+    // The tile map (tile_map_kernel's answers), which the rank sort reads.
+    const size_t tiles = (size_t(n) + kTile - 1) / kTile;
+    std::vector<int> tile_first(tiles), tile_last(tiles);
+    for (int p = 0; p < npix; ++p)
+        for (uint32_t i = off[size_t(p)]; i < off[size_t(p) + 1]; ++i) {
+            if (i % kTile == 0)
+                tile_first[i / kTile] = p;
+            if (i % kTile == kTile - 1 || i == n - 1)
+                tile_last[i / kTile] = p;
+        }
+    int* d_tile_first = dalloc<int>(tiles);
+    int* d_tile_last = dalloc<int>(tiles);
+    FPC_CUDA_CHECK(
+        cudaMemcpy(d_tile_first, tile_first.data(), tiles * sizeof(int), cudaMemcpyHostToDevice));
+    FPC_CUDA_CHECK(
+        cudaMemcpy(d_tile_last, tile_last.data(), tiles * sizeof(int), cudaMemcpyHostToDevice));
     BandView b;
     b.npix = npix;
     b.nsamp = n;
     b.off = d_off;
+    b.tile_first = d_tile_first;
+    b.tile_last = d_tile_last;
     b.z = d_z;
     b.flags = d_flags;
     b.order = d_order;
@@ -235,7 +253,8 @@ SortTimes time_sorts(const fpc::DeepImage& image, int reps)
     for (void* p : {static_cast<void*>(d_begin), static_cast<void*>(d_end), static_cast<void*>(k64),
                     static_cast<void*>(k64o), static_cast<void*>(v), static_cast<void*>(vo),
                     static_cast<void*>(d_off), static_cast<void*>(d_flags),
-                    static_cast<void*>(d_order), static_cast<void*>(d_z)})
+                    static_cast<void*>(d_order), static_cast<void*>(d_z),
+                    static_cast<void*>(d_tile_first), static_cast<void*>(d_tile_last)})
         cudaFree(p);
     for (uint32_t* l : d_lists)
         cudaFree(l);

@@ -463,7 +463,14 @@ TEST(CudaFlatten, UnsortedFirstBinsPixelsWithoutTheSegmentedSortEqualReference)
     std::vector<uint32_t> counts(size_t(width * height));
     for (size_t p = 0; p < counts.size(); ++p)
         counts[p] = p % 4 == 0 ? uint32_t(33 + rng() % 80) : uint32_t(1500 + rng() % 100);
-    const DeepImage deep = points_image(width, height, counts, 408, true, 0.01f);
+    DeepImage deep = points_image(width, height, counts, 408, true, 0.01f);
+    uint64_t short_samples = 0; // under an eighth of the band: CUB's segmented sort stays off
+    for (int64_t p = 0; p < deep.pixel_count(); p += 4)
+        short_samples += deep.offsets()[p + 1] - deep.offsets()[p];
+    ASSERT_LT(8 * short_samples, deep.sample_count());
+    for (int64_t p = 0; p < deep.pixel_count(); p += 8) // ties: equal Z, stored order decides
+        for (uint64_t i = deep.offsets()[p] + 1; i < deep.offsets()[p + 1]; i += 2)
+            deep.floats(4)[i] = deep.floats(4)[i - 1];
     const FlatImage ref = fpc_test::reference_of(deep);
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment})
         EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);

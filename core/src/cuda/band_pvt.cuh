@@ -57,6 +57,9 @@ constexpr int kSortBins = 9;
 static_assert(kSegmentSort >= 2 * kRankSort && kSegmentSort <= 4 * kRankSort,
               "the segmented sort takes every pixel of the first bin and part of the second only");
 
+/// Samples per tile of the tile map (BandView::tile_first), the unit of the tiled kernels.
+constexpr uint32_t kTile = 2048;
+
 /// A band on the device: offsets rebased to the band (npix + 1 values), planar channels.
 struct BandView {
     int npix = 0;
@@ -66,8 +69,8 @@ struct BandView {
     const float* zback = nullptr; ///< nullptr: ZBack = Z
     uint32_t* flags = nullptr;    ///< npix class bits
     uint32_t* order = nullptr;    ///< nsamp: sorted position -> stored index (kUnsorted pixels)
-    /// Per tile of kTile (composite_pvt.cuh) samples: the pixels holding its first and its last
-    /// sample (tile_map_kernel).
+    /// Per tile of kTile samples: the pixels holding its first and its last sample
+    /// (tile_map_kernel).
     int* tile_first = nullptr;
     int* tile_last = nullptr;
 };

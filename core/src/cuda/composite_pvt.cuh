@@ -5,7 +5,6 @@
 #include "cuda/band_pvt.cuh"
 #include "cuda/finish_pvt.cuh"
 
-#include <cooperative_groups.h>
 #include <cub/block/block_scan.cuh>
 
 #include <climits>
@@ -16,12 +15,10 @@ FPC_NAMESPACE_BEGIN
 namespace cuda {
 namespace detail {
 
-namespace cg = cooperative_groups;
-
 /// Samples per block of the tiled (sample-parallel) kernels.
 constexpr int kTileThreads = 256;
 constexpr int kTileItems = 8;
-constexpr uint32_t kTile = kTileThreads * kTileItems;
+static_assert(kTileThreads * kTileItems == int(kTile), "a block takes one tile of the tile map");
 
 /// Per-tile partial composites of pixels cut by tile boundaries (fragment-parallel schedule).
 struct FpcPartials {
@@ -202,15 +199,18 @@ struct Tally {
 
     /// A place in the list of `bin` counted by *count: one atomic per warp and bin (at a mean
     /// depth of 32 a band lists a million pixels in the first bin, which same-address atomics
-    /// would serialise).
-    __device__ __forceinline__ static unsigned long long list_slot(unsigned long long* count,
-                                                                   int bin)
+    /// would serialise). Not inlined: inlined, it took the statistics kernel from 32 registers
+    /// to 46 for a path that few pixels take; called, 40.
+    __device__ __noinline__ static unsigned long long list_slot(unsigned long long* count, int bin)
     {
-        const cg::coalesced_group same = cg::labeled_partition(cg::coalesced_threads(), bin);
+        const unsigned same = __match_any_sync(__activemask(), bin);
+        const int lane = int(threadIdx.x & 31u);
+        const int leader = __ffs(int(same)) - 1;
         unsigned long long first = 0;
-        if (same.thread_rank() == 0)
-            first = atomicAdd(count, (unsigned long long)same.size());
-        return same.shfl(first, 0) + same.thread_rank();
+        if (lane == leader)
+            first = atomicAdd(count, (unsigned long long)__popc(int(same)));
+        first = __shfl_sync(same, first, leader);
+        return first + unsigned(__popc(int(same & ((1u << lane) - 1u))));
     }
 
     /// Pixel p of n samples with class bits f, still to composite. mode 0: unsorted pixels go to

@@ -309,6 +309,14 @@ OutputBuffers output_layout(Layout& layout, const ChannelPlan& plan, int npix, u
 /// the statistics pass: a thread's samples are then few and next to its neighbours'.
 constexpr uint64_t kPixelClassifyMean = 2;
 
+/// Blocks of `threads` of `kernel` a multiprocessor holds at once (at least 1).
+template <class Kernel> int resident_blocks(Kernel kernel, int threads)
+{
+    int per_sm = 0;
+    FPC_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, kernel, threads, 0));
+    return std::max(1, per_sm);
+}
+
 unsigned grid(uint64_t n, unsigned threads = 256)
 {
     return unsigned((n + threads - 1) / threads);
@@ -346,11 +354,9 @@ template <int NC, bool MARK>
 void launch_shallow(int sms, cudaStream_t s, const BandView& b, const PassView& pv,
                     const FinishView& fv, DevStats* st, const BinLists& lists)
 {
-    int per_sm = 0;
-    FPC_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, shallow_kernel<NC, MARK>,
-                                                                 kShallowThreads, 0));
     const unsigned blocks =
-        std::min(grid(uint64_t(b.npix), kShallowThreads), unsigned(std::max(1, per_sm) * sms));
+        std::min(grid(uint64_t(b.npix), kShallowThreads),
+                 unsigned(resident_blocks(shallow_kernel<NC, MARK>, kShallowThreads) * sms));
     shallow_kernel<NC, MARK><<<blocks, kShallowThreads, 0, s>>>(b, pv, fv, st, lists);
     FPC_CUDA_CHECK_LAUNCH(shallow_kernel);
 }
@@ -435,7 +441,7 @@ struct Flattener::Impl {
     int npix = 0;
     uint32_t nsamp = 0;
     int sms = 1;
-    unsigned stats_blocks = 1024; ///< grid of the stats kernel: as many blocks as run at once
+    unsigned stats_blocks = 1024; ///< grid of the stats kernels: as many blocks as run at once
 
     // The last run.
     ChannelPlan plan;
@@ -453,7 +459,8 @@ struct Flattener::Impl {
         FPC_CUDA_CHECK(cudaGetDevice(&device));
         FPC_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device));
         sms = std::max(1, sms);
-        stats_blocks = unsigned(sms * 8); // 8 blocks of kStatsThreads fill a multiprocessor
+        stats_blocks = unsigned(sms * std::min(resident_blocks(stats_kernel<false>, kStatsThreads),
+                                               resident_blocks(stats_kernel<true>, kStatsThreads)));
     }
     ~Impl()
     {
@@ -756,8 +763,8 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             }
             sp.big_samples = h.big_samples;
             void* ws = m.work.reserve(sort_workspace_bytes(sp), s);
-            run_sort(b, sp, ws, s);
             map_tiles();
+            run_sort(b, sp, ws, s);
             classify_kernel<<<tiles, kTileThreads, 0, s>>>(b, 1);
             FPC_CUDA_CHECK_LAUNCH(classify_kernel);
             FPC_CUDA_CHECK(cudaMemsetAsync(&m.buf.stats->general_pixels, 0,

@@ -21,47 +21,32 @@ __device__ __forceinline__ uint64_t sample_key(const BandView& b, uint32_t i)
 
 // ---- the shallowest pixels: ranks in shared memory ---------------------------------------
 
-/// First pixel p in [lo, npix] with off[p] >= i.
-__device__ __forceinline__ int first_pixel_at_or_after(const uint32_t* off, int lo, int npix,
-                                                       uint32_t i)
-{
-    int hi = npix;
-    while (lo < hi) {
-        const int mid = (lo + hi) / 2;
-        if (off[mid] >= i)
-            hi = mid;
-        else
-            lo = mid + 1;
-    }
-    return lo;
-}
-
 constexpr int kRankThreads = 256;
-constexpr uint32_t kRankTile = 2048; ///< samples whose pixels' starts one block owns
-constexpr uint32_t kRankSpan = kRankTile + kRankSort;
+constexpr uint32_t kRankSpan = kTile + kRankSort;
 
-/// Block t owns the unsorted pixels of 2..kRankSort samples that start in samples
-/// [t*kRankTile, (t+1)*kRankTile); they end before (t+1)*kRankTile + kRankSort. Every sample of
+/// Block t owns the unsorted pixels of 2..kRankSort samples that start in tile t of the tile
+/// map, samples [t*kTile, (t+1)*kTile); they end before (t+1)*kTile + kRankSort. Every sample of
 /// them counts the samples of its pixel that sort before it, (key, stored index) making every
 /// key distinct, and writes itself at that rank: n compares per sample in shared memory, one
 /// read of the keys and one write of the order from global memory. The lanes of one pixel read
-/// the same key at the same time (a broadcast).
+/// the same key at the same time (a broadcast). The tile map gives the block its pixels: a
+/// search of the offsets by one thread, two chains of ~log2(npix) dependent loads while the
+/// block waited, kept an H100 at 0.67 TB/s in this kernel.
 __global__ void __launch_bounds__(kRankThreads) rank_sort_kernel(BandView b)
 {
     __shared__ uint64_t s_key[kRankSpan];
     __shared__ uint32_t s_seg[kRankSpan]; // (start of the sample's pixel) << 16 | n; 0: not ours
-    __shared__ int s_pa, s_pb;
 
-    const uint32_t t0 = blockIdx.x * kRankTile;
-    const uint32_t t1 = min(b.nsamp, t0 + kRankTile);
-    if (threadIdx.x == 0) {
-        s_pa = first_pixel_at_or_after(b.off, 0, b.npix, t0);
-        s_pb = first_pixel_at_or_after(b.off, s_pa, b.npix, t1) - 1;
-    }
+    const uint32_t t0 = blockIdx.x * kTile;
+    // The pixel holding t0 is ours if it starts there; the one holding the tile's last sample
+    // is the last to start in it.
+    const int pf = b.tile_first[blockIdx.x];
+    const int pa = b.off[pf] == t0 ? pf : pf + 1;
+    const int pb = b.tile_last[blockIdx.x];
     for (uint32_t j = threadIdx.x; j < kRankSpan; j += kRankThreads)
         s_seg[j] = 0;
     __syncthreads();
-    for (int p = s_pa + int(threadIdx.x); p <= s_pb; p += kRankThreads) {
+    for (int p = pa + int(threadIdx.x); p <= pb; p += kRankThreads) {
         const uint32_t s = b.off[p], e = b.off[p + 1];
         if (e - s <= kRankSort && (b.flags[p] & kUnsorted))
             for (uint32_t i = s; i < e; ++i)
@@ -347,7 +332,7 @@ size_t sort_workspace_bytes(const SortPlan& plan)
 void run_sort(const BandView& b, const SortPlan& plan, void* workspace, cudaStream_t stream)
 {
     if (plan.rank_pixels > 0) {
-        const unsigned tiles = unsigned((uint64_t(b.nsamp) + kRankTile - 1) / kRankTile);
+        const unsigned tiles = unsigned((uint64_t(b.nsamp) + kTile - 1) / kTile);
         rank_sort_kernel<<<tiles, kRankThreads, 0, stream>>>(b);
         FPC_CUDA_CHECK_LAUNCH(rank_sort_kernel);
     }

@@ -28,10 +28,10 @@ struct SortPlan {
 /// Device workspace run_sort needs for `plan`.
 size_t sort_workspace_bytes(const SortPlan& plan);
 
-/// Writes, for every pixel with kUnsorted, order[off[p] + k] = stored index of its k-th sample
-/// in (Z, ZBack) order, ties in stored order. The shallowest pixels are ranked in shared memory,
-/// then (plan.segment_pixels) CUB's segmented sort on Z; the listed ones radix-sorted one block
-/// per pixel, the largest with cub::DeviceSegmentedSort.
+/// Writes, for every pixel with kUnsorted (the band's tile map written), order[off[p] + k] = stored
+/// index of its k-th sample in (Z, ZBack) order, ties in stored order. The shallowest pixels are
+/// ranked in shared memory, then (plan.segment_pixels) CUB's segmented sort on Z; the listed ones
+/// radix-sorted one block per pixel, the largest with cub::DeviceSegmentedSort.
 void run_sort(const BandView& band, const SortPlan& plan, void* workspace, cudaStream_t stream);
 
 } // namespace detail
