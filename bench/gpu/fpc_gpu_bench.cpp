@@ -2,7 +2,7 @@
 ///
 ///   fpc_gpu_bench fig4 [--fragments 1M,64M] [--depths 1,2,4,...,4096] [--reps R] [--cpu]
 ///                      [--csv FILE]
-///                      [--policy MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS[,ONE_PASS_MEAN]]]
+///                      [--policy POLICY]
 ///                      [--opaque SHARE] [--order sorted|unsorted] [--auto-only]
 ///       The paper's Figure 4: a fixed number of fragments (R, G, B, A half and Z float, point
 ///       samples at distinct depths) scattered at random over a screen region whose size sets the
@@ -12,8 +12,9 @@
 ///       Each GPU result is also given as a fraction of the roofline: the bytes that must move
 ///       once (20 per fragment read, 4 + 20 per pixel for offsets and RGBA + Z written) over the
 ///       device-to-device copy bandwidth measured in the same run. --policy sets Auto's
-///       GpuSchedulePolicy thresholds, to measure candidates side by side; --opaque makes that
-///       share of the samples opaque (alpha 1), where the schedules may stop reading a pixel.
+///       GpuSchedulePolicy thresholds, to measure candidates side by side, as
+///       MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS[,ONE_PASS_MEAN[,CLASSIFY_MEAN]]]; --opaque makes
+///       that share of the samples opaque (alpha 1), where the schedules may stop reading a pixel.
 ///       --order keeps one of the two inputs and --auto-only times Auto alone (PPC and FPC print
 ///       0), so that a profiler's kernel list is one schedule's runs: 2 warm-ups + R.
 ///   fpc_gpu_bench sorts [--fragments 16M] [--depths ...]
@@ -215,8 +216,8 @@ double time_cpu(const DeepImage& image, Schedule schedule, int reps, bool warm_u
     return median(t);
 }
 
-/// "MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS[,ONE_PASS_MEAN]]" into policy's thresholds; false
-/// (policy unchanged) for anything else, a field with trailing characters among it.
+/// --policy's fields into policy's thresholds; false (policy unchanged) for anything else, a
+/// field with trailing characters among it.
 bool parse_policy(const char* text, cuda::GpuSchedulePolicy& policy)
 {
     std::vector<double> v;
@@ -228,7 +229,7 @@ bool parse_policy(const char* text, cuda::GpuSchedulePolicy& policy)
         if (field.empty() || *end != '\0' || !(v.back() >= 0.0))
             return false;
     }
-    if (v.size() < 3 || v.size() > 5 || v[2] != std::floor(v[2]) ||
+    if (v.size() < 3 || v.size() > 6 || v[2] != std::floor(v[2]) ||
         (v.size() > 3 && v[3] != std::floor(v[3])))
         return false;
     cuda::GpuSchedulePolicy p = policy;
@@ -239,6 +240,8 @@ bool parse_policy(const char* text, cuda::GpuSchedulePolicy& policy)
         p.pixel_min_pixels = uint64_t(v[3]);
     if (v.size() > 4)
         p.one_pass_max_mean = v[4];
+    if (v.size() > 5)
+        p.classify_max_mean = v[5];
     policy = p;
     return true;
 }
@@ -275,7 +278,8 @@ int fig4(int argc, char** argv)
         else if (a == "--policy" && i + 1 < argc) {
             if (!parse_policy(argv[++i], policy)) {
                 std::cerr << "fig4: --policy takes "
-                             "MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS[,ONE_PASS_MEAN]], not "
+                             "MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS[,ONE_PASS_MEAN"
+                             "[,CLASSIFY_MEAN]]], not "
                           << argv[i] << "\n";
                 return 2;
             }

@@ -305,10 +305,6 @@ OutputBuffers output_layout(Layout& layout, const ChannelPlan& plan, int npix, u
     return b;
 }
 
-/// Samples per pixel (empty pixels counted) up to which a band is classified pixel by pixel in
-/// the statistics pass: a thread's samples are then few and next to its neighbours'.
-constexpr uint64_t kPixelClassifyMean = 2;
-
 /// Blocks of `threads` of `kernel` a multiprocessor holds at once (at least 1).
 template <class Kernel> int resident_blocks(Kernel kernel, int threads)
 {
@@ -413,7 +409,8 @@ std::ostream& operator<<(std::ostream& os, const GpuSchedulePolicy& policy)
               << ", unsorted_pixel_max_mean=" << policy.unsorted_pixel_max_mean
               << ", pixel_max_depth=" << policy.pixel_max_depth
               << ", pixel_min_pixels=" << policy.pixel_min_pixels
-              << ", one_pass_max_mean=" << policy.one_pass_max_mean << "}";
+              << ", one_pass_max_mean=" << policy.one_pass_max_mean
+              << ", classify_max_mean=" << policy.classify_max_mean << "}";
 }
 
 std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
@@ -687,7 +684,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
     // are classified pixel by pixel in the statistics pass, which writes every pixel's flags.
     // Deeper ones sample-parallel in tiles, or'ing into cleared flags.
     const bool classify_pixels =
-        m.nsamp > 0 && uint64_t(m.nsamp) <= kPixelClassifyMean * uint64_t(m.npix);
+        m.nsamp > 0 && double(m.nsamp) <= policy.classify_max_mean * double(m.npix);
     FPC_CUDA_CHECK(cudaMemsetAsync(m.buf.stats, 0, sizeof(DevStats), s));
 
     std::vector<PassView> passes;

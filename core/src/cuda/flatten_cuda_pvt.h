@@ -40,6 +40,11 @@ struct GpuSchedulePolicy {
     /// is faster on sorted input at 3-4 as well (H200: 110.7 against 63.4 at 3). But its
     /// in-thread sorts lose to the band sorts on unsorted input there (16.1 against 25.2).
     double one_pass_max_mean = 2.0;
+    /// Chunks of at most this many samples per pixel (empty pixels counted) that the one pass
+    /// does not take are classified pixel by pixel in the statistics pass, one thread reading
+    /// a pixel's depths: one launch in place of the flags' clearing, the tile map and the
+    /// sample-parallel classify_kernel.
+    double classify_max_mean = 2.0;
 
     /// The schedule for a chunk with these statistics.
     Schedule pick(uint64_t nonempty_pixels, double mean_depth, uint32_t max_depth,
@@ -57,7 +62,8 @@ struct GpuSchedulePolicy {
         return a.pixel_max_mean == b.pixel_max_mean &&
                a.unsorted_pixel_max_mean == b.unsorted_pixel_max_mean &&
                a.pixel_max_depth == b.pixel_max_depth && a.pixel_min_pixels == b.pixel_min_pixels &&
-               a.one_pass_max_mean == b.one_pass_max_mean;
+               a.one_pass_max_mean == b.one_pass_max_mean &&
+               a.classify_max_mean == b.classify_max_mean;
     }
     friend bool operator!=(const GpuSchedulePolicy& a, const GpuSchedulePolicy& b)
     {
