@@ -112,8 +112,7 @@ SortTimes time_sorts(const fpc::DeepImage& image, int reps)
         off[size_t(p)] = uint32_t(image.offsets()[p]);
     SortPlan plan;
     std::vector<uint32_t> lists[kSortBins];
-    std::vector<uint32_t> seg_begin, seg_end;
-    uint64_t segment_pixels = 0, segment_samples = 0;
+    std::vector<uint32_t> seg_begin, seg_end; // CUB's segmented sort below
     for (int p = 0; p < npix; ++p) {
         const uint32_t c = off[size_t(p) + 1] - off[size_t(p)];
         if (c < 2)
@@ -121,10 +120,6 @@ SortTimes time_sorts(const fpc::DeepImage& image, int reps)
         flags[size_t(p)] = kUnsorted;
         seg_begin.push_back(off[size_t(p)]);
         seg_end.push_back(off[size_t(p) + 1]);
-        if (segment_sort_class(c)) {
-            ++segment_pixels;
-            segment_samples += c;
-        }
         if (c <= kRankSort) {
             ++plan.rank_pixels;
         } else {
@@ -134,10 +129,6 @@ SortTimes time_sorts(const fpc::DeepImage& image, int reps)
                 plan.big_samples += c;
         }
     }
-    if (segment_samples * 8 >= n) // as the backend decides (flatten_cuda.cu)
-        plan.segment_pixels = segment_pixels;
-    plan.npix = npix;
-    plan.nsamp = n;
     cudaStream_t s;
     FPC_CUDA_CHECK(cudaStreamCreate(&s));
     uint32_t* d_off = dalloc<uint32_t>(off.size());

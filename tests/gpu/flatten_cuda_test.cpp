@@ -412,17 +412,18 @@ DeepImage with_point_zback(const DeepImage& image)
     return out;
 }
 
-/// Unsorted pixels in every sort class, mostly of 33 to 128 samples (33-112 is the class CUB's
-/// segmented sort takes when it holds a good share of the band, else the block radix sorts'
-/// first two bins, 33-64 and 65-128), at every class edge too, with repeated
+/// Unsorted pixels in every sort class, mostly of 33 to 128 samples (the warp sorts' four bins,
+/// 33-48 up to 97-128), at every bin edge too, with repeated
 /// depths (stable ties) in some pixels; without and with a ZBack channel (32- and 64-bit keys).
 void check_every_sort_class(bool zback)
 {
     const int width = 64, height = 16;
     std::mt19937_64 rng(405);
     std::vector<uint32_t> counts(size_t(width * height));
-    const uint32_t edges[] = {0,   1,   2,   32,   33,   64,   65,   112,  113,  128,  129, 256,
-                              257, 512, 513, 1024, 1025, 2048, 2049, 4096, 4097, 8192, 8193};
+    const uint32_t edges[] = {0,    1,    2,    32,   33,   48,   49,   64,   65,   96,
+                              97,   112,  113,  128,  129,  192,  193,  256,  257,  384,
+                              385,  512,  513,  768,  769,  1024, 1025, 1536, 1537, 2048,
+                              2049, 3072, 3073, 4096, 4097, 6144, 6145, 8192, 8193};
     const size_t nedges = sizeof(edges) / sizeof(edges[0]);
     for (size_t p = 0; p < counts.size(); ++p)
         counts[p] = p < nedges    ? edges[p]
@@ -452,10 +453,9 @@ TEST(CudaFlatten, UnsortedPixelsOfEverySortClassWithZBackEqualReference)
     check_every_sort_class(true);
 }
 
-/// Unsorted pixels of 33-112 samples that hold too small a share of the band for CUB's
-/// segmented sort (deep pixels hold the rest): the first two block radix sorts take them, on
-/// 32-bit keys (the sort-class test above has them only with ZBack).
-TEST(CudaFlatten, UnsortedFirstBinsPixelsWithoutTheSegmentedSortEqualReference)
+/// Warp-sorted pixels (33-112 samples) a quarter of the band, between block-sorted ones of
+/// 1500-1600 samples, with ties in every other sample of every eighth pixel.
+TEST(CudaFlatten, UnsortedWarpSortedPixelsBesideDeepOnesEqualReference)
 {
     FPC_REQUIRE_CUDA();
     const int width = 32, height = 8;
@@ -464,10 +464,6 @@ TEST(CudaFlatten, UnsortedFirstBinsPixelsWithoutTheSegmentedSortEqualReference)
     for (size_t p = 0; p < counts.size(); ++p)
         counts[p] = p % 4 == 0 ? uint32_t(33 + rng() % 80) : uint32_t(1500 + rng() % 100);
     DeepImage deep = points_image(width, height, counts, 408, true, 0.01f);
-    uint64_t short_samples = 0; // under an eighth of the band: CUB's segmented sort stays off
-    for (int64_t p = 0; p < deep.pixel_count(); p += 4)
-        short_samples += deep.offsets()[p + 1] - deep.offsets()[p];
-    ASSERT_LT(8 * short_samples, deep.sample_count());
     for (int64_t p = 0; p < deep.pixel_count(); p += 8) // ties: equal Z, stored order decides
         for (uint64_t i = deep.offsets()[p] + 1; i < deep.offsets()[p + 1]; i += 2)
             deep.floats(4)[i] = deep.floats(4)[i - 1];

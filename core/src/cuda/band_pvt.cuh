@@ -37,25 +37,22 @@ __host__ __device__ inline bool is_simple_pending(uint32_t flags)
 constexpr int kPassColours = 4;
 
 /// Sort classes of unsorted pixels: <= kRankSort samples are ranked in place (every sample
-/// counts the keys before it, a memory-speed sort for shallow pixels); without ZBack, pixels of
-/// kRankSort+1..kSegmentSort samples go to CUB's segmented sort on 32-bit keys when they hold a
-/// good share of the band; the others are listed by size (bins of a power of two, from
-/// kRankSort) and sorted one block per pixel, radix in shared memory, up to kBlockSortMax;
-/// above it, CUB's segmented sort on 64-bit keys. The lists keep a sort's work that of its
+/// counts the keys before it, a memory-speed sort for shallow pixels); the others are listed by
+/// size (two bins per octave from kRankSort) and sorted one pixel per warp up to kWarpSortMax
+/// (a bitonic network in registers), one per block up to kBlockSortMax (radix, in shared
+/// memory), and by CUB's segmented sort above. The lists keep a sort's work that of its
 /// pixels: the merge-sorted tiles of 64 samples they replaced went over the whole band, also
-/// for the 2 pixels of 33-64 samples in the 5.6M of a Poisson band of mean 12.
-/// kSegmentSort is CUB's "medium segment" size on sm_86 and later for 4-byte keys and
-/// values (16 threads of 7 items, cub/device/dispatch/tuning/tuning_segmented_sort.cuh, CUDA
-/// 13): up to it CUB merge-sorts a segment in one sub-warp's registers (an H100 sorted pixels of
-/// about 65 samples at 46 G samples/s, twice the block radix sort's 24); beyond it CUB takes a
-/// block per segment and full radix passes (1.5 G samples/s at about 129).
+/// for the 2 pixels of 33-64 samples in the 5.6M of a Poisson band of mean 12. The warp sorts
+/// replaced CUB's segmented sort for 33-112 samples, which passed over every pixel and sample
+/// of the band, waited on the host for its partition of the segments, and took 32-bit keys
+/// only (without ZBack).
 constexpr uint32_t kRankSort = 32;
-constexpr uint32_t kSegmentSort = 112;
+constexpr uint32_t kWarpSortMax = 128;
 constexpr uint32_t kBlockSortMax = 8192;
-/// (32, 64], (64, 128], ... (4096, 8192], above 8192.
-constexpr int kSortBins = 9;
-static_assert(kSegmentSort >= 2 * kRankSort && kSegmentSort <= 4 * kRankSort,
-              "the segmented sort takes every pixel of the first bin and part of the second only");
+/// (32, 48], (48, 64], (64, 96], (96, 128], ... (6144, 8192], above 8192. Two bins per octave:
+/// a block's sort then has at most a third more slots than its pixel has samples, where one
+/// per octave sorted pixels of 4097 samples (Poisson depth 4096: half the band) in 8192.
+constexpr int kSortBins = 17;
 
 /// Samples per tile of the tile map (BandView::tile_first), the unit of the tiled kernels.
 constexpr uint32_t kTile = 2048;
@@ -94,9 +91,7 @@ struct DevStats {
     unsigned long long max_depth;
     unsigned long long unsorted_pixels;
     unsigned long long unsorted_samples;
-    unsigned long long rank_unsorted;    ///< unsorted pixels of <= kRankSort samples
-    unsigned long long segment_unsorted; ///< of kRankSort+1..kSegmentSort samples
-    unsigned long long segment_samples;  ///< the samples of those
+    unsigned long long rank_unsorted; ///< unsorted pixels of <= kRankSort samples
     unsigned long long general_pixels;
     unsigned long long general_samples;
     unsigned long long done_pixels;   ///< non-empty pixels finished by shallow_kernel (kDone)
@@ -106,28 +101,22 @@ struct DevStats {
     unsigned long long big_samples;          ///< samples of the last bin's pixels
 };
 
-/// Bin of an unsorted pixel of n > kRankSort samples: bin k holds (2^(k+5), 2^(k+6)], the last
-/// every larger pixel.
+/// The samples every pixel of bin k has more of: 32, 48, 64, 96, ...
+__host__ __device__ constexpr uint32_t bin_floor(int bin)
+{
+    return (bin % 2 ? kRankSort / 2 * 3 : kRankSort) << (bin / 2);
+}
+/// Bin of an unsorted pixel of n > kRankSort samples: bin k holds (bin_floor(k),
+/// bin_floor(k + 1)], the last every larger pixel.
 __host__ __device__ inline int sort_bin(uint32_t n)
 {
     int bin = 0;
-    for (uint32_t top = 2 * kRankSort; bin < kSortBins - 1 && n > top; top *= 2)
+    while (bin < kSortBins - 1 && n > bin_floor(bin + 1))
         ++bin;
     return bin;
 }
-/// The samples every pixel of bin k has more of.
-__host__ __device__ constexpr uint32_t bin_floor(int bin)
-{
-    return kRankSort << bin;
-}
 static_assert(bin_floor(kSortBins - 1) == kBlockSortMax,
               "the block-sorted bins end at kBlockSortMax");
-
-/// Whether an unsorted pixel of n samples is one CUB's segmented sort may take (SortPlan).
-__host__ __device__ inline bool segment_sort_class(uint32_t n)
-{
-    return n > kRankSort && n <= kSegmentSort;
-}
 
 #if defined(__CUDACC__)
 

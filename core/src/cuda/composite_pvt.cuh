@@ -179,8 +179,6 @@ struct Tally {
         kUnsortedPixels,
         kUnsortedSamples,
         kRankUnsorted,
-        kSegmentUnsorted,
-        kSegmentSamples,
         kGeneralPixels,
         kGeneralSamples,
         kDonePixels,
@@ -222,9 +220,6 @@ struct Tally {
         if (mode == 0 && (f & kUnsorted)) {
             v[kUnsortedPixels] += 1;
             v[kUnsortedSamples] += n;
-            const bool segment = segment_sort_class(n);
-            v[kSegmentUnsorted] += segment;
-            v[kSegmentSamples] += segment ? n : 0u;
             if (n <= kRankSort) {
                 v[kRankUnsorted] += 1;
             } else {
@@ -284,8 +279,6 @@ static_assert(offsetof(DevStats, nonempty) == tally_offset(Tally::kNonemptyPixel
                   offsetof(DevStats, unsorted_pixels) == tally_offset(Tally::kUnsortedPixels) &&
                   offsetof(DevStats, unsorted_samples) == tally_offset(Tally::kUnsortedSamples) &&
                   offsetof(DevStats, rank_unsorted) == tally_offset(Tally::kRankUnsorted) &&
-                  offsetof(DevStats, segment_unsorted) == tally_offset(Tally::kSegmentUnsorted) &&
-                  offsetof(DevStats, segment_samples) == tally_offset(Tally::kSegmentSamples) &&
                   offsetof(DevStats, general_pixels) == tally_offset(Tally::kGeneralPixels) &&
                   offsetof(DevStats, general_samples) == tally_offset(Tally::kGeneralSamples) &&
                   offsetof(DevStats, done_pixels) == tally_offset(Tally::kDonePixels) &&

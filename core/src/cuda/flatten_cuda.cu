@@ -429,6 +429,7 @@ struct Flattener::Impl {
     DeviceBuffer output;
     DeviceBuffer work;
     DevStats* h_stats = nullptr; // pinned
+    cudaEvent_t stats_copied = nullptr;
 
     // The uploaded chunk.
     std::vector<Channel> channels;
@@ -452,6 +453,7 @@ struct Flattener::Impl {
                         "CUDA flatten: no usable CUDA device (" + device_status() + ")");
         FPC_CUDA_CHECK(cudaStreamCreateWithFlags(&stream, cudaStreamNonBlocking));
         FPC_CUDA_CHECK(cudaMallocHost(&h_stats, sizeof(DevStats)));
+        FPC_CUDA_CHECK(cudaEventCreateWithFlags(&stats_copied, cudaEventDisableTiming));
         int device = 0;
         FPC_CUDA_CHECK(cudaGetDevice(&device));
         FPC_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device));
@@ -463,6 +465,8 @@ struct Flattener::Impl {
     {
         if (stream)
             cudaStreamSynchronize(stream);
+        if (stats_copied)
+            cudaEventDestroy(stats_copied);
         if (h_stats)
             cudaFreeHost(h_stats);
         if (stream)
@@ -577,11 +581,19 @@ struct Flattener::Impl {
         return fv;
     }
 
-    void read_stats()
+    /// Queues the copy of the band's statistics into h_stats. wait_for_stats() waits for that
+    /// copy alone: kernels queued after it run on while the host reads.
+    void copy_stats()
     {
         FPC_CUDA_CHECK(
             cudaMemcpyAsync(h_stats, buf.stats, sizeof(DevStats), cudaMemcpyDeviceToHost, stream));
-        FPC_CUDA_CHECK(cudaStreamSynchronize(stream));
+        FPC_CUDA_CHECK(cudaEventRecord(stats_copied, stream));
+    }
+    void wait_for_stats() { FPC_CUDA_CHECK(cudaEventSynchronize(stats_copied)); }
+    void read_stats()
+    {
+        copy_stats();
+        wait_for_stats();
     }
 };
 
@@ -746,14 +758,12 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         const uint64_t rest_pixels = h.nonempty - h.done_pixels;
         const uint64_t rest_samples = m.nsamp - h.done_samples;
 
+        // After a sort, the general pixels are counted again (ties found in depth order);
+        // until those counts are read, h's (the other pixels' general ones) are a lower bound.
+        bool general_pending = false;
         if (h.unsorted_pixels > 0) {
             SortPlan sp;
             sp.rank_pixels = h.rank_unsorted;
-            // CUB's segmented sort pays a pass over every pixel: only for a good share.
-            if (!b.zback && h.segment_samples * 8 >= m.nsamp)
-                sp.segment_pixels = h.segment_unsorted;
-            sp.npix = m.npix;
-            sp.nsamp = m.nsamp;
             for (int bin = 0; bin < kSortBins; ++bin) {
                 sp.bin_count[bin] = h.bin_count[bin];
                 sp.bin_list[bin] = m.buf.lists.list[bin];
@@ -769,12 +779,10 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             stats_kernel<false>
                 <<<stats_grid, kStatsThreads, 0, s>>>(b, m.buf.stats, m.buf.lists, 1);
             FPC_CUDA_CHECK_LAUNCH(stats_kernel);
-            m.read_stats();
-            h.general_pixels = m.h_stats->general_pixels;
-            h.general_samples = m.h_stats->general_samples;
+            // Only the general path needs these counts: read them while the composite runs.
+            m.copy_stats();
+            general_pending = true;
         }
-        st.general_pixels = int64_t(h.general_pixels);
-        st.general_samples = h.general_samples;
 
         Schedule schedule = options.schedule;
         if (schedule == Schedule::Auto && rest_pixels == 0) {
@@ -787,7 +795,6 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         st.schedule = schedule;
 
         // Simple pixels: the paper's two schedules.
-        general_pixels = h.general_pixels;
         if (rest_pixels == 0) {
             fused_front = one_pass; // the one pass finished every pixel
         } else if (schedule == Schedule::Pixel && one_front_pass) {
@@ -804,6 +811,14 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
                 }
             }
         }
+        if (general_pending) {
+            m.wait_for_stats();
+            h.general_pixels = m.h_stats->general_pixels;
+            h.general_samples = m.h_stats->general_samples;
+        }
+        st.general_pixels = int64_t(h.general_pixels);
+        st.general_samples = h.general_samples;
+        general_pixels = h.general_pixels;
         // General pixels: always fragment-parallel.
         if (h.general_pixels > 0) {
             GeneralPlan gp;

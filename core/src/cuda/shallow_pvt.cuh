@@ -65,7 +65,7 @@ constexpr int kShallowThreads = 256;
 /// Composites unsorted pixel [s, e) in depth order, each step taking the nearest depth beyond
 /// the last one; false for two samples at one depth (the general path's). All steps run, also
 /// behind an opaque sample, so that every tie is seen.
-template <int NC>
+template <int NC, bool COMPOSITE>
 __device__ bool composite_by_selection(const BandView& b, const PassView& pass, uint32_t s,
                                        uint32_t e, FrontToBack<NC>& sum)
 {
@@ -88,19 +88,37 @@ __device__ bool composite_by_selection(const BandView& b, const PassView& pass, 
         }
         if (twice)
             return false;
-        if (!sum.done)
+        if (COMPOSITE && !sum.done)
             sum.add(at, pass.alpha[at], [&](int k) { return pass.col[k][at]; });
         last = best;
     }
     return true;
 }
 
+/// Unsorted pixels of up to kRankedMax samples are ranked in registers, longer ones by selection.
+constexpr uint32_t kRankedMax = 4;
+
+/// Adds the n samples of the pixel from s in the order of their ranks (8 bits each in ranks).
+template <int NC>
+__device__ __forceinline__ void composite_in_rank_order(const PassView& pass, uint32_t s,
+                                                        uint32_t n, uint32_t ranks,
+                                                        FrontToBack<NC>& sum)
+{
+#pragma unroll
+    for (uint32_t r = 0; r < kRankedMax; ++r) {
+        uint32_t at = s;
+#pragma unroll
+        for (uint32_t i = 0; i < kRankedMax; ++i)
+            at = ((ranks >> (8 * i)) & 255u) == r ? s + i : at;
+        if (r < n && !sum.done)
+            sum.add(at, pass.alpha[at], [&](int k) { return pass.col[k][at]; });
+    }
+}
+
 /// Composites unsorted pixel [s, e) of at most kRankedMax samples in depth order: its depths
 /// held in registers, each sample's rank (depths below it) says when it comes; false for two
 /// samples at one depth.
-constexpr uint32_t kRankedMax = 4;
-
-template <int NC>
+template <int NC, bool COMPOSITE>
 __device__ __forceinline__ bool composite_ranked(const BandView& b, const PassView& pass,
                                                  uint32_t s, uint32_t e, FrontToBack<NC>& sum)
 {
@@ -123,24 +141,21 @@ __device__ __forceinline__ bool composite_ranked(const BandView& b, const PassVi
         }
         ranks |= below << (8 * i);
     }
-#pragma unroll
-    for (uint32_t r = 0; r < kRankedMax; ++r) {
-        uint32_t at = s;
-#pragma unroll
-        for (uint32_t i = 0; i < kRankedMax; ++i)
-            at = ((ranks >> (8 * i)) & 255u) == r ? s + i : at;
-        if (r < n && !sum.done)
-            sum.add(at, pass.alpha[at], [&](int k) { return pass.col[k][at]; });
-    }
+    if (COMPOSITE)
+        composite_in_rank_order(pass, s, n, ranks, sum);
     return true;
 }
 
-/// Whether the one pass finishes pixel [s, e), and if so its composite in sum: at most
-/// kShallowMax point samples (ZBack not beyond Z) at distinct depths, none NaN; anything else is
-/// left to the usual passes. The decision depends on depths alone. Like the PPC kernel, a thread
-/// walks its pixel front to back, reading alpha and colours until it is opaque and every depth
-/// (to check the order); a pixel found out of order starts again by selection.
-template <int NC>
+/// Whether the one pass finishes pixel [s, e), and if so (COMPOSITE) its composite in sum: at
+/// most kShallowMax point samples (ZBack not beyond Z) at distinct depths, none NaN; anything
+/// else is left to the usual passes. The decision depends on depths alone, so the mark pass
+/// (COMPOSITE false) reads nothing else. Like the PPC kernel, a thread walks its pixel front to
+/// back, compositing until it is opaque and reading every depth (to check the order); a pixel
+/// found out of order starts again in depth order. A sample's alpha and colours are loaded with
+/// its depth, before the depth says whether they are used: one memory latency per sample where
+/// loads that waited for the depth took two (the band's shallow pixels take few samples each,
+/// so a thread has little else to wait on).
+template <int NC, bool COMPOSITE>
 __device__ __forceinline__ bool composite_shallow(const BandView& b, const PassView& pass,
                                                   uint32_t s, uint32_t e, FrontToBack<NC>& sum,
                                                   bool& was_unsorted)
@@ -151,19 +166,28 @@ __device__ __forceinline__ bool composite_shallow(const BandView& b, const PassV
     float last = 0.0f;
     for (uint32_t i = s; i < e; ++i) {
         const float z = b.z[i];
-        if (!((b.zback ? b.zback[i] : z) <= z))
+        const float zback = b.zback ? b.zback[i] : z;
+        float alpha = 0.0f;
+        float colour[NC > 0 ? NC : 1] = {};
+        if (COMPOSITE) {
+            alpha = pass.alpha[i];
+#pragma unroll
+            for (int k = 0; k < NC; ++k)
+                colour[k] = pass.col[k][i];
+        }
+        if (!(zback <= z))
             return false; // a volume, or NaN
         in_order = in_order && (i == s || z > last);
         last = z;
-        if (in_order && !sum.done)
-            sum.add(i, pass.alpha[i], [&](int k) { return pass.col[k][i]; });
+        if (COMPOSITE && in_order && !sum.done)
+            sum.add(i, alpha, [&](int k) { return colour[k]; });
     }
     if (in_order)
         return true;
     was_unsorted = true;
     sum = FrontToBack<NC>{};
-    return e - s <= kRankedMax ? composite_ranked<NC>(b, pass, s, e, sum)
-                               : composite_by_selection<NC>(b, pass, s, e, sum);
+    return e - s <= kRankedMax ? composite_ranked<NC, COMPOSITE>(b, pass, s, e, sum)
+                               : composite_by_selection<NC, COMPOSITE>(b, pass, s, e, sum);
 }
 
 /// The one pass over a shallow band under the default options, with one compositing pass (the
@@ -195,7 +219,7 @@ __global__ void __launch_bounds__(kShallowThreads)
         tally.pixel(e - s);
         FrontToBack<NC> sum;
         bool was_unsorted = false;
-        const bool finished = composite_shallow<NC>(b, pass, s, e, sum, was_unsorted);
+        const bool finished = composite_shallow<NC, !MARK>(b, pass, s, e, sum, was_unsorted);
         if (finished)
             tally.done(e - s, was_unsorted);
         if (!MARK) {

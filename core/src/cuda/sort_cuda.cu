@@ -72,7 +72,7 @@ __global__ void __launch_bounds__(kRankThreads) rank_sort_kernel(BandView b)
     }
 }
 
-// ---- medium pixels: one block per pixel, radix-sorted in shared memory --------------------
+// ---- pixels of 129-8192 samples: one block per pixel, radix-sorted in shared memory ------
 
 /// The radix key of a sample: Z alone without a ZBack channel, else (Z, ZBack).
 template <class Key> __device__ __forceinline__ Key radix_key(const BandView& b, uint32_t i);
@@ -111,19 +111,22 @@ __device__ __forceinline__ int bit_width(uint64_t v)
     return 64 - __clzll((long long)v);
 }
 
-/// One block sorts one pixel of at most THREADS * ITEMS samples, unless it has at most
-/// `sorted_up_to` samples (CUB's segmented sort sorted those: the first bin, which is then not
-/// launched, and part of the second). CUB's block radix
-/// sort is stable for a blocked arrangement, so loading the samples in stored order keeps ties in
+/// Bits of the key each pass of the pixel radix sorts takes.
+constexpr int kPixelRadixBits = 4;
+
+template <class Key, int THREADS, int ITEMS>
+using PixelSort = cub::BlockRadixSort<Key, THREADS, ITEMS, uint16_t, kPixelRadixBits>;
+
+/// One block sorts one listed pixel of at most THREADS * ITEMS samples. CUB's block radix sort
+/// is stable for a blocked arrangement, so loading the samples in stored order keeps ties in
 /// stored order without an index in the key; the value is the sample's position in its pixel.
 /// Only the bits in which the pixel's keys differ are sorted (real depths share their high
 /// bits: a shot's depths between 5 and 6 differ in the low 23 only). Padding keys are the
 /// largest and come last in the blocked order, so they stay behind every real key.
 template <class Key, int THREADS, int ITEMS>
-__global__ void __launch_bounds__(THREADS)
-    pixel_radix_sort_kernel(BandView b, const uint32_t* list, uint32_t sorted_up_to)
+__global__ void __launch_bounds__(THREADS) pixel_radix_sort_kernel(BandView b, const uint32_t* list)
 {
-    using Sort = cub::BlockRadixSort<Key, THREADS, ITEMS, uint16_t>;
+    using Sort = PixelSort<Key, THREADS, ITEMS>;
     static_assert(THREADS * ITEMS <= 65536, "positions in a pixel are 16-bit");
     extern __shared__ __align__(16) unsigned char smem[];
     auto& temp = *reinterpret_cast<typename Sort::TempStorage*>(smem);
@@ -132,8 +135,6 @@ __global__ void __launch_bounds__(THREADS)
     const int p = int(list[blockIdx.x]);
     const uint32_t base = b.off[p];
     const uint32_t n = b.off[p + 1] - base;
-    if (n <= sorted_up_to)
-        return; // the segmented sort took it
     if (threadIdx.x == 0) {
         s_first = radix_key<Key>(b, base);
         s_diff = 0;
@@ -168,10 +169,9 @@ __global__ void __launch_bounds__(THREADS)
 }
 
 template <class Key, int THREADS, int ITEMS>
-void launch_pixel_sort(const BandView& b, const uint32_t* list, uint64_t count,
-                       uint32_t sorted_up_to, cudaStream_t stream)
+void launch_pixel_sort(const BandView& b, const uint32_t* list, uint64_t count, cudaStream_t stream)
 {
-    using Sort = cub::BlockRadixSort<Key, THREADS, ITEMS, uint16_t>;
+    using Sort = PixelSort<Key, THREADS, ITEMS>;
     const size_t smem = sizeof(typename Sort::TempStorage);
     // Once per process (the attribute belongs to the function); thread-safe static init.
     static const bool configured = [smem] {
@@ -182,53 +182,128 @@ void launch_pixel_sort(const BandView& b, const uint32_t* list, uint64_t count,
     }();
     (void)configured;
     pixel_radix_sort_kernel<Key, THREADS, ITEMS>
-        <<<unsigned(count), THREADS, smem, stream>>>(b, list, sorted_up_to);
+        <<<unsigned(count), THREADS, smem, stream>>>(b, list);
     FPC_CUDA_CHECK_LAUNCH(pixel_radix_sort_kernel);
 }
 
-/// The block-sorted bins, (32, 64] up to (4096, 8192] samples; the first is all the segmented
-/// sort's when it ran.
+// ---- pixels of 33-128 samples: one warp per pixel, bitonic in registers --------------------
+
+constexpr int kWarpSortThreads = 256;
+
+/// (key, position) of a is before that of b.
+template <class Key>
+__device__ __forceinline__ bool before(Key ka, uint32_t pa, Key kb, uint32_t pb)
+{
+    return ka < kb || (ka == kb && pa < pb);
+}
+
+/// One warp sorts one listed pixel of at most 32 * ITEMS samples: a bitonic network over
+/// (key, position in the pixel) pairs, element r * 32 + lane in lane's register r, partners
+/// within a lane swapped in registers and across lanes by shuffles. Positions make every pair
+/// distinct, so the order is the stable one; padding (the largest key, positions past the
+/// pixel's) ends up last.
+template <class Key, int ITEMS>
+__global__ void __launch_bounds__(kWarpSortThreads)
+    pixel_warp_sort_kernel(BandView b, const uint32_t* list, uint32_t count)
+{
+    constexpr int kN = 32 * ITEMS;
+    const uint32_t warp = (blockIdx.x * blockDim.x + threadIdx.x) / 32;
+    const uint32_t lane = threadIdx.x & 31u;
+    if (warp >= count)
+        return;
+    const int p = int(list[warp]);
+    const uint32_t base = b.off[p];
+    const uint32_t n = b.off[p + 1] - base;
+    Key key[ITEMS];
+    uint32_t pos[ITEMS];
+#pragma unroll
+    for (int r = 0; r < ITEMS; ++r) {
+        pos[r] = uint32_t(r) * 32u + lane;
+        key[r] = pos[r] < n ? radix_key<Key>(b, base + pos[r]) : ~Key(0);
+    }
+#pragma unroll
+    for (int k = 2; k <= kN; k *= 2) {
+#pragma unroll
+        for (int j = k / 2; j > 0; j /= 2) {
+#pragma unroll
+            for (int r = 0; r < ITEMS; ++r) {
+                const uint32_t e = uint32_t(r) * 32u + lane;
+                const bool ascending = (e & uint32_t(k)) == 0;
+                if (j >= 32) { // partner in this lane's register r ^ (j / 32)
+                    const int q = r ^ (j / 32);
+                    if (q > r && before(key[q], pos[q], key[r], pos[r]) == ascending) {
+                        const Key tk = key[r];
+                        const uint32_t tp = pos[r];
+                        key[r] = key[q];
+                        pos[r] = pos[q];
+                        key[q] = tk;
+                        pos[q] = tp;
+                    }
+                } else { // partner in lane ^ j, register r
+                    const Key ok = __shfl_xor_sync(0xffffffffu, key[r], j);
+                    const uint32_t op = __shfl_xor_sync(0xffffffffu, pos[r], j);
+                    const bool lower = (lane & uint32_t(j)) == 0;
+                    if (before(ok, op, key[r], pos[r]) == (lower == ascending)) {
+                        key[r] = ok;
+                        pos[r] = op;
+                    }
+                }
+            }
+        }
+    }
+#pragma unroll
+    for (int r = 0; r < ITEMS; ++r) {
+        const uint32_t j = uint32_t(r) * 32u + lane;
+        if (j < n)
+            b.order[base + j] = base + pos[r];
+    }
+}
+
+/// Sorts the pixels of bin K with a warp each.
+template <int K, class Key, int ITEMS>
+void warp_sort_bin_pixels(const BandView& b, const SortPlan& plan, cudaStream_t stream)
+{
+    static_assert(32 * ITEMS >= int(bin_floor(K + 1)), "a warp holds the bin's pixels");
+    const uint64_t count = plan.bin_count[K];
+    if (count == 0)
+        return;
+    constexpr unsigned kWarps = kWarpSortThreads / 32;
+    pixel_warp_sort_kernel<Key, ITEMS>
+        <<<unsigned((count + kWarps - 1) / kWarps), kWarpSortThreads, 0, stream>>>(
+            b, plan.bin_list[K], uint32_t(count));
+    FPC_CUDA_CHECK_LAUNCH(pixel_warp_sort_kernel);
+}
+
+/// Sorts the pixels of bin K with blocks of THREADS x ITEMS slots.
+template <int K, class Key, int THREADS, int ITEMS>
+void sort_bin_pixels(const BandView& b, const SortPlan& plan, cudaStream_t stream)
+{
+    static_assert(THREADS * ITEMS >= int(bin_floor(K + 1)), "a block holds the bin's pixels");
+    if (plan.bin_count[K] > 0)
+        launch_pixel_sort<Key, THREADS, ITEMS>(b, plan.bin_list[K], plan.bin_count[K], stream);
+}
+
+/// The warp- and block-sorted bins, (32, 48] up to (6144, 8192].
 template <class Key>
 void run_pixel_sorts(const BandView& b, const SortPlan& plan, cudaStream_t stream)
 {
-    static_assert(kSortBins == 9, "one launch per block-sorted bin");
-    const uint32_t sorted_up_to = plan.segment_pixels > 0 ? kSegmentSort : 0;
-    auto bin = [&](int k, auto launch) {
-        if (plan.bin_count[k] > 0 && bin_floor(k + 1) > sorted_up_to)
-            launch(b, plan.bin_list[k], plan.bin_count[k], sorted_up_to, stream);
-    };
-    bin(0, launch_pixel_sort<Key, 32, 2>);
-    bin(1, launch_pixel_sort<Key, 32, 4>);
-    bin(2, launch_pixel_sort<Key, 64, 4>);
-    bin(3, launch_pixel_sort<Key, 128, 4>);
-    bin(4, launch_pixel_sort<Key, 256, 4>);
-    bin(5, launch_pixel_sort<Key, 256, 8>);
-    bin(6, launch_pixel_sort<Key, 512, 8>);
-    bin(7, launch_pixel_sort<Key, 512, 16>);
-}
-
-// ---- short pixels without ZBack: CUB's segmented sort on 32-bit keys ----------------------
-
-/// Segment bounds for every pixel: its samples for the pixels of kRankSort+1..kSegmentSort
-/// samples, empty for the others (which the segmented sort then leaves alone).
-__global__ void segment_bounds_kernel(BandView b, uint32_t* begin, uint32_t* end)
-{
-    const int p = int(blockIdx.x * blockDim.x + threadIdx.x);
-    if (p >= b.npix)
-        return;
-    const uint32_t s = b.off[p], e = b.off[p + 1];
-    begin[p] = s;
-    end[p] = (b.flags[p] & kUnsorted) && segment_sort_class(e - s) ? e : s;
-}
-
-/// Keys (Z) and stored indices of every sample, coalesced (the sort reads only its segments').
-__global__ void segment_keys_kernel(BandView b, uint32_t* keys, uint32_t* vals)
-{
-    const uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
-    if (i >= b.nsamp)
-        return;
-    keys[i] = order_key(b.z[i]);
-    vals[i] = i;
+    static_assert(kSortBins == 17 && bin_floor(4) == kWarpSortMax, "one launch per sorted bin");
+    warp_sort_bin_pixels<0, Key, 2>(b, plan, stream);
+    warp_sort_bin_pixels<1, Key, 2>(b, plan, stream);
+    warp_sort_bin_pixels<2, Key, 4>(b, plan, stream);
+    warp_sort_bin_pixels<3, Key, 4>(b, plan, stream);
+    sort_bin_pixels<4, Key, 64, 3>(b, plan, stream);
+    sort_bin_pixels<5, Key, 64, 4>(b, plan, stream);
+    sort_bin_pixels<6, Key, 128, 3>(b, plan, stream);
+    sort_bin_pixels<7, Key, 128, 4>(b, plan, stream);
+    sort_bin_pixels<8, Key, 256, 3>(b, plan, stream);
+    sort_bin_pixels<9, Key, 256, 4>(b, plan, stream);
+    sort_bin_pixels<10, Key, 256, 6>(b, plan, stream);
+    sort_bin_pixels<11, Key, 256, 8>(b, plan, stream);
+    sort_bin_pixels<12, Key, 512, 6>(b, plan, stream);
+    sort_bin_pixels<13, Key, 512, 8>(b, plan, stream);
+    sort_bin_pixels<14, Key, 512, 12>(b, plan, stream);
+    sort_bin_pixels<15, Key, 512, 16>(b, plan, stream);
 }
 
 // ---- large pixels: CUB segmented sort on a compacted copy ----------------------------------
@@ -262,17 +337,8 @@ __global__ void big_scatter_kernel(BandView b, const uint32_t* list, const uint3
         b.order[base + j] = vals[from + j];
 }
 
-/// Buffers of the segmented sort of short pixels and of the large-pixel sort. The one routine
-/// both sizes and carves the workspace.
+/// Buffers of the large-pixel sort. The one routine both sizes and carves the workspace.
 struct SortBuffers {
-    uint32_t* seg_keys = nullptr;
-    uint32_t* seg_keys_out = nullptr;
-    uint32_t* seg_vals = nullptr;
-    uint32_t* seg_begin = nullptr;
-    uint32_t* seg_end = nullptr;
-    void* seg_temp = nullptr;
-    size_t seg_temp_bytes = 0;
-
     uint32_t* sizes = nullptr;
     uint32_t* boff = nullptr;
     uint64_t* keys_in = nullptr;
@@ -287,18 +353,6 @@ SortBuffers sort_layout(const SortPlan& plan, void* base, size_t* total)
 {
     Layout layout(base);
     SortBuffers buf;
-    if (plan.segment_pixels > 0) {
-        buf.seg_keys = layout.take<uint32_t>(plan.nsamp);
-        buf.seg_keys_out = layout.take<uint32_t>(plan.nsamp);
-        buf.seg_vals = layout.take<uint32_t>(plan.nsamp);
-        buf.seg_begin = layout.take<uint32_t>(size_t(plan.npix));
-        buf.seg_end = layout.take<uint32_t>(size_t(plan.npix));
-        FPC_CUDA_CHECK(cub::DeviceSegmentedSort::StableSortPairs(
-            nullptr, buf.seg_temp_bytes, buf.seg_keys, buf.seg_keys_out, buf.seg_vals,
-            static_cast<uint32_t*>(nullptr), int64_t(plan.nsamp), int64_t(plan.npix), buf.seg_begin,
-            buf.seg_end));
-        buf.seg_temp = layout.take_bytes(buf.seg_temp_bytes);
-    }
     const uint64_t nbig = plan.bin_count[kSortBins - 1];
     if (nbig > 0) {
         buf.sizes = layout.take<uint32_t>(nbig + 1);
@@ -338,18 +392,6 @@ void run_sort(const BandView& b, const SortPlan& plan, void* workspace, cudaStre
     }
     size_t total = 0;
     const SortBuffers buf = sort_layout(plan, workspace, &total);
-    if (plan.segment_pixels > 0) {
-        segment_bounds_kernel<<<unsigned((uint64_t(b.npix) + 255) / 256), 256, 0, stream>>>(
-            b, buf.seg_begin, buf.seg_end);
-        FPC_CUDA_CHECK_LAUNCH(segment_bounds_kernel);
-        segment_keys_kernel<<<unsigned((uint64_t(b.nsamp) + 255) / 256), 256, 0, stream>>>(
-            b, buf.seg_keys, buf.seg_vals);
-        FPC_CUDA_CHECK_LAUNCH(segment_keys_kernel);
-        size_t bytes = buf.seg_temp_bytes;
-        FPC_CUDA_CHECK(cub::DeviceSegmentedSort::StableSortPairs(
-            buf.seg_temp, bytes, buf.seg_keys, buf.seg_keys_out, buf.seg_vals, b.order,
-            int64_t(b.nsamp), int64_t(b.npix), buf.seg_begin, buf.seg_end, stream));
-    }
     if (b.zback)
         run_pixel_sorts<uint64_t>(b, plan, stream);
     else

@@ -14,12 +14,7 @@ namespace detail {
 /// What the stats kernel found: how many unsorted pixels of each size class, and the device
 /// lists of the larger ones (one list per bin, any order).
 struct SortPlan {
-    uint64_t rank_pixels = 0; ///< unsorted pixels of 2..kRankSort samples
-    /// Pixels of kRankSort+1..kSegmentSort samples sorted by CUB's segmented sort (0: they go
-    /// to the first two bins), and the band's size, for that sort's workspace.
-    uint64_t segment_pixels = 0;
-    int npix = 0;
-    uint32_t nsamp = 0;
+    uint64_t rank_pixels = 0;           ///< unsorted pixels of 2..kRankSort samples
     uint64_t bin_count[kSortBins] = {}; ///< larger unsorted pixels per bin
     uint64_t big_samples = 0;           ///< samples of the last bin's pixels
     const uint32_t* bin_list[kSortBins] = {};
@@ -30,8 +25,8 @@ size_t sort_workspace_bytes(const SortPlan& plan);
 
 /// Writes, for every pixel with kUnsorted (the band's tile map written), order[off[p] + k] = stored
 /// index of its k-th sample in (Z, ZBack) order, ties in stored order. The shallowest pixels are
-/// ranked in shared memory, then (plan.segment_pixels) CUB's segmented sort on Z; the listed ones
-/// radix-sorted one block per pixel, the largest with cub::DeviceSegmentedSort.
+/// ranked in shared memory; the listed ones sorted one warp (bitonic) or one block (radix) per
+/// pixel, the largest with cub::DeviceSegmentedSort.
 void run_sort(const BandView& band, const SortPlan& plan, void* workspace, cudaStream_t stream);
 
 } // namespace detail
