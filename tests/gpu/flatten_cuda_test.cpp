@@ -189,6 +189,30 @@ TEST_P(CudaFlattenSuite, ShallowBandsEqualReference)
         EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
 }
 
+/// The suite's image with every chunk classified pixel by pixel in the statistics pass (a
+/// `classify_max_mean` above any depth, the one pass off), as the default does for chunks of at
+/// most 2 samples per pixel: what raising the default would run, on every kind of pixel.
+TEST_P(CudaFlattenSuite, ClassifiedInTheStatisticsPassEqualsReference)
+{
+    FPC_REQUIRE_CUDA();
+    const DeepImage deep = fpc_test::random_deep(GetParam().options);
+    const FlatImage ref = fpc_test::reference_of(deep);
+    cuda::GpuSchedulePolicy policy;
+    policy.classify_max_mean = std::numeric_limits<double>::infinity();
+    policy.one_pass_max_mean = 0.0;
+    cuda::Flattener& f = cuda::thread_flattener();
+    f.upload(deep, deep.data_window().ymin, deep.data_window().ymax);
+    for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto}) {
+        FlattenOptions options;
+        options.schedule = schedule;
+        f.run(options, policy);
+        FlatImage flat = poisoned_flat(deep);
+        f.download(flat);
+        EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule);
+        EXPECT_EQ(f.stats().one_pass_pixels, 0) << f.stats();
+    }
+}
+
 TEST_P(CudaFlattenSuite, BandsOfOneThreeAndSevenRowsEqualReference)
 {
     FPC_REQUIRE_CUDA();
