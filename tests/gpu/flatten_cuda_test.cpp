@@ -477,8 +477,8 @@ TEST(CudaFlatten, UnsortedPixelsOfEverySortClassWithZBackEqualReference)
     check_every_sort_class(true);
 }
 
-/// Warp-sorted pixels (33-112 samples) a quarter of the band, between block-sorted ones of
-/// 1500-1600 samples, with ties in every other sample of every eighth pixel.
+/// Warp-sorted pixels (33-112 samples) as every fourth pixel, between block-sorted ones of
+/// 1500-1599 samples, with ties in every other sample of every eighth pixel.
 TEST(CudaFlatten, UnsortedWarpSortedPixelsBesideDeepOnesEqualReference)
 {
     FPC_REQUIRE_CUDA();

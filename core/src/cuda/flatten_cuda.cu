@@ -802,9 +802,8 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
                              fv);
             fused_front = true;
         } else if (uint64_t(h.general_pixels) < rest_pixels) {
-            // After a sort, general_pixels is the count from before it, a lower bound (the
-            // recount is still in flight): a band whose every remaining pixel has ties once
-            // sorted runs these passes over pixels they then skip.
+            // After a sort this is the lower bound (above): a band whose every remaining pixel
+            // has ties once sorted runs these passes over pixels they then skip.
             for (const PassView& pv : passes) {
                 if (schedule == Schedule::Pixel) {
                     launch_ppc<false>(pv.ncol, grid(uint64_t(m.npix), kPpcThreads), s, b, pv, fv);
