@@ -12,6 +12,8 @@ function(fpc_add_test name)
   gtest_discover_tests(${name}
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
     PROPERTIES ENVIRONMENT "FPC_TEST_DATA=${FPC_TEST_DATA_DIR}"
+    # A hang fails its test in minutes instead of CTest's default 25.
+    TIMEOUT 300
     DISCOVERY_TIMEOUT 60)
 endfunction()
 
@@ -34,7 +36,7 @@ fpc_add_test(invalid_policy_test SOURCES core/invalid_policy_test.cpp)
 fpc_add_test(deep_stats_test SOURCES core/deep_stats_test.cpp)
 fpc_add_test(flatten_files_test SOURCES core/flatten_files_test.cpp)
 fpc_add_test(band_plan_test SOURCES core/band_plan_test.cpp)
-fpc_add_test(exr_io_test SOURCES core/exr_io_test.cpp)
+fpc_add_test(exr_io_test SOURCES core/exr_io_test.cpp LIBS OpenEXR::OpenEXR)
 fpc_add_test(subpixel_mask_test SOURCES core/subpixel_mask_test.cpp)
 fpc_add_test(colour_matrix_test SOURCES core/colour_matrix_test.cpp)
 # Tidy, filters and resampling against OpenImageIO (its deep tidy, Filter2D and resize, and

@@ -28,6 +28,7 @@
 #include <algorithm>
 #include <cstring>
 #include <iterator>
+#include <mutex>
 #include <new>
 #include <sstream>
 #include <thread>
@@ -331,7 +332,13 @@ void rethrow_with_context(const std::string& context, ErrorCode code)
 int set_library_threads(int threads)
 {
     const int n = threads > 0 ? threads : std::max(1, int(std::thread::hardware_concurrency()));
-    if (Imf::globalThreadCount() != n)
+    // The pool is the process's, shared by every file open on any thread. OpenEXR 3.1 shrinks it
+    // by stopping all its workers, and a task queued meanwhile is never run: the file waiting on
+    // it hangs (fpctool did, when one frame read a header with 1 thread while another wrote).
+    // So it only grows; the mutex keeps two growing calls from racing on the count.
+    static std::mutex resize_mutex;
+    const std::lock_guard<std::mutex> lock(resize_mutex);
+    if (Imf::globalThreadCount() < n)
         Imf::setGlobalThreadCount(n);
     return n;
 }

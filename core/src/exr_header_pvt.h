@@ -49,9 +49,9 @@ std::string part_label(const std::string& path, int part, const std::string& nam
 /// message is folded onto one line. Call only inside a catch block.
 [[noreturn]] void rethrow_with_context(const std::string& context, ErrorCode code);
 
-/// Sizes OpenEXR's global thread pool, which decodes and encodes the chunks of one call in
-/// parallel: `threads`, or one per core for 0. It is resized only when that changes. Returns the
-/// count.
+/// Makes OpenEXR's global thread pool, which decodes and encodes the chunks of one call in
+/// parallel, at least `threads` strong (one per core for 0), and returns that count for the file
+/// at hand. The pool never shrinks: other threads may be using it. Thread-safe.
 int set_library_threads(int threads);
 
 /// Base pointer of a frame-buffer slice whose element (x0, y0) is at `first`, for rows `width`

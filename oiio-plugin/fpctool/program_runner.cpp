@@ -136,22 +136,6 @@ size_t frames_in_parallel(const std::vector<Command>& first_frame, size_t frames
     return std::max<size_t>(1, std::min({cores, frames, by_memory}));
 }
 
-/// Opening a deep reader sizes OpenEXR's global thread pool for the process: done once here, so
-/// that frames opening readers on several threads at a time find it sized.
-void size_openexr_threads(const std::vector<Command>& first_frame, int threads)
-{
-    for (const Command& command : first_frame) {
-        if (!reads_file(command))
-            continue;
-        try {
-            DeepExrReader reader(command.args[0], 0, threads);
-        } catch (const Error&) {
-            // the frame itself will report the file
-        }
-        return;
-    }
-}
-
 int run_single(const Program& program, const std::vector<Command>& commands)
 {
     Progress progress(!program.settings.quiet && Progress::stderr_is_terminal(),
@@ -237,7 +221,6 @@ int run_program(const Program& program)
     }
     const std::vector<Command> first = frame_commands(frames.commands, frames.numbers.front());
     check_outputs(first);
-    size_openexr_threads(first, program.settings.threads);
     const size_t parallel =
         frames_in_parallel(first, frames.numbers.size(), program.settings.threads);
     if (program.settings.verbose && !program.settings.quiet)

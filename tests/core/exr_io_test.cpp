@@ -8,6 +8,7 @@
 #include <fpc/exr_writer.h>
 #include <fpc/flat_image.h>
 
+#include <OpenEXR/ImfThreading.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -20,6 +21,7 @@
 #include <random>
 #include <set>
 #include <sstream>
+#include <thread>
 
 using namespace fpc;
 namespace fs = std::filesystem;
@@ -471,6 +473,51 @@ TEST(ExrRoundTrip, ThreadCountsGiveTheSameImage)
     for (int threads : {1, 2, 3, 0})
         EXPECT_TRUE(same_deep(DeepExrReader(dir + "/a.exr", 0, threads).read_all(), image))
             << threads;
+}
+
+// OpenEXR's thread pool is the process's, and OpenEXR 3.1 shrinks it by stopping every worker:
+// a chunk task that another thread queues meanwhile never runs, and that file's read or write
+// waits for it forever (an fpctool sequence hung so, one frame reading a header with 1 thread
+// while another wrote its output).
+TEST(ExrThreadPool, AReaderWithFewerThreadsLeavesThePoolAsLarge)
+{
+    const std::string dir = fpc_test::scratch_dir("ExrPoolSize");
+    const DeepImage image = random_deep({0, 0, 19, 39}, {0, 0, 19, 39}, rgbaz_id(), 3, 8);
+    write_deep_exr(dir + "/a.exr", image);
+    const int wide = Imf::globalThreadCount() + 3;
+    DeepExrReader many(dir + "/a.exr", 0, wide);
+    EXPECT_EQ(Imf::globalThreadCount(), wide);
+    DeepExrReader one(dir + "/a.exr", 0, 1);
+    EXPECT_EQ(Imf::globalThreadCount(), wide);
+    EXPECT_TRUE(same_deep(one.read_all(), image));
+    EXPECT_TRUE(same_deep(many.read_all(), image));
+}
+
+TEST(ExrThreadPool, ReadersAndWritersOnSeveralThreadsWithOtherCountsAllFinish)
+{
+    // Each thread reads with its own thread count and writes a flat file, as fpctool's frames
+    // do; before the pool stopped shrinking this hung within a few hundred rounds.
+    const std::string dir = fpc_test::scratch_dir("ExrPoolThreads");
+    const DeepImage image = random_deep({0, 0, 63, 63}, {0, 0, 63, 63}, rgbaz_id(), 4, 9);
+    write_deep_exr(dir + "/in.exr", image);
+    FlatImage flat({0, 0, 63, 63}, {0, 0, 63, 63}, channels_of({{"R", PixelType::Float}}));
+    std::fill_n(flat.floats(0), flat.pixel_count(), 0.5f);
+    constexpr int k_rounds = 150;
+    std::vector<int> equal(4, 0);
+    std::vector<std::thread> workers;
+    for (int t = 0; t < 4; ++t)
+        workers.emplace_back([&, t] {
+            const std::string out = dir + "/out" + std::to_string(t) + ".exr";
+            for (int round = 0; round < k_rounds; ++round) {
+                equal[size_t(t)] += bool(same_deep(
+                    DeepExrReader(dir + "/in.exr", 0, 1 + (t + round) % 3).read_all(), image));
+                write_flat_exr(out, flat);
+            }
+        });
+    for (std::thread& worker : workers)
+        worker.join();
+    for (int t = 0; t < 4; ++t)
+        EXPECT_EQ(equal[size_t(t)], k_rounds) << "thread " << t;
 }
 
 TEST(ExrRoundTrip, WideImagesDecodeInSeveralSteps)

@@ -43,7 +43,8 @@ std::string part_label(const std::string& path, const ExrPartInfo& info);
 
 /// Reads one deep part of an EXR file in bands of rows. Rows are absolute y coordinates of the
 /// data window. Decoding of the chunks of a band runs on `threads` threads (0 = one per core):
-/// OpenEXR's global thread pool, which the reader resizes for the whole process. Channels come
+/// OpenEXR's global thread pool, which the reader grows to that size for the whole process and
+/// never shrinks, since readers and writers on other threads share it. Channels come
 /// in the file's order (sorted by name); half channels are read as float. Errors name the file
 /// and the part; after a failed read the reader starts afresh, so other rows can still be read.
 /// Not thread safe: one reader per thread.
