@@ -418,27 +418,54 @@ TEST(CudaFlatten, MaskChannelsAreLeftOut)
         EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
 }
 
-/// `image` with a ZBack channel equal to Z (point samples): the sorts then take (Z, ZBack) keys.
-DeepImage with_point_zback(const DeepImage& image)
+/// `image` with one more channel, whose values `fill(out, index)` writes.
+template <class Fill> DeepImage with_channel(const DeepImage& image, Channel extra, Fill fill)
 {
     std::vector<Channel> channels = image.channels();
-    channels.push_back({"ZBack", PixelType::Float, ChannelRole::ZBack, -1});
+    channels.push_back(std::move(extra));
     DeepImage out(image.data_window(), image.display_window(), channels);
     std::vector<uint32_t> counts(size_t(image.pixel_count()));
     for (int64_t p = 0; p < image.pixel_count(); ++p)
         counts[size_t(p)] = image.samples_in_pixel(p);
     out.set_sample_counts(counts.data());
-    const int z = image.find_channel("Z");
-    for (int c = 0; c < image.channel_count(); ++c)
-        std::copy(image.floats(c), image.floats(c) + image.sample_count(), out.floats(c));
-    std::copy(image.floats(z), image.floats(z) + image.sample_count(),
-              out.floats(image.channel_count()));
+    const uint64_t n = image.sample_count();
+    for (int c = 0; c < image.channel_count(); ++c) {
+        if (image.channels()[c].type == PixelType::Uint)
+            std::copy(image.uints(c), image.uints(c) + n, out.uints(c));
+        else
+            std::copy(image.floats(c), image.floats(c) + n, out.floats(c));
+    }
+    fill(out, image.channel_count());
     return out;
 }
 
+/// `image` with a ZBack channel equal to Z (point samples): the sorts then take (Z, ZBack) keys.
+DeepImage with_point_zback(const DeepImage& image)
+{
+    const int z = image.find_channel("Z");
+    return with_channel(
+        image, {"ZBack", PixelType::Float, ChannelRole::ZBack, -1}, [&](DeepImage& out, int zback) {
+            std::copy(image.floats(z), image.floats(z) + image.sample_count(), out.floats(zback));
+        });
+}
+
+/// `image` with a UINT "id" channel holding each sample's stored position in its pixel, from 1.
+/// A flattened id is the front sample's (SPEC.md section 4): where the front depth is tied, the
+/// stored order decides, so an unstable sort shows in it.
+DeepImage with_stored_positions_as_ids(const DeepImage& image)
+{
+    return with_channel(image, {"id", PixelType::Uint, ChannelRole::Id, -1},
+                        [&](DeepImage& out, int id) {
+                            for (int64_t p = 0; p < out.pixel_count(); ++p)
+                                for (uint32_t k = 0; k < out.samples_in_pixel(p); ++k)
+                                    out.uints(id)[out.offsets()[p] + k] = k + 1;
+                        });
+}
+
 /// Unsorted pixels in every sort class, mostly of 33 to 128 samples (the warp sorts' four bins,
-/// 33-48 up to 97-128), at every bin edge too, with repeated
-/// depths (stable ties) in some pixels; without and with a ZBack channel (32- and 64-bit keys).
+/// 33-48 up to 97-128), at every bin edge too, with repeated depths (stable ties, the front one
+/// among them, which the ids of stored positions tell apart) in some pixels; without and with a
+/// ZBack channel (32- and 64-bit keys).
 void check_every_sort_class(bool zback)
 {
     const int width = 64, height = 16;
@@ -461,6 +488,7 @@ void check_every_sort_class(bool zback)
             deep.floats(4)[i] = deep.floats(4)[i - 1];
     if (zback)
         deep = with_point_zback(deep);
+    deep = with_stored_positions_as_ids(deep);
     const FlatImage ref = fpc_test::reference_of(deep);
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment})
         EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
@@ -478,7 +506,8 @@ TEST(CudaFlatten, UnsortedPixelsOfEverySortClassWithZBackEqualReference)
 }
 
 /// Warp-sorted pixels (33-112 samples) as every fourth pixel, between block-sorted ones of
-/// 1500-1599 samples, with ties in every other sample of every eighth pixel.
+/// 1500-1599 samples, with ties in every other sample of every eighth pixel (ids of stored
+/// positions: the sorts must be stable).
 TEST(CudaFlatten, UnsortedWarpSortedPixelsBesideDeepOnesEqualReference)
 {
     FPC_REQUIRE_CUDA();
@@ -491,6 +520,7 @@ TEST(CudaFlatten, UnsortedWarpSortedPixelsBesideDeepOnesEqualReference)
     for (int64_t p = 0; p < deep.pixel_count(); p += 8) // ties: equal Z, stored order decides
         for (uint64_t i = deep.offsets()[p] + 1; i < deep.offsets()[p + 1]; i += 2)
             deep.floats(4)[i] = deep.floats(4)[i - 1];
+    deep = with_stored_positions_as_ids(deep);
     const FlatImage ref = fpc_test::reference_of(deep);
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment})
         EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
