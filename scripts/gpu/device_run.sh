@@ -4,7 +4,9 @@
 # racecheck, and the benchmarks, each with its own time limit, logs under $OUT.
 #
 # Usage: bash .device/device_run.sh MODE...   MODE: tests sanitize sorts fig4 file table1 (default:
-# all of them; a full run is longer than one 10-minute call, so split it over two or three).
+# all of them; a full run is longer than one 10-minute call, so split it over two or three), or
+# compare: figure 4's Auto at 64M and 1M over .device/base/lib (FPC_DEVICE_BASE) and this build's
+# library in turn, under the same binaries (COMPARE_POLICY adds a third run with that --policy).
 set -uo pipefail
 modes=" ${*:-tests sanitize sorts fig4 file table1} "
 want() { [[ $modes == *" $1 "* ]]; }
@@ -74,6 +76,23 @@ if want file; then
 fi
 if want sorts; then
   step sorts ${T_SORTS:-45} "$bin/fpc_gpu_bench" sorts --depths "${SORT_DEPTHS:-4,32,256,1024,2048,4096}"
+fi
+if want compare; then # the older library first in the search path, then this build's, per size
+  depths=${COMPARE_DEPTHS:-1,2,3,4,6,8,12,16,24,32,48,64,96,128,256,1024,4096}
+  [[ -f $here/base/REV ]] && tee -a "$summary" <"$here/base/REV"
+  for size in 64M 1M; do
+    reps=3; [[ $size == 1M ]] && reps=7
+    for variant in base new policy; do
+      lib=$here/lib extra=()
+      case $variant in
+        base) [[ -d $here/base/lib ]] || continue; lib=$here/base/lib:$here/lib ;;
+        policy) [[ -n ${COMPARE_POLICY:-} ]] || continue; extra=(--policy "$COMPARE_POLICY") ;;
+      esac
+      step "compare_${size}_$variant" ${T_COMPARE:-90} env LD_LIBRARY_PATH="$lib" \
+        "$bin/fpc_gpu_bench" fig4 --auto-only --fragments "$size" --depths "$depths" \
+        --reps "$reps" "${extra[@]}" --csv "$out/compare_${size}_$variant.csv"
+    done
+  done
 fi
 if want table1; then # the paper's Table 1 on the four sample scenes, CPU and GPU columns
   step table1 ${T_TABLE1:-200} "$bin/fpc_table1" --reps 5

@@ -8,11 +8,15 @@
 # Usage: scripts/gpu/run_on_device.sh [BUILD_DIR]   (default build-gpu)
 # With FPC_DEVICE_FPCTOOL=1 the bundle also holds fpctool (EXR outputs only: its OpenImageIO
 # module stays behind) and the OpenColorIO libraries it links, for --backend cuda runs.
+# With FPC_DEVICE_BASE=REV it also holds REV's libfpc_core in .device/base/lib (built in a git
+# worktree under build-base/), for device_run.sh's compare mode: the same binaries timed over
+# both libraries in one call. REV must keep this tree's public headers (the binaries' ABI).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 build=${1:-$root/build-gpu}
 bundle=$root/.device
 with_fpctool=${FPC_DEVICE_FPCTOOL:-0}
+base_rev=${FPC_DEVICE_BASE:-}
 
 oiio=OFF
 [[ $with_fpctool == 1 ]] && oiio=ON
@@ -40,6 +44,20 @@ for lib in $(ldd "${bins[@]}" | awk '/=>/ {print $3}' | sort -u); do
 done
 # The call carries at most 64 MiB with the working tree: no debug sections in the bundle.
 strip --strip-debug "$bundle"/lib/libfpc_core* "$bundle"/bin/*
+if [[ -n $base_rev ]]; then
+  base_src=$root/build-base/src
+  git -C "$root" worktree remove --force "$base_src" 2>/dev/null || rm -rf "$base_src"
+  git -C "$root" worktree add --detach "$base_src" "$base_rev" >/dev/null
+  cmake -S "$base_src" -B "$root/build-base/build" -G Ninja -DFPC_BUILD_OIIO=OFF \
+        -DFPC_BUILD_TESTS=OFF -DCMAKE_CUDA_ARCHITECTURES=90 -DCMAKE_BUILD_TYPE=Release >/dev/null
+  ninja -C "$root/build-base/build" -j2 fpc_core
+  mkdir -p "$bundle/base/lib"
+  soname=$(basename "$bundle"/lib/libfpc_core.so.*) # the one name the binaries load
+  cp -L "$root/build-base/build/core/$soname" "$bundle/base/lib/"
+  strip --strip-debug "$bundle"/base/lib/*
+  git -C "$root" worktree remove --force "$base_src"
+  echo "base: $(git -C "$root" rev-parse --short "$base_rev")" >"$bundle/base/REV"
+fi
 cp "$root/scripts/gpu/device_run.sh" "$bundle/"
 du -sh "$bundle"
 ls -l "$bundle/bin" "$bundle/lib"
