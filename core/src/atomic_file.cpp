@@ -1,5 +1,4 @@
-#include "atomic_file_pvt.h"
-
+#include <fpc/atomic_file.h>
 #include <fpc/error.h>
 
 #include <fcntl.h>
@@ -12,7 +11,6 @@
 #include <filesystem>
 
 FPC_NAMESPACE_BEGIN
-namespace detail {
 
 namespace {
 
@@ -32,8 +30,10 @@ std::string create_unique_temp(const std::string& path)
         throw Error(ErrorCode::Io, '"' + path + "\": not a file name");
     const std::filesystem::path folder = target.parent_path();
     const std::string prefix = "." + name + ".tmp-" + std::to_string(::getpid()) + "-";
+    const std::string extension = target.extension().string();
     for (int attempt = 0; attempt < 1000; ++attempt) {
-        const std::string temp = (folder / (prefix + std::to_string(counter++))).string();
+        const std::string temp =
+            (folder / (prefix + std::to_string(counter++) + extension)).string();
         const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
         if (fd >= 0) {
             ::close(fd);
@@ -71,5 +71,4 @@ void AtomicFile::commit()
     m_committed = true;
 }
 
-} // namespace detail
 FPC_NAMESPACE_END

@@ -1,7 +1,7 @@
-// Deep and flat EXR writing on OpenEXR's C++ API, atomically (atomic_file_pvt.h).
-#include "atomic_file_pvt.h"
+// Deep and flat EXR writing on OpenEXR's C++ API, atomically (fpc/atomic_file.h).
 #include "exr_header_pvt.h"
 
+#include <fpc/atomic_file.h>
 #include <fpc/exr_writer.h>
 
 #include <Imath/half.h>
@@ -162,7 +162,7 @@ template <class WritePixels>
 void write_atomically(const std::string& path, const std::vector<Imf::Header>& headers,
                       WritePixels&& write)
 {
-    detail::AtomicFile target(path);
+    AtomicFile target(path);
     std::ofstream os(target.temp_path(), std::ios::binary | std::ios::trunc);
     if (!os)
         throw Error(ErrorCode::Io, "cannot open " + in_quotes(target.temp_path()) + " for writing");

@@ -3,17 +3,14 @@
 // 0.35-0.5 s and 120 MiB before main(), a fifth of a 40M-sample flatten.
 #include "oiio_module_pvt.h"
 #include "oiio_pictures_pvt.h"
-#include "temporary_file_pvt.h"
 
+#include <fpc/atomic_file.h>
 #include <fpc/error.h>
 
 #include <OpenImageIO/imageio.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
-#include <filesystem>
-#include <system_error>
 
 FPC_NAMESPACE_BEGIN
 namespace oiio {
@@ -52,7 +49,7 @@ OIIO::TypeDesc type_named(const std::string& name, OIIO::TypeDesc fallback)
 OutputReport write_with_oiio(const std::string& path, const FlatImage& image,
                              const OutputSettings& settings)
 {
-    TemporaryFile temp(path); // declared first: removed after the writer has closed it
+    AtomicFile temp(path); // declared first: removed after the writer has closed it
     auto out = OIIO::ImageOutput::create(path);
     if (!out)
         throw Error(ErrorCode::Io,
@@ -132,8 +129,8 @@ OutputReport write_with_oiio(const std::string& path, const FlatImage& image,
                 dst[k] = image.floats(channels[k])[p];
         }
 
-    if (!out->open(temp.path(), spec) || !out->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) ||
-        !out->close())
+    if (!out->open(temp.temp_path(), spec) ||
+        !out->write_image(OIIO::TypeDesc::FLOAT, pixels.data()) || !out->close())
         throw Error(ErrorCode::Io,
                     "cannot write \"" + path + "\": " + oiio_message(out->geterror()));
     temp.commit();
@@ -158,5 +155,11 @@ FPC_NAMESPACE_END
 extern "C" __attribute__((visibility("default"))) const fpc::oiio::OiioOutputModule*
 fpctool_oiio_module()
 {
+    // OpenImageIO sizes OpenEXR's process-wide thread pool at its first EXR output (a heatmap to
+    // .exr), to its own count: below fpc's with --threads above the core count, a shrink under
+    // the other frames' reads and writes, which can hang them (exr_header.cpp). -1 makes
+    // OpenImageIO leave the pool alone (its set_exr_threads() then asks for the 0 threads it
+    // assumes were set) and fpc keeps sizing it. Set here, before OpenImageIO touches an EXR.
+    OIIO::attribute("exr_threads", -1);
     return &fpc::oiio::k_module;
 }

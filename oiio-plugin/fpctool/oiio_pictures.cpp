@@ -1,6 +1,6 @@
 #include "oiio_pictures_pvt.h"
-#include "temporary_file_pvt.h"
 
+#include <fpc/atomic_file.h>
 #include <fpc/error.h>
 
 #include <OpenImageIO/imagebuf.h>
@@ -76,8 +76,8 @@ void text(OIIO::ImageBuf& image, const std::string& path, int x, int y, const st
 /// Writes `image` to `path` through a temporary file.
 void save(const OIIO::ImageBuf& image, const std::string& path)
 {
-    TemporaryFile temp(path);
-    if (!image.write(temp.path(), OIIO::TypeDesc::UINT8)) {
+    AtomicFile temp(path);
+    if (!image.write(temp.temp_path(), OIIO::TypeDesc::UINT8)) {
         std::string message = image.geterror();
         std::replace(message.begin(), message.end(), '\n', ' ');
         throw Error(ErrorCode::Io, "cannot write \"" + path + "\": " + message);

@@ -1,7 +1,9 @@
 // Deep and flat EXR reading and writing: round trips, the real files of tests/data/deep, band
 // reads, header attributes, atomic writes, and bad input (SPEC.md section 7).
+#include "run_program.h"
 #include "test_support.h"
 
+#include <fpc/atomic_file.h>
 #include <fpc/deep_image.h>
 #include <fpc/error.h>
 #include <fpc/exr_reader.h>
@@ -969,6 +971,27 @@ TEST(ExrAtomicWrite, MissingFolderIsAnIoError)
     } catch (const Error& e) {
         EXPECT_EQ(e.code(), ErrorCode::Io);
     }
+}
+
+TEST(ExrAtomicWrite, TemporariesKeepTheExtensionAndAreNeverShared)
+{
+    // OpenImageIO picks its writer by the name's extension, so the temporary keeps it; each
+    // temporary is created exclusively, so two writers of one name (threads, or processes whose
+    // pids repeat in other PID namespaces) never write into the same file.
+    const std::string dir = fpc_test::scratch_dir("ExrAtomicTemporaries");
+    const std::string path = dir + "/out.png";
+    AtomicFile first(path);
+    AtomicFile second(path);
+    for (const AtomicFile* file : {&first, &second}) {
+        EXPECT_EQ(fs::path(file->temp_path()).extension(), ".png") << file->temp_path();
+        EXPECT_EQ(fs::path(file->temp_path()).parent_path(), fs::path(dir));
+        EXPECT_TRUE(fs::is_regular_file(file->temp_path()));
+    }
+    EXPECT_NE(first.temp_path(), second.temp_path());
+    std::ofstream(second.temp_path()) << "second";
+    second.commit();
+    EXPECT_EQ(fpc_test::read_text(path), "second");
+    EXPECT_FALSE(fs::exists(second.temp_path()));
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -1,5 +1,4 @@
-// fpc::detail::AtomicFile: write a file under a temporary name beside it, then rename it into
-// place.
+// fpc::AtomicFile: write a file under a temporary name beside it, then rename it into place.
 #pragma once
 
 #include <fpc/config.h>
@@ -7,10 +6,12 @@
 #include <string>
 
 FPC_NAMESPACE_BEGIN
-namespace detail {
 
-/// Reserves a temporary file beside `path`, named ".<name>.tmp-<pid>-<n>" in the same folder so
-/// that the final rename stays on one file system and is atomic. Write the contents to
+/// Reserves a temporary file beside `path`, named ".<name>.tmp-<pid>-<n><extension>" in the same
+/// folder so that the final rename stays on one file system and is atomic, and so that a writer
+/// choosing its format by extension (OpenImageIO's) picks the one `path` asks for. The name is
+/// created exclusively: no other writer, thread or process (in another PID namespace too),
+/// gets it. Write the contents to
 /// temp_path(), then call commit(). Destroying the object without a commit (an exception on the
 /// way) removes the temporary file, so a failed write leaves no file behind and leaves an
 /// existing file at `path` untouched. The new file gets the usual mode for a new file (0666 less
@@ -36,5 +37,4 @@ private:
     bool m_committed = false;
 };
 
-} // namespace detail
 FPC_NAMESPACE_END
