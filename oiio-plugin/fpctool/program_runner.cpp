@@ -161,12 +161,14 @@ int run_sequence(const Program& program, const Frames& frames, size_t parallel)
     const auto finish = [&](size_t i) {
         std::lock_guard<std::mutex> lock(print_mutex);
         done[i] = true;
-        for (; next_to_print < count && done[next_to_print]; ++next_to_print) {
-            std::cout << texts[next_to_print] << std::flush;
-            if (!errors[next_to_print].empty())
-                print_error("frame " + std::to_string(frames.numbers[next_to_print]) + ": " +
-                            errors[next_to_print]);
-        }
+        progress.print_above([&] {
+            for (; next_to_print < count && done[next_to_print]; ++next_to_print) {
+                std::cout << texts[next_to_print] << std::flush;
+                if (!errors[next_to_print].empty())
+                    print_error("frame " + std::to_string(frames.numbers[next_to_print]) + ": " +
+                                errors[next_to_print]);
+            }
+        });
     };
     std::atomic<size_t> next{0};
     const auto worker = [&] {
@@ -195,7 +197,9 @@ int run_sequence(const Program& program, const Frames& frames, size_t parallel)
         size_t(std::count_if(errors.begin(), errors.end(), [](auto& e) { return !e.empty(); }));
     if (failed == 0)
         return 0;
-    print_error(std::to_string(failed) + " of " + std::to_string(count) + " frames failed");
+    progress.print_above([&] {
+        print_error(std::to_string(failed) + " of " + std::to_string(count) + " frames failed");
+    });
     return k_exit_error;
 }
 

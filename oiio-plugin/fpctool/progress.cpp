@@ -63,15 +63,37 @@ void Progress::update(size_t slot, double done, double total, const std::string&
     std::lock_guard<std::mutex> lock(m_mutex);
     m_done[slot] = done;
     m_total[slot] = total;
-    const double all_done = std::accumulate(m_done.begin(), m_done.end(), 0.0);
-    const double all_total = std::accumulate(m_total.begin(), m_total.end(), 0.0);
-    const bool final = all_total > 0 && all_done >= all_total;
+    const bool final = all_done();
     // A command that starts must show at once: it may hold the line for a long while.
     const bool news = running != m_running;
     m_running = running;
     if (!final && !news && m_drawn && Clock::now() - m_last_draw < k_redraw_interval)
         return;
     draw(final);
+}
+
+bool Progress::all_done() const
+{
+    const double done = std::accumulate(m_done.begin(), m_done.end(), 0.0);
+    const double total = std::accumulate(m_total.begin(), m_total.end(), 0.0);
+    return total > 0 && done >= total;
+}
+
+void Progress::print_above(const std::function<void()>& print)
+{
+    if (!m_enabled) {
+        print();
+        return;
+    }
+    std::lock_guard<std::mutex> lock(m_mutex);
+    if (m_drawn) {
+        std::fputs("\r\033[K", stderr);
+        std::fflush(stderr);
+    }
+    print();
+    std::fflush(stdout);
+    if (m_drawn)
+        draw(all_done());
 }
 
 void Progress::draw(bool final)

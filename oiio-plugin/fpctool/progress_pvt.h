@@ -5,6 +5,7 @@
 #include <fpc/config.h>
 
 #include <chrono>
+#include <functional>
 #include <mutex>
 #include <string>
 #include <vector>
@@ -32,8 +33,13 @@ public:
     /// changes; it is shown after the time).
     void update(size_t slot, double done, double total, const std::string& running = "");
 
+    /// Runs `print`, which writes whole lines to stdout or stderr, with the bar taken off its
+    /// line and drawn again below them: text printed while frames run never lands inside the bar.
+    void print_above(const std::function<void()>& print);
+
 private:
     using Clock = std::chrono::steady_clock;
+    bool all_done() const;
     void draw(bool final);
 
     bool m_enabled;

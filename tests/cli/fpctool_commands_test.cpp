@@ -443,6 +443,43 @@ TEST(FpctoolSequence, AFailingFrameDoesNotStopTheOthers)
     EXPECT_TRUE(fs::exists(dir + "/g.1003.exr"));
 }
 
+/// Whether every occurrence of `text` in `shown` (a terminal's output) starts a line: at the
+/// start, after a newline, or after the bar was wiped off its line ("\r" and erase-line).
+::testing::AssertionResult starts_lines(const std::string& shown, const std::string& text)
+{
+    int count = 0;
+    for (size_t at = shown.find(text); at != std::string::npos; at = shown.find(text, at + 1)) {
+        ++count;
+        const std::string before = shown.substr(at >= 4 ? at - 4 : 0, std::min<size_t>(at, 4));
+        const bool starts = at == 0 || shown[at - 1] == '\n' || before == "\r\033[K";
+        if (!starts)
+            return ::testing::AssertionFailure()
+                   << "\"" << text << "\" at " << at << " follows \""
+                   << shown.substr(at >= 40 ? at - 40 : 0, std::min<size_t>(at, 40)) << "\"";
+    }
+    if (count == 0)
+        return ::testing::AssertionFailure() << "no \"" << text << "\" in " << shown;
+    return ::testing::AssertionSuccess();
+}
+
+TEST(FpctoolSequence, FrameTextAndErrorsNeverLandInsideTheBar)
+{
+    // On a terminal the bar is redrawn in place while frames run in parallel; each frame's
+    // lines (-v) and errors are printed on lines of their own, with the bar wiped first.
+    const std::string dir = test_dir();
+    make_frames(dir, {{"shot.0001.exr", "tinydeep.exr"},
+                      {"shot.0002.exr", "multivariate.deep.exr"},
+                      {"shot.0004.exr", "11.deep.exr"}});
+    write_text(dir + "/shot.0003.exr", "not an image");
+    const RunResult run = run_fpctool_on_terminal(
+        dir, {"-v", "--frames", "1-4", dir + "/shot.#.exr", "--flatten", "-o", dir + "/f.#.exr"});
+    EXPECT_EQ(run.status, 1) << run.out;
+    // script(1) copies stdout and stderr of the terminal, in the order shown, to its stdout.
+    EXPECT_TRUE(starts_lines(run.out, "flatten \""));
+    EXPECT_TRUE(starts_lines(run.out, "fpctool: error: frame 3: "));
+    EXPECT_TRUE(starts_lines(run.out, "fpctool: error: 1 of 4 frames failed"));
+}
+
 TEST(FpctoolSequence, BadSequences)
 {
     const std::string dir = test_dir();
