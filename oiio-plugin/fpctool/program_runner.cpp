@@ -140,7 +140,8 @@ int run_single(const Program& program, const std::vector<Command>& commands)
 {
     Progress progress(!program.settings.quiet && Progress::stderr_is_terminal(),
                       counts_commands(commands) ? "commands" : "rows", 1, 0.0);
-    run_frame(commands, program.settings, std::cout,
+    TextAboveProgress text(progress);
+    run_frame(commands, program.settings, text,
               [&progress](double done, double all, const std::string& running) {
                   progress.update(0, done, all, running);
               });

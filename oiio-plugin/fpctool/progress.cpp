@@ -122,5 +122,47 @@ void Progress::draw(bool final)
     m_last_draw = Clock::now();
 }
 
+TextAboveProgress::TextAboveProgress(Progress& progress) : std::ostream(nullptr), m_lines(progress)
+{
+    rdbuf(&m_lines);
+}
+
+TextAboveProgress::~TextAboveProgress()
+{
+    m_lines.print_pending();
+}
+
+void TextAboveProgress::Lines::print_pending()
+{
+    if (m_pending.empty())
+        return;
+    m_progress.print_above([this] { std::fwrite(m_pending.data(), 1, m_pending.size(), stdout); });
+    m_pending.clear();
+}
+
+TextAboveProgress::Lines::int_type TextAboveProgress::Lines::overflow(int_type c)
+{
+    if (traits_type::eq_int_type(c, traits_type::eof()))
+        return traits_type::not_eof(c);
+    m_pending += traits_type::to_char_type(c);
+    if (c == '\n')
+        print_pending();
+    return c;
+}
+
+std::streamsize TextAboveProgress::Lines::xsputn(const char* text, std::streamsize n)
+{
+    m_pending.append(text, size_t(n));
+    if (m_pending.find('\n') != std::string::npos) {
+        // Whole lines now; a line's unfinished end waits for the rest of it.
+        const size_t end = m_pending.rfind('\n') + 1;
+        std::string rest = m_pending.substr(end);
+        m_pending.resize(end);
+        print_pending();
+        m_pending = std::move(rest);
+    }
+    return n;
+}
+
 } // namespace oiio
 FPC_NAMESPACE_END

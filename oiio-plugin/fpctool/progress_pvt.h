@@ -7,6 +7,8 @@
 #include <chrono>
 #include <functional>
 #include <mutex>
+#include <ostream>
+#include <streambuf>
 #include <string>
 #include <vector>
 
@@ -51,6 +53,30 @@ private:
     bool m_drawn = false;
     std::string m_running;
     std::mutex m_mutex;
+};
+
+/// A stream of text for stdout that a running line prints while its bar is drawn: each
+/// complete line goes out through Progress::print_above, the rest when the stream is destroyed.
+class TextAboveProgress : public std::ostream {
+public:
+    explicit TextAboveProgress(Progress& progress);
+    ~TextAboveProgress() override;
+
+private:
+    class Lines : public std::streambuf {
+    public:
+        explicit Lines(Progress& progress) : m_progress(progress) {}
+        void print_pending();
+
+    protected:
+        int_type overflow(int_type c) override;
+        std::streamsize xsputn(const char* text, std::streamsize n) override;
+
+    private:
+        Progress& m_progress;
+        std::string m_pending;
+    };
+    Lines m_lines;
 };
 
 } // namespace oiio

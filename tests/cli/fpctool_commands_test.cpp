@@ -313,6 +313,39 @@ TEST(FpctoolCrop, PadsDepthsWithInfinity)
 // ---------------------------------------------------------------------------------------------
 // Progress: a bar on a terminal, nothing otherwise.
 
+/// Whether every occurrence of `text` in `shown` (a terminal's output) starts a line: at the
+/// start, after a newline, or after the bar was wiped off its line ("\r" and erase-line).
+::testing::AssertionResult starts_lines(const std::string& shown, const std::string& text)
+{
+    int count = 0;
+    for (size_t at = shown.find(text); at != std::string::npos; at = shown.find(text, at + 1)) {
+        ++count;
+        const std::string before = shown.substr(at >= 4 ? at - 4 : 0, std::min<size_t>(at, 4));
+        const bool starts = at == 0 || shown[at - 1] == '\n' || before == "\r\033[K";
+        if (!starts)
+            return ::testing::AssertionFailure()
+                   << "\"" << text << "\" at " << at << " follows \""
+                   << shown.substr(at >= 40 ? at - 40 : 0, std::min<size_t>(at, 40)) << "\"";
+    }
+    if (count == 0)
+        return ::testing::AssertionFailure() << "no \"" << text << "\" in " << shown;
+    return ::testing::AssertionSuccess();
+}
+
+TEST(FpctoolProgress, TextOfALineIsPrintedAboveTheBar)
+{
+    // --stats and -v print while the bar is drawn: each of their lines goes above it.
+    const std::string dir = test_dir();
+    const std::string input = deep("Balls_LowResLeftView.exr");
+    const RunResult run = run_fpctool_on_terminal(
+        dir, {"-v", input, "--stats", "--tidy", "--flatten", "-o", dir + "/t.exr"});
+    ASSERT_EQ(run.status, 0) << run.out;
+    for (const std::string& line : {"\"" + input + "\" part 0", std::string("  pixels:"),
+                                    "flatten \"" + input, std::string("write \"")})
+        EXPECT_TRUE(starts_lines(run.out, line)) << line;
+    EXPECT_NE(run.out.find("took"), std::string::npos) << run.out;
+}
+
 TEST(FpctoolProgress, BarOnATerminalOnly)
 {
     const std::string dir = test_dir();
@@ -441,25 +474,6 @@ TEST(FpctoolSequence, AFailingFrameDoesNotStopTheOthers)
     EXPECT_EQ(missing.status, 1);
     EXPECT_NE(missing.err.find("frame 1004"), std::string::npos) << missing.err;
     EXPECT_TRUE(fs::exists(dir + "/g.1003.exr"));
-}
-
-/// Whether every occurrence of `text` in `shown` (a terminal's output) starts a line: at the
-/// start, after a newline, or after the bar was wiped off its line ("\r" and erase-line).
-::testing::AssertionResult starts_lines(const std::string& shown, const std::string& text)
-{
-    int count = 0;
-    for (size_t at = shown.find(text); at != std::string::npos; at = shown.find(text, at + 1)) {
-        ++count;
-        const std::string before = shown.substr(at >= 4 ? at - 4 : 0, std::min<size_t>(at, 4));
-        const bool starts = at == 0 || shown[at - 1] == '\n' || before == "\r\033[K";
-        if (!starts)
-            return ::testing::AssertionFailure()
-                   << "\"" << text << "\" at " << at << " follows \""
-                   << shown.substr(at >= 40 ? at - 40 : 0, std::min<size_t>(at, 40)) << "\"";
-    }
-    if (count == 0)
-        return ::testing::AssertionFailure() << "no \"" << text << "\" in " << shown;
-    return ::testing::AssertionSuccess();
 }
 
 TEST(FpctoolSequence, FrameTextAndErrorsNeverLandInsideTheBar)
