@@ -3,7 +3,7 @@
 # (fpctool/oiio_module_pvt.h says why).
 
 add_library(fpctool_oiio MODULE fpctool/oiio_output.cpp fpctool/oiio_pictures.cpp
-  fpctool/oiio_pictures_pvt.h fpctool/temporary_file_pvt.h fpctool/output_types.cpp)
+  fpctool/oiio_pictures_pvt.h fpctool/output_types.cpp)
 set_target_properties(fpctool_oiio PROPERTIES PREFIX "" OUTPUT_NAME "fpctool-oiio"
   CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 target_link_libraries(fpctool_oiio PRIVATE fpc::core OpenImageIO::OpenImageIO)
