@@ -153,11 +153,11 @@ TextAboveProgress::Lines::int_type TextAboveProgress::Lines::overflow(int_type c
 std::streamsize TextAboveProgress::Lines::xsputn(const char* text, std::streamsize n)
 {
     m_pending.append(text, size_t(n));
-    if (m_pending.find('\n') != std::string::npos) {
-        // Whole lines now; a line's unfinished end waits for the rest of it.
-        const size_t end = m_pending.rfind('\n') + 1;
-        std::string rest = m_pending.substr(end);
-        m_pending.resize(end);
+    const size_t last_newline = m_pending.rfind('\n');
+    if (last_newline != std::string::npos) {
+        // The whole lines go now; an unfinished line waits for its end.
+        std::string rest = m_pending.substr(last_newline + 1);
+        m_pending.resize(last_newline + 1);
         print_pending();
         m_pending = std::move(rest);
     }
