@@ -189,16 +189,13 @@ TEST_P(CudaFlattenSuite, ShallowBandsEqualReference)
         EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
 }
 
-/// The suite's image with every chunk classified pixel by pixel in the statistics pass (a
-/// `classify_max_mean` above any depth, the one pass off), as the default does for chunks of at
-/// most 2 samples per pixel: what raising the default would run, on every kind of pixel.
-TEST_P(CudaFlattenSuite, ClassifiedInTheStatisticsPassEqualsReference)
+namespace {
+
+/// Runs the suite's image under every schedule with `policy` (its one pass off) and compares
+/// each with the reference: how a chunk is classified must not change the result.
+void expect_reference_when_classified(const DeepImage& deep, cuda::GpuSchedulePolicy policy)
 {
-    FPC_REQUIRE_CUDA();
-    const DeepImage deep = fpc_test::random_deep(GetParam().options);
     const FlatImage ref = fpc_test::reference_of(deep);
-    cuda::GpuSchedulePolicy policy;
-    policy.classify_max_mean = std::numeric_limits<double>::infinity();
     policy.one_pass_max_mean = 0.0;
     cuda::Flattener& f = cuda::thread_flattener();
     f.upload(deep, deep.data_window().ymin, deep.data_window().ymax);
@@ -211,6 +208,29 @@ TEST_P(CudaFlattenSuite, ClassifiedInTheStatisticsPassEqualsReference)
         EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule);
         EXPECT_EQ(f.stats().one_pass_pixels, 0) << f.stats();
     }
+}
+
+} // namespace
+
+/// The suite's image with every chunk classified pixel by pixel in the statistics pass (a
+/// `classify_max_mean` above any depth), as the default does for chunks of at most 8 samples
+/// per pixel: every kind of pixel through that classification.
+TEST_P(CudaFlattenSuite, ClassifiedInTheStatisticsPassEqualsReference)
+{
+    FPC_REQUIRE_CUDA();
+    cuda::GpuSchedulePolicy policy;
+    policy.classify_max_mean = std::numeric_limits<double>::infinity();
+    expect_reference_when_classified(fpc_test::random_deep(GetParam().options), policy);
+}
+
+/// The suite's image with every chunk classified sample-parallel in tiles (classify_kernel), as
+/// the default does for chunks deeper than 8 samples per pixel: most suites are shallower.
+TEST_P(CudaFlattenSuite, ClassifiedInTilesEqualsReference)
+{
+    FPC_REQUIRE_CUDA();
+    cuda::GpuSchedulePolicy policy;
+    policy.classify_max_mean = 0.0;
+    expect_reference_when_classified(fpc_test::random_deep(GetParam().options), policy);
 }
 
 TEST_P(CudaFlattenSuite, BandsOfOneThreeAndSevenRowsEqualReference)

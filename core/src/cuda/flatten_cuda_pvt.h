@@ -43,8 +43,10 @@ struct GpuSchedulePolicy {
     /// Chunks of at most this many samples per pixel (empty pixels counted) that the one pass
     /// does not take are classified pixel by pixel in the statistics pass, one thread reading
     /// a pixel's depths: one launch in place of the flags' clearing, the tile map and the
-    /// sample-parallel classify_kernel.
-    double classify_max_mean = 2.0;
+    /// sample-parallel classify_kernel. 8 against 2 (64M fragments, Auto): H100 sorted depth 3
+    /// 57.2 -> 73.4 G/s, 6 71.2 -> 87.6, unsorted 6 32.5 -> 36.5; H200 sorted 6 79.9 -> 100.4;
+    /// depth 8 unchanged, deeper chunks not reached.
+    double classify_max_mean = 8.0;
 
     /// The schedule for a chunk with these statistics.
     Schedule pick(uint64_t nonempty_pixels, double mean_depth, uint32_t max_depth,
