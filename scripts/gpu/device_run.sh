@@ -4,9 +4,11 @@
 # racecheck, and the benchmarks, each with its own time limit, logs under $OUT.
 #
 # Usage: bash .device/device_run.sh MODE...   MODE: tests sanitize sorts fig4 file table1 (default:
-# all of them; a full run is longer than one 10-minute call, so split it over two or three), or
+# all of them; a full run is longer than one 10-minute call, so split it over two or three),
+# sweep: figure 4's three GPU schedules at 64M and 1M without the CPU ones, or
 # compare: figure 4's Auto at 64M and 1M over .device/base/lib (FPC_DEVICE_BASE) and this build's
-# library in turn, under the same binaries (COMPARE_POLICY adds a third run with that --policy).
+# library in turn, under the same binaries (COMPARE_POLICY adds a run of this build per --policy
+# in it, separated by spaces).
 set -uo pipefail
 modes=" ${*:-tests sanitize sorts fig4 file table1} "
 want() { [[ $modes == *" $1 "* ]]; }
@@ -21,8 +23,9 @@ summary=$out/summary.txt
 # At most 8 files come back from $OUT: the summary, and every log and CSV in one archive, packed
 # on any exit (also when the call's time limit stops the script).
 pack() {
-  tar -C "$out" -czf "$out/logs.tgz" --exclude=logs.tgz --exclude=summary.txt .
-  find "$out" -mindepth 1 ! -name logs.tgz ! -name summary.txt -delete
+  tar -C "$out" -czf /tmp/fpc-logs.tgz --exclude=summary.txt .
+  find "$out" -mindepth 1 ! -name summary.txt -delete
+  mv /tmp/fpc-logs.tgz "$out/logs.tgz"
 }
 trap pack EXIT
 
@@ -71,6 +74,12 @@ if want fig4; then # the whole sweep; FIG4_64M_DEPTHS trims the 64M one when dev
   step fig4_64M ${T_FIG4:-200} "$bin/fpc_gpu_bench" fig4 --cpu --reps 5 --fragments 64M \
     --depths "${FIG4_64M_DEPTHS:-1,2,4,8,16,32,64,128,256,512,1024,2048,4096}" --csv "$out/fig4_64M.csv"
 fi
+if want sweep; then # figure 4's GPU schedules side by side (PPC, FPC, Auto), no CPU ones
+  step sweep_64M ${T_SWEEP:-240} "$bin/fpc_gpu_bench" fig4 --reps 3 --fragments 64M \
+    --depths "${SWEEP_DEPTHS:-1,2,3,4,6,8,12,16,24,32,48,64,96,128,256,1024,4096}" --csv "$out/sweep_64M.csv"
+  step sweep_1M ${T_SWEEP:-240} "$bin/fpc_gpu_bench" fig4 --reps 7 --fragments 1M \
+    --depths "${SWEEP_DEPTHS:-1,2,3,4,6,8,12,16,24,32,48,64,96,128,256,1024,4096}" --csv "$out/sweep_1M.csv"
+fi
 if want file; then
   step file ${T_FILE:-70} "$bin/fpc_gpu_bench" file "$work/deep.exr" "$work"
 fi
@@ -82,15 +91,17 @@ if want compare; then # the older library first in the search path, then this bu
   [[ -f $here/base/REV ]] && tee -a "$summary" <"$here/base/REV"
   for size in 64M 1M; do
     reps=3; [[ $size == 1M ]] && reps=7
-    for variant in base new policy; do
-      lib=$here/lib extra=()
+    n=0
+    for variant in base new ${COMPARE_POLICY:-}; do
+      lib=$here/lib extra=() name=$variant
       case $variant in
         base) [[ -d $here/base/lib ]] || continue; lib=$here/base/lib:$here/lib ;;
-        policy) [[ -n ${COMPARE_POLICY:-} ]] || continue; extra=(--policy "$COMPARE_POLICY") ;;
+        new) ;;
+        *) extra=(--policy "$variant"); name=policy$((++n)) ;;
       esac
-      step "compare_${size}_$variant" ${T_COMPARE:-90} env LD_LIBRARY_PATH="$lib" \
+      step "compare_${size}_$name" ${T_COMPARE:-90} env LD_LIBRARY_PATH="$lib" \
         "$bin/fpc_gpu_bench" fig4 --auto-only --fragments "$size" --depths "$depths" \
-        --reps "$reps" "${extra[@]}" --csv "$out/compare_${size}_$variant.csv"
+        --reps "$reps" "${extra[@]}" --csv "$out/compare_${size}_$name.csv"
     done
   done
 fi
