@@ -3,7 +3,7 @@
 ///   fpc_gpu_bench fig4 [--fragments 1M,64M] [--depths 1,2,4,...,4096] [--reps R] [--cpu]
 ///                      [--csv FILE]
 ///                      [--policy POLICY]
-///                      [--opaque SHARE] [--order sorted|unsorted] [--auto-only]
+///                      [--opaque SHARE] [--order sorted|unsorted] [--auto-only] [--tail N]
 ///       The paper's Figure 4: a fixed number of fragments (R, G, B, A half and Z float, point
 ///       samples at distinct depths) scattered at random over a screen region whose size sets the
 ///       mean depth complexity. Fragments per second of the GPU schedules (device-resident: data
@@ -16,7 +16,8 @@
 ///       MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS[,ONE_PASS_MEAN[,CLASSIFY_MEAN]]]; --opaque makes
 ///       that share of the samples opaque (alpha 1), where the schedules may stop reading a pixel.
 ///       --order keeps one of the two inputs and --auto-only times Auto alone (PPC and FPC print
-///       0), so that a profiler's kernel list is one schedule's runs: 2 warm-ups + R.
+///       0), so that a profiler's kernel list is one schedule's runs: 2 warm-ups + R. --tail
+///       gives the middle pixel N samples: what one long pixel costs a schedule.
 ///   fpc_gpu_bench sorts [--fragments 16M] [--depths ...]
 ///       Sort methods on the same unsorted data: the backend's binned sort, CUB's segmented sort
 ///       (64- and 32-bit keys) and a global radix sort on (pixel, Z).
@@ -99,8 +100,10 @@ std::vector<uint64_t> parse_list(const std::string& s)
 /// `fragments` fragments over a region of about fragments/depth pixels: each pixel draws a
 /// Poisson(depth) count (the law of uniform scattering), per-row generators (thread-independent).
 /// Depths are distinct within a pixel and sorted; alpha in [0.01, 0.2], or 1 for a share
-/// `opaque` of the samples (production surfaces, behind which nothing needs reading).
-DeepImage scatter(uint64_t fragments, double depth, uint64_t seed, double opaque = 0.0)
+/// `opaque` of the samples (production surfaces, behind which nothing needs reading). With
+/// `tail`, the middle pixel holds that many samples instead: one long pixel among shallow ones.
+DeepImage scatter(uint64_t fragments, double depth, uint64_t seed, double opaque = 0.0,
+                  uint32_t tail = 0)
 {
     const double pixels = std::max(1.0, double(fragments) / depth);
     const int width = std::max(1, int(std::ceil(std::sqrt(pixels))));
@@ -120,6 +123,8 @@ DeepImage scatter(uint64_t fragments, double depth, uint64_t seed, double opaque
         for (int x = 0; x < width; ++x)
             counts[size_t(y) * width + x] = law(rng);
     });
+    if (tail > 0)
+        counts[counts.size() / 2] = tail;
     image.set_sample_counts(counts.data());
     tbb::parallel_for(0, height, [&](int y) {
         std::mt19937_64 rng(seed * 7919u + uint64_t(y) + 17);
@@ -257,6 +262,7 @@ int fig4(int argc, char** argv)
     std::string csv_path;
     cuda::GpuSchedulePolicy policy;
     double opaque = 0.0;
+    uint32_t tail = 0;
     bool orders[2] = {true, true}; // sorted, unsorted
     bool auto_only = false;
     for (int i = 2; i < argc; ++i) {
@@ -275,6 +281,8 @@ int fig4(int argc, char** argv)
             auto_only = true;
         else if (a == "--opaque" && i + 1 < argc)
             opaque = std::atof(argv[++i]);
+        else if (a == "--tail" && i + 1 < argc)
+            tail = uint32_t(std::strtoul(argv[++i], nullptr, 10));
         else if (a == "--policy" && i + 1 < argc) {
             if (!parse_policy(argv[++i], policy)) {
                 std::cerr << "fig4: --policy takes "
@@ -320,7 +328,7 @@ int fig4(int argc, char** argv)
     cuda::Flattener& f = cuda::thread_flattener();
     for (uint64_t size : sizes) {
         for (uint64_t depth : depths) {
-            DeepImage image = scatter(size, double(depth), 1234 + depth, opaque);
+            DeepImage image = scatter(size, double(depth), 1234 + depth, opaque, tail);
             for (int order = 0; order < 2; ++order) {
                 if (!orders[order])
                     continue;

@@ -5,10 +5,12 @@
 #
 # Usage: bash .device/device_run.sh MODE...   MODE: tests sanitize sorts fig4 file table1 (default:
 # all of them; a full run is longer than one 10-minute call, so split it over two or three),
-# sweep: figure 4's three GPU schedules at 64M and 1M without the CPU ones, or
-# compare: figure 4's Auto at 64M and 1M over .device/base/lib (FPC_DEVICE_BASE) and this build's
-# library in turn, under the same binaries (COMPARE_POLICY adds a run of this build per --policy
-# in it, separated by spaces).
+# sweep: figure 4's three GPU schedules at 64M and 1M without the CPU ones, profile: ncu's
+# summary of one kernel (PROFILE_KERNEL, PROFILE_ARGS) per library, or
+# compare: figure 4's Auto at 64M and 1M over each library in .device/variants/NAME/lib
+# (FPC_DEVICE_BASE makes variants/base; any other libfpc_core put there is timed too) and this
+# build's, in turn, under the same binaries (COMPARE_POLICY adds a run of this build per --policy
+# in it, separated by spaces; COMPARE_ARGS are more fig4 arguments for every run, --tail N say).
 set -uo pipefail
 modes=" ${*:-tests sanitize sorts fig4 file table1} "
 want() { [[ $modes == *" $1 "* ]]; }
@@ -77,7 +79,7 @@ fi
 if want sweep; then # figure 4's GPU schedules side by side (PPC, FPC, Auto), no CPU ones
   step sweep_64M ${T_SWEEP:-240} "$bin/fpc_gpu_bench" fig4 --reps 3 --fragments 64M \
     --depths "${SWEEP_DEPTHS:-1,2,3,4,6,8,12,16,24,32,48,64,96,128,256,1024,4096}" --csv "$out/sweep_64M.csv"
-  step sweep_1M ${T_SWEEP:-240} "$bin/fpc_gpu_bench" fig4 --reps 7 --fragments 1M \
+  step sweep_1M ${T_SWEEP:-240} "$bin/fpc_gpu_bench" fig4 --reps 21 --fragments 1M \
     --depths "${SWEEP_DEPTHS:-1,2,3,4,6,8,12,16,24,32,48,64,96,128,256,1024,4096}" --csv "$out/sweep_1M.csv"
 fi
 if want file; then
@@ -86,22 +88,37 @@ fi
 if want sorts; then
   step sorts ${T_SORTS:-45} "$bin/fpc_gpu_bench" sorts --depths "${SORT_DEPTHS:-4,32,256,1024,2048,4096}"
 fi
-if want compare; then # the older library first in the search path, then this build's, per size
+# Libraries to time beside this build's: .device/variants/NAME/lib, each first in the search path.
+variants=()
+for dir in "$here"/variants/*/lib; do [[ -d $dir ]] && variants+=("$(basename "$(dirname "$dir")")"); done
+library_path() { # library_path VARIANT: the search path that loads VARIANT's libfpc_core
+  if [[ $1 == new ]]; then echo "$here/lib"; else echo "$here/variants/$1/lib:$here/lib"; fi
+}
+if want profile; then # ncu on one launch of PROFILE_KERNEL in a figure 4 run, per library
+  for variant in "${variants[@]}" new; do
+    step "profile_$variant" ${T_PROFILE:-90} env LD_LIBRARY_PATH="$(library_path "$variant")" \
+      ncu --kernel-name "regex:${PROFILE_KERNEL:-shallow_kernel}" --launch-skip 2 --launch-count 1 \
+      --section SpeedOfLight --section Occupancy --section WarpStateStats \
+      --section MemoryWorkloadAnalysis "$bin/fpc_gpu_bench" fig4 --auto-only --reps 1 \
+      ${PROFILE_ARGS:---fragments 64M --depths 1 --order sorted}
+  done
+fi
+if want compare; then
   depths=${COMPARE_DEPTHS:-1,2,3,4,6,8,12,16,24,32,48,64,96,128,256,1024,4096}
-  [[ -f $here/base/REV ]] && tee -a "$summary" <"$here/base/REV"
+  cat "$here"/variants/*/REV 2>/dev/null | tee -a "$summary"
   for size in 64M 1M; do
     reps=3; [[ $size == 1M ]] && reps=7
     n=0
-    for variant in base new ${COMPARE_POLICY:-}; do
+    for variant in "${variants[@]}" new ${COMPARE_POLICY:-}; do
       lib=$here/lib extra=() name=$variant
-      case $variant in
-        base) [[ -d $here/base/lib ]] || continue; lib=$here/base/lib:$here/lib ;;
-        new) ;;
-        *) extra=(--policy "$variant"); name=policy$((++n)) ;;
-      esac
+      if [[ $variant == new || -d $here/variants/$variant/lib ]]; then
+        lib=$(library_path "$variant")
+      else
+        extra=(--policy "$variant"); name=policy$((++n))
+      fi
       step "compare_${size}_$name" ${T_COMPARE:-90} env LD_LIBRARY_PATH="$lib" \
         "$bin/fpc_gpu_bench" fig4 --auto-only --fragments "$size" --depths "$depths" \
-        --reps "$reps" "${extra[@]}" --csv "$out/compare_${size}_$name.csv"
+        --reps "$reps" "${extra[@]}" ${COMPARE_ARGS:-} --csv "$out/compare_${size}_$name.csv"
     done
   done
 fi

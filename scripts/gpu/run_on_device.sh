@@ -8,9 +8,10 @@
 # Usage: scripts/gpu/run_on_device.sh [BUILD_DIR]   (default build-gpu)
 # With FPC_DEVICE_FPCTOOL=1 the bundle also holds fpctool (EXR outputs only: its OpenImageIO
 # module stays behind) and the OpenColorIO libraries it links, for --backend cuda runs.
-# With FPC_DEVICE_BASE=REV it also holds REV's libfpc_core in .device/base/lib (built in a git
-# worktree under build-base/), for device_run.sh's compare mode: the same binaries timed over
-# both libraries in one call. REV must keep this tree's public headers (the binaries' ABI).
+# With FPC_DEVICE_BASE=REV it also holds REV's libfpc_core in .device/variants/base/lib (built in
+# a git worktree under build-base/), for device_run.sh's compare mode: the same binaries timed
+# over every library under .device/variants/ and this build's in one call. REV must keep this
+# tree's public headers (the binaries' ABI).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 build=${1:-$root/build-gpu}
@@ -51,12 +52,13 @@ if [[ -n $base_rev ]]; then
   cmake -S "$base_src" -B "$root/build-base/build" -G Ninja -DFPC_BUILD_OIIO=OFF \
         -DFPC_BUILD_TESTS=OFF -DCMAKE_CUDA_ARCHITECTURES=90 -DCMAKE_BUILD_TYPE=Release >/dev/null
   ninja -C "$root/build-base/build" -j2 fpc_core
-  mkdir -p "$bundle/base/lib"
+  variant=$bundle/variants/base
+  mkdir -p "$variant/lib"
   soname=$(basename "$bundle"/lib/libfpc_core.so.*) # the one name the binaries load
-  cp -L "$root/build-base/build/core/$soname" "$bundle/base/lib/"
-  strip --strip-debug "$bundle"/base/lib/*
+  cp -L "$root/build-base/build/core/$soname" "$variant/lib/"
+  strip --strip-debug "$variant"/lib/*
   git -C "$root" worktree remove --force "$base_src"
-  echo "base: $(git -C "$root" rev-parse --short "$base_rev")" >"$bundle/base/REV"
+  echo "base: $(git -C "$root" rev-parse --short "$base_rev")" >"$variant/REV"
 fi
 cp "$root/scripts/gpu/device_run.sh" "$bundle/"
 du -sh "$bundle"
