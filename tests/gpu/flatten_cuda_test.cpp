@@ -625,6 +625,57 @@ TEST(CudaFlatten, OnePassOverShallowBandsWithVolumesEqualsReference)
     check_one_pass(true, true);
 }
 
+/// A 64x64 chunk of 2 to 8 samples per pixel on average, which the default policy classifies in
+/// the statistics pass, whose first pixel holds `long_samples`: general, the random suites'
+/// volumes and coarse depths (ties); else point samples at distinct depths. Sorted or unsorted.
+DeepImage long_pixel_image(uint32_t long_samples, bool unsorted, bool general)
+{
+    const uint64_t seed = 430 + long_samples + (unsorted ? 1 : 0);
+    if (general) {
+        RandomDeepOptions o;
+        o.seed = seed;
+        o.mean_samples = 3;
+        o.big_pixel_samples = long_samples;
+        o.unsorted_fraction = unsorted ? 1.0 : 0.0;
+        return fpc_test::random_deep(o);
+    }
+    std::mt19937_64 rng(seed);
+    std::vector<uint32_t> counts(64 * 64);
+    for (uint32_t& c : counts)
+        c = uint32_t(rng() % 6);
+    counts[0] = long_samples;
+    return points_image(64, 64, counts, seed, unsorted, 0.2f);
+}
+
+/// The long pixel is longer than kThreadClassifyMax, so its warp classifies it together.
+void check_long_pixel_in_shallow_chunk(uint32_t long_samples, bool unsorted, bool general)
+{
+    const DeepImage deep = long_pixel_image(long_samples, unsorted, general);
+    const uint64_t samples = deep.sample_count(), pixels = uint64_t(deep.pixel_count());
+    ASSERT_GT(samples, 2 * pixels); // past the one pass
+    ASSERT_LE(samples, 8 * pixels); // classified in the statistics pass
+    const FlatImage ref = fpc_test::reference_of(deep);
+    for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto}) {
+        EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
+        const cuda::GpuRunStats& st = cuda::thread_flattener().stats();
+        EXPECT_EQ(st.max_depth, long_samples) << st;
+        EXPECT_EQ(st.unsorted_pixels > 0, unsorted) << st;
+        EXPECT_EQ(st.general_pixels > 0, general) << st;
+    }
+}
+
+TEST(CudaFlatten, LongPixelsInShallowChunksEqualReference)
+{
+    FPC_REQUIRE_CUDA();
+    for (uint32_t n : {65u, 97u, 2000u})
+        for (bool unsorted : {false, true})
+            for (bool general : {false, true}) {
+                SCOPED_TRACE(testing::Message()
+                             << n << " samples, unsorted " << unsorted << ", general " << general);
+                check_long_pixel_in_shallow_chunk(n, unsorted, general);
+            }
+}
+
 /// Figure 4's shallow input (point samples at distinct depths, at most 32 per pixel): the one
 /// pass finishes every pixel, sorted or not, and nothing runs after it. At about 1.5 samples
 /// per pixel under the default policy, and at about 4 under a policy that takes the one pass

@@ -300,14 +300,54 @@ __device__ __forceinline__ uint32_t stored_order_flags(uint32_t f)
     return (f & kUnsorted) ? f & ~kTie : f;
 }
 
+/// Pixels longer than this are classified by their warp together in the statistics pass, one
+/// after another, 32 samples a step; shorter ones by their own thread. A chunk of a few samples
+/// per pixel may hold one of 100,000: its thread alone took 10.2 ms of the band, its warp 4.3
+/// (64M fragments at depth 2, H200; the tiled classify 3.3).
+constexpr uint32_t kThreadClassifyMax = 64;
+
+/// pixel_bits of each lane's pixel [s, e): a lane's own loop up to kThreadClassifyMax samples,
+/// the whole warp's past that. Every lane of the warp calls it (an empty range for none).
+__device__ __forceinline__ uint32_t warp_pixel_bits(const BandView& b, uint32_t s, uint32_t e)
+{
+    const uint32_t lane = threadIdx.x & 31u;
+    const bool alone = e - s <= kThreadClassifyMax;
+    uint32_t bits = alone ? pixel_bits(b, s, e) : 0u;
+    for (unsigned long_lanes = __ballot_sync(0xffffffffu, !alone); long_lanes != 0;
+         long_lanes &= long_lanes - 1) {
+        const int owner = __ffs(int(long_lanes)) - 1;
+        const uint32_t ls = __shfl_sync(0xffffffffu, s, owner);
+        const uint32_t le = __shfl_sync(0xffffffffu, e, owner);
+        uint32_t shared = 0;
+        for (uint32_t i = ls + lane; i < le; i += 32)
+            shared |= sample_bits(b, i, le, 0);
+        shared = __reduce_or_sync(0xffffffffu, shared);
+        if (int(lane) == owner)
+            bits = shared;
+    }
+    return bits;
+}
+
 template <bool CLASSIFY>
 __global__ void __launch_bounds__(kStatsThreads)
     stats_kernel(BandView b, DevStats* st, BinLists lists, int mode)
 {
     Tally tally;
-    for (uint32_t p = global_thread(); p < uint32_t(b.npix); p += gridDim.x * blockDim.x) {
-        const uint32_t s = b.off[p], e = b.off[p + 1], n = e - s;
-        const uint32_t found = CLASSIFY ? pixel_bits(b, s, e) : b.flags[p];
+    // A warp's lanes run the loop together (its first pixel decides), so that CLASSIFY can
+    // share long pixels among them; lanes past the band take an empty pixel and count nothing.
+    const uint32_t lane = threadIdx.x & 31u;
+    for (uint32_t first = global_thread() - lane; first < uint32_t(b.npix);
+         first += gridDim.x * blockDim.x) {
+        const uint32_t p = first + lane;
+        const bool mine = p < uint32_t(b.npix);
+        const uint32_t s = mine ? b.off[p] : 0u, e = mine ? b.off[p + 1] : 0u, n = e - s;
+        uint32_t found = 0;
+        if (CLASSIFY)
+            found = warp_pixel_bits(b, s, e);
+        if (!mine)
+            continue;
+        if (!CLASSIFY)
+            found = b.flags[p];
         const uint32_t f = mode == 0 ? stored_order_flags(found) : found;
         if (CLASSIFY || f != found)
             b.flags[p] = f;
