@@ -41,12 +41,13 @@ struct GpuSchedulePolicy {
     /// in-thread sorts lose to the band sorts on unsorted input there (16.1 against 25.2).
     double one_pass_max_mean = 2.0;
     /// Chunks of at most this many samples per pixel (empty pixels counted) that the one pass
-    /// does not take are classified pixel by pixel in the statistics pass, one thread reading
-    /// a pixel's depths: one launch in place of the flags' clearing, the tile map and the
-    /// sample-parallel classify_kernel. 8 against 2 (64M fragments, Auto): H100 sorted depth 3
-    /// 57.2 -> 73.4 G/s, 6 71.2 -> 87.6, unsorted 6 32.5 -> 36.5; H200 sorted 6 79.9 -> 100.4;
-    /// depth 8 unchanged, deeper chunks not reached.
-    double classify_max_mean = 8.0;
+    /// does not take are classified pixel by pixel in the statistics pass (a thread per pixel,
+    /// a warp per pixel past 64 samples): one launch in place of the flags' clearing, the tile
+    /// map and the sample-parallel classify_kernel. Against 8 on an H200 (64M fragments, Auto,
+    /// G/s): sorted depth 12 87.0 -> 110.3, 16 86.4 -> 109.3, 24 85.7 -> 99.3, 32 82.2 -> 91.9;
+    /// unsorted 12 26.1 -> 28.8, 32 23.5 -> 24.3; 1M sorted 16 17.2 -> 22.3. At 64 the tiled
+    /// classify is as fast (thread per pixel: 62.1 against 61.1 sorted, 14.2 against 14.7 at 1M).
+    double classify_max_mean = 32.0;
 
     /// The schedule for a chunk with these statistics.
     Schedule pick(uint64_t nonempty_pixels, double mean_depth, uint32_t max_depth,
