@@ -213,7 +213,7 @@ void expect_reference_when_classified(const DeepImage& deep, cuda::GpuSchedulePo
 } // namespace
 
 /// The suite's image with every chunk classified pixel by pixel in the statistics pass (a
-/// `classify_max_mean` above any depth), as the default does for chunks of at most 8 samples
+/// `classify_max_mean` above any depth), as the default does for chunks of at most 32 samples
 /// per pixel: every kind of pixel through that classification.
 TEST_P(CudaFlattenSuite, ClassifiedInTheStatisticsPassEqualsReference)
 {
@@ -224,7 +224,7 @@ TEST_P(CudaFlattenSuite, ClassifiedInTheStatisticsPassEqualsReference)
 }
 
 /// The suite's image with every chunk classified sample-parallel in tiles (classify_kernel), as
-/// the default does for chunks deeper than 8 samples per pixel: most suites are shallower.
+/// the default does for chunks deeper than 32 samples per pixel: most suites are shallower.
 TEST_P(CudaFlattenSuite, ClassifiedInTilesEqualsReference)
 {
     FPC_REQUIRE_CUDA();
@@ -625,7 +625,7 @@ TEST(CudaFlatten, OnePassOverShallowBandsWithVolumesEqualsReference)
     check_one_pass(true, true);
 }
 
-/// A 64x64 chunk of 2 to 8 samples per pixel on average, which the default policy classifies in
+/// A 64x64 chunk of about 3 samples per pixel on average, which the default policy classifies in
 /// the statistics pass, whose first pixel holds `long_samples`: general, the random suites'
 /// volumes and coarse depths (ties); else point samples at distinct depths. Sorted or unsorted.
 DeepImage long_pixel_image(uint32_t long_samples, bool unsorted, bool general)
@@ -652,8 +652,9 @@ void check_long_pixel_in_shallow_chunk(uint32_t long_samples, bool unsorted, boo
 {
     const DeepImage deep = long_pixel_image(long_samples, unsorted, general);
     const uint64_t samples = deep.sample_count(), pixels = uint64_t(deep.pixel_count());
-    ASSERT_GT(samples, 2 * pixels); // past the one pass
-    ASSERT_LE(samples, 8 * pixels); // classified in the statistics pass
+    const cuda::GpuSchedulePolicy policy;
+    ASSERT_GT(double(samples), policy.one_pass_max_mean * double(pixels)); // past the one pass
+    ASSERT_LE(double(samples), policy.classify_max_mean * double(pixels)); // the statistics pass
     const FlatImage ref = fpc_test::reference_of(deep);
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto}) {
         EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);

@@ -341,13 +341,9 @@ __global__ void __launch_bounds__(kStatsThreads)
         const uint32_t p = first + lane;
         const bool mine = p < uint32_t(b.npix);
         const uint32_t s = mine ? b.off[p] : 0u, e = mine ? b.off[p + 1] : 0u, n = e - s;
-        uint32_t found = 0;
-        if (CLASSIFY)
-            found = warp_pixel_bits(b, s, e);
+        const uint32_t found = CLASSIFY ? warp_pixel_bits(b, s, e) : mine ? b.flags[p] : 0u;
         if (!mine)
             continue;
-        if (!CLASSIFY)
-            found = b.flags[p];
         const uint32_t f = mode == 0 ? stored_order_flags(found) : found;
         if (CLASSIFY || f != found)
             b.flags[p] = f;
