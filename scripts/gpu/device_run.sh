@@ -46,7 +46,7 @@ step() { # step NAME LIMIT_SECONDS COMMAND...
   nproc
 } 2>&1 | tee -a "$summary"
 
-large='CudaFlattenLarge.*'
+fig4_depths=1,2,3,4,6,8,12,16,24,32,48,64,96,128,256,1024,4096 # the sweep's and compare's
 work=/tmp/fpc-e2e
 mkdir -p "$work"
 if want file; then # the 100M-sample input is generated in the background while the tests run
@@ -78,9 +78,9 @@ if want fig4; then # the whole sweep; FIG4_64M_DEPTHS trims the 64M one when dev
 fi
 if want sweep; then # figure 4's GPU schedules side by side (PPC, FPC, Auto), no CPU ones
   step sweep_64M ${T_SWEEP:-240} "$bin/fpc_gpu_bench" fig4 --reps 3 --fragments 64M \
-    --depths "${SWEEP_DEPTHS:-1,2,3,4,6,8,12,16,24,32,48,64,96,128,256,1024,4096}" --csv "$out/sweep_64M.csv"
+    --depths "${SWEEP_DEPTHS:-$fig4_depths}" --csv "$out/sweep_64M.csv"
   step sweep_1M ${T_SWEEP:-240} "$bin/fpc_gpu_bench" fig4 --reps 21 --fragments 1M \
-    --depths "${SWEEP_DEPTHS:-1,2,3,4,6,8,12,16,24,32,48,64,96,128,256,1024,4096}" --csv "$out/sweep_1M.csv"
+    --depths "${SWEEP_DEPTHS:-$fig4_depths}" --csv "$out/sweep_1M.csv"
 fi
 if want file; then
   step file ${T_FILE:-70} "$bin/fpc_gpu_bench" file "$work/deep.exr" "$work"
@@ -104,7 +104,7 @@ if want profile; then # ncu on one launch of PROFILE_KERNEL in a figure 4 run, p
   done
 fi
 if want compare; then
-  depths=${COMPARE_DEPTHS:-1,2,3,4,6,8,12,16,24,32,48,64,96,128,256,1024,4096}
+  depths=${COMPARE_DEPTHS:-$fig4_depths}
   cat "$here"/variants/*/REV 2>/dev/null | tee -a "$summary"
   for size in 64M 1M; do
     reps=3; [[ $size == 1M ]] && reps=7
