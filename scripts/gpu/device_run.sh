@@ -6,7 +6,9 @@
 # Usage: bash .device/device_run.sh MODE...   MODE: tests sanitize sorts fig4 file table1 (default:
 # all of them; a full run is longer than one 10-minute call, so split it over two or three),
 # sweep: figure 4's three GPU schedules at 64M and 1M without the CPU ones, profile: ncu's
-# summary of one kernel (PROFILE_KERNEL, PROFILE_ARGS) per library, or
+# summary of one kernel (PROFILE_KERNEL, PROFILE_ARGS) per library, kernels: ncu's duration of
+# every kernel of figure 4's Auto runs (two warm-ups and one timed) per KERNEL_CASES
+# (ORDER:DEPTH ..., at KERNEL_FRAGMENTS, default 1M), to set the kernels against the run's time, or
 # compare: figure 4's Auto at 64M and 1M over each library in .device/variants/NAME/lib
 # (FPC_DEVICE_BASE makes variants/base; any other libfpc_core put there is timed too) and this
 # build's, in turn, under the same binaries (COMPARE_POLICY adds a run of this build per --policy
@@ -16,6 +18,8 @@ modes=" ${*:-tests sanitize sorts fig4 file table1} "
 want() { [[ $modes == *" $1 "* ]]; }
 here=$(cd "$(dirname "$0")" && pwd)
 out=${OUT:-/tmp/fpc-out}
+# Libraries under variants/ may come gzipped (the call carries at most 64 MiB).
+find "$here/variants" -name '*.gz' -exec gunzip -f {} + 2>/dev/null
 mkdir -p "$out"
 export LD_LIBRARY_PATH="$here/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 export PATH="$PATH:/usr/local/cuda/bin"
@@ -101,6 +105,14 @@ if want profile; then # ncu on one launch of PROFILE_KERNEL in a figure 4 run, p
       --section SpeedOfLight --section Occupancy --section WarpStateStats \
       --section MemoryWorkloadAnalysis "$bin/fpc_gpu_bench" fig4 --auto-only --reps 1 \
       ${PROFILE_ARGS:---fragments 64M --depths 1 --order sorted}
+  done
+fi
+if want kernels; then # every kernel's duration in one Auto run (the third), per KERNEL_CASES
+  for case in ${KERNEL_CASES:-sorted:2 sorted:32 sorted:96 sorted:4096 unsorted:1 unsorted:4096}; do
+    order=${case%%:*} depth=${case##*:}
+    step "kernels_${order}_$depth" ${T_KERNELS:-60} ncu --clock-control none --csv \
+      --metrics gpu__time_duration.sum "$bin/fpc_gpu_bench" fig4 --auto-only --reps 1 \
+      --fragments "${KERNEL_FRAGMENTS:-1M}" --depths "$depth" --order "$order"
   done
 fi
 if want compare; then

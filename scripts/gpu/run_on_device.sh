@@ -57,6 +57,7 @@ if [[ -n $base_rev ]]; then
   soname=$(basename "$bundle"/lib/libfpc_core.so.*) # the one name the binaries load
   cp -L "$root/build-base/build/core/$soname" "$variant/lib/"
   strip --strip-debug "$variant"/lib/*
+  gzip "$variant"/lib/* # a quarter of the size: device_run.sh unpacks every variant
   git -C "$root" worktree remove --force "$base_src"
   echo "base: $(git -C "$root" rev-parse --short "$base_rev")" >"$variant/REV"
 fi
