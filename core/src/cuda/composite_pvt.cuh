@@ -362,6 +362,106 @@ constexpr uint32_t kPpcRound = 256;
 constexpr uint32_t kPpcDirect = 128;
 constexpr int kPpcThreads = 256;
 
+/// In chunks of at least kWarpWalkMean samples per pixel (WALK), warps whose 32 pixels hold at
+/// least kWarpWalkMean * 32 samples composite them one pixel after another with every lane
+/// (warp_walk): staged, a round of kPpcRound samples holds about kPpcRound / mean + 1 of the
+/// warp's pixels, so at a mean of 64 five of its lanes worked while the other 27 waited. Only
+/// those chunks take the walk's registers (64 against 48 staged, 32 direct).
+constexpr uint32_t kWarpWalkMean = 24;
+/// Consecutive samples a lane of the walk folds before the lanes' runs are folded together.
+constexpr int kWalkItems = 4;
+
+/// (t, c) followed by (bt, bc), front to back: c += t * bc, t *= bt; nothing behind an opaque
+/// front (t = 0) contributes, so no 0 * Inf.
+template <int NC>
+__device__ __forceinline__ void over_behind(double& t, double (&c)[NC > 0 ? NC : 1], double bt,
+                                            const double (&bc)[NC > 0 ? NC : 1])
+{
+    if (t == 0.0)
+        return;
+#pragma unroll
+    for (int k = 0; k < NC; ++k)
+        c[k] += t * bc[k];
+    t *= bt;
+}
+
+/// The warp composites its pixels that are active one after another, kWalkItems * 32 samples a
+/// step: each lane folds its kWalkItems consecutive samples, then a butterfly of shuffles folds
+/// the lanes' runs in lane order. Both lanes of a pair compute front over back from the same
+/// operands, so every lane ends a step with the same bits and leaves the pixel at the same
+/// opaque step. Lane q gets pixel q's t, c and (FRONT) first sample of non-zero alpha.
+template <int NC, bool FRONT>
+__device__ __forceinline__ void warp_walk(const BandView& b, const PassView& pass, uint32_t lane,
+                                          uint32_t f, uint32_t s, uint32_t e, bool active,
+                                          double& t, double (&c)[NC > 0 ? NC : 1], uint32_t& found)
+{
+    constexpr int kC = NC > 0 ? NC : 1;
+    for (uint32_t pending = __ballot_sync(0xffffffffu, active && s != e); pending;
+         pending &= pending - 1) {
+        const int q = __ffs(int(pending)) - 1;
+        const uint32_t qs = __shfl_sync(0xffffffffu, s, q), qe = __shfl_sync(0xffffffffu, e, q);
+        const uint32_t qf = __shfl_sync(0xffffffffu, f, q);
+        double pt = 1.0, pc[kC] = {};
+        uint32_t pfound = UINT_MAX;
+        for (uint32_t i0 = qs; i0 < qe; i0 += kWalkItems * 32u) {
+            float a[kWalkItems], col[kC][kWalkItems];
+            uint32_t idx[kWalkItems];
+#pragma unroll
+            for (int j = 0; j < kWalkItems; ++j) {
+                const uint32_t i = i0 + lane * kWalkItems + uint32_t(j);
+                idx[j] = i < qe ? stored_index(b, qf, i) : UINT_MAX;
+                a[j] = idx[j] != UINT_MAX ? pass.alpha[idx[j]] : 0.0f;
+#pragma unroll
+                for (int k = 0; k < NC; ++k)
+                    col[k][j] = idx[j] != UINT_MAX ? pass.col[k][idx[j]] : 0.0f;
+            }
+            double rt = 1.0, rc[kC] = {};
+            uint32_t first = UINT_MAX;
+#pragma unroll
+            for (int j = 0; j < kWalkItems; ++j) {
+                if (FRONT && first == UINT_MAX && a[j] > 0.0f)
+                    first = idx[j];
+                double sc[kC];
+#pragma unroll
+                for (int k = 0; k < NC; ++k)
+                    sc[k] = double(col[k][j]);
+                over_behind<NC>(rt, rc, 1.0 - double(a[j]), sc);
+            }
+#pragma unroll
+            for (uint32_t m = 1; m < 32u; m <<= 1) {
+                double ot = __shfl_xor_sync(0xffffffffu, rt, int(m)), oc[kC];
+#pragma unroll
+                for (int k = 0; k < NC; ++k)
+                    oc[k] = __shfl_xor_sync(0xffffffffu, rc[k], int(m));
+                if (lane & m) { // the other lane's run is in front
+                    over_behind<NC>(ot, oc, rt, rc);
+                    rt = ot;
+#pragma unroll
+                    for (int k = 0; k < NC; ++k)
+                        rc[k] = oc[k];
+                } else {
+                    over_behind<NC>(rt, rc, ot, oc);
+                }
+            }
+            if (FRONT && pfound == UINT_MAX) {
+                const uint32_t hits = __ballot_sync(0xffffffffu, first != UINT_MAX);
+                if (hits)
+                    pfound = __shfl_sync(0xffffffffu, first, __ffs(int(hits)) - 1);
+            }
+            over_behind<NC>(pt, pc, rt, rc);
+            if (pt == 0.0)
+                break; // opaque: nothing behind contributes
+        }
+        if (lane == uint32_t(q)) {
+            t = pt;
+#pragma unroll
+            for (int k = 0; k < NC; ++k)
+                c[k] = pc[k];
+            found = pfound;
+        }
+    }
+}
+
 /// One thread walks one simple pixel front to back: T *= (1 - a), C += T_before * c. The samples
 /// of a warp's 32 pixels are contiguous. Past kPpcDirect of them the warp stages them in shared
 /// memory, kPpcRound at a time with coalesced loads, and each thread composites its pixel from
@@ -374,10 +474,11 @@ constexpr int kPpcThreads = 256;
 /// pixels it owns: front Z, front ids, and the outputs of empty and all-zero-alpha pixels; one
 /// read of the pixel instead of two. STAGED false: every warp reads directly, and the kernel
 /// takes no shared memory (full occupancy, for chunks of at most kPpcDirect / 32 samples per
-/// pixel on average). The composite keeps its own locals rather than the one pass's FrontToBack
-/// (shallow_pvt.cuh): with its members the same kernel (same registers) ran 3-12 % slower at
-/// mean depths 16-64 on an H100 (docs/PERFORMANCE.md, "Sixth run").
-template <int NC, bool FRONT, bool STAGED>
+/// pixel on average). WALK (STAGED too): deep warps go to warp_walk. The composite keeps its own
+/// locals rather than the one pass's FrontToBack (shallow_pvt.cuh): with its members the same
+/// kernel (same registers) ran 3-12 % slower at mean depths 16-64 on an H100 (docs/PERFORMANCE.md,
+/// "Sixth run").
+template <int NC, bool FRONT, bool STAGED, bool WALK>
 __global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView pass, FinishView fv)
 {
     constexpr int kWarps = kPpcThreads / 32;
@@ -412,7 +513,10 @@ __global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView p
         }
     };
     const uint32_t r0 = b.off[p0], r1 = b.off[min(p0 + 32u, uint32_t(b.npix))];
-    if (!STAGED || r1 - r0 <= kPpcDirect) {
+    if (WALK && r1 - r0 >= kWarpWalkMean * 32u) {
+        if constexpr (WALK)
+            warp_walk<NC, FRONT>(b, pass, lane, f, s, e, active, t, c, found);
+    } else if (!STAGED || r1 - r0 <= kPpcDirect) {
         composite_from_global();
     } else if constexpr (STAGED) {
         __shared__ float s_alpha[kWarps][kPpcRound];

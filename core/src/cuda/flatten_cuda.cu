@@ -318,30 +318,34 @@ unsigned grid(uint64_t n, unsigned threads = 256)
     return unsigned((n + threads - 1) / threads);
 }
 
-template <bool FRONT, bool STAGED>
+template <bool FRONT, bool STAGED, bool WALK>
 void launch_ppc(int ncol, unsigned blocks, cudaStream_t s, const BandView& b, const PassView& pv,
                 const FinishView& fv)
 {
     switch (ncol) {
-    case 0: ppc_kernel<0, FRONT, STAGED><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
-    case 1: ppc_kernel<1, FRONT, STAGED><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
-    case 2: ppc_kernel<2, FRONT, STAGED><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
-    case 3: ppc_kernel<3, FRONT, STAGED><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
-    default: ppc_kernel<4, FRONT, STAGED><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
+    case 0: ppc_kernel<0, FRONT, STAGED, WALK><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
+    case 1: ppc_kernel<1, FRONT, STAGED, WALK><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
+    case 2: ppc_kernel<2, FRONT, STAGED, WALK><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
+    case 3: ppc_kernel<3, FRONT, STAGED, WALK><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
+    default: ppc_kernel<4, FRONT, STAGED, WALK><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
     }
     FPC_CUDA_CHECK_LAUNCH(ppc_kernel);
 }
 
-/// The PPC kernel for a chunk: staged in shared memory past kPpcDirect / 32 samples per pixel
-/// on average, else without shared memory (its warps would nearly all read directly anyway).
+/// The PPC kernel for a chunk: without shared memory up to kPpcDirect / 32 samples per pixel on
+/// average (its warps would nearly all read directly anyway), staged in shared memory beyond,
+/// and from kWarpWalkMean with the warp walk for deep warps.
 template <bool FRONT>
 void launch_ppc(int ncol, unsigned blocks, cudaStream_t s, const BandView& b, const PassView& pv,
                 const FinishView& fv)
 {
-    if (uint64_t(b.nsamp) * 32u > uint64_t(b.npix) * kPpcDirect)
-        launch_ppc<FRONT, true>(ncol, blocks, s, b, pv, fv);
+    const uint64_t samples = uint64_t(b.nsamp), pixels = uint64_t(b.npix);
+    if (samples >= pixels * kWarpWalkMean)
+        launch_ppc<FRONT, true, true>(ncol, blocks, s, b, pv, fv);
+    else if (samples * 32u > pixels * kPpcDirect)
+        launch_ppc<FRONT, true, false>(ncol, blocks, s, b, pv, fv);
     else
-        launch_ppc<FRONT, false>(ncol, blocks, s, b, pv, fv);
+        launch_ppc<FRONT, false, false>(ncol, blocks, s, b, pv, fv);
 }
 
 /// shallow_kernel over a band, a grid of as many blocks as the device holds at once (its loop
