@@ -40,10 +40,10 @@ constexpr int kPassColours = 4;
 /// counts the keys before it, a memory-speed sort for shallow pixels); the others are listed by
 /// size (two bins per octave from kRankSort) and sorted one pixel per warp up to kWarpSortMax
 /// (a bitonic network in registers), one per block up to kBlockSortMax (radix, in shared
-/// memory), and by CUB's segmented sort above. The lists keep a sort's work that of its
-/// pixels: the merge-sorted tiles of 64 samples they replaced went over the whole band, also
-/// for the 2 pixels of 33-64 samples in the 5.6M of a Poisson band of mean 12. The warp sorts
-/// replaced CUB's segmented sort for 33-112 samples, which passed over every pixel and sample
+/// memory), and above that all together by two device-wide radix sorts. The lists keep a sort's
+/// work that of its pixels: the merge-sorted tiles of 64 samples they replaced went over the whole
+/// band, also for the 2 pixels of 33-64 samples in the 5.6M of a Poisson band of mean 12. The warp
+/// sorts replaced CUB's segmented sort for 33-112 samples, which passed over every pixel and sample
 /// of the band, waited on the host for its partition of the segments, and took 32-bit keys
 /// only (without ZBack).
 constexpr uint32_t kRankSort = 32;

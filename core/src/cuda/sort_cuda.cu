@@ -5,8 +5,10 @@
 #include "cuda/workspace_pvt.cuh"
 
 #include <cub/block/block_radix_sort.cuh>
+#include <cub/device/device_radix_sort.cuh>
 #include <cub/device/device_scan.cuh>
-#include <cub/device/device_segmented_sort.cuh>
+
+#include <algorithm>
 
 FPC_NAMESPACE_BEGIN
 namespace cuda {
@@ -306,7 +308,13 @@ void run_pixel_sorts(const BandView& b, const SortPlan& plan, cudaStream_t strea
     sort_bin_pixels<15, Key, 512, 16>(b, plan, stream);
 }
 
-// ---- large pixels: CUB segmented sort on a compacted copy ----------------------------------
+// ---- large pixels: two device-wide radix sorts of a compacted copy -------------------------
+//
+// CUB's segmented sort gives each segment one block, so a band whose one unsorted pixel held
+// 100,000 samples sorted it on one multiprocessor (about 1.7 ms on an H200). Instead the large
+// pixels' samples are copied out together, radix-sorted by depth key, then stably by the
+// pixel's place in the list: both sorts use the whole device, and since both are stable a
+// pixel's samples end in (Z, ZBack, stored position) order, as the other sorts leave them.
 
 __global__ void big_count_kernel(BandView b, const uint32_t* list, uint32_t count, uint32_t* sizes)
 {
@@ -317,24 +325,47 @@ __global__ void big_count_kernel(BandView b, const uint32_t* list, uint32_t coun
         sizes[k] = 0;
 }
 
+/// One block per listed pixel: its samples' keys at their place `to + j` in the copy, that
+/// place as the value, and the pixel's index in the list.
 __global__ void big_fill_kernel(BandView b, const uint32_t* list, const uint32_t* boff,
-                                uint64_t* keys, uint32_t* vals)
+                                uint64_t* keys, uint32_t* places, uint32_t* owners)
 {
     const int p = int(list[blockIdx.x]);
     const uint32_t base = b.off[p], n = b.off[p + 1] - base, to = boff[blockIdx.x];
     for (uint32_t j = threadIdx.x; j < n; j += blockDim.x) {
         keys[to + j] = sample_key(b, base + j);
-        vals[to + j] = base + j;
+        places[to + j] = to + j;
+        owners[to + j] = blockIdx.x;
     }
 }
 
+/// The list index of each sample in depth order: the second sort's keys.
+__global__ void big_owner_keys_kernel(const uint32_t* places, const uint32_t* owners, uint32_t n,
+                                      uint32_t* owner_keys)
+{
+    const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k < n)
+        owner_keys[k] = owners[places[k]];
+}
+
+/// One block per listed pixel: its samples, now at [from, from + n) in depth order, into the
+/// band's order as stored indices (a place from + j of the copy is stored index base + j).
 __global__ void big_scatter_kernel(BandView b, const uint32_t* list, const uint32_t* boff,
-                                   const uint32_t* vals)
+                                   const uint32_t* places)
 {
     const int p = int(list[blockIdx.x]);
     const uint32_t base = b.off[p], n = b.off[p + 1] - base, from = boff[blockIdx.x];
     for (uint32_t j = threadIdx.x; j < n; j += blockDim.x)
-        b.order[base + j] = vals[from + j];
+        b.order[base + j] = base + (places[from + j] - from);
+}
+
+/// Bits of the list indices below count (at least 1): the second sort's key width.
+int index_bits(uint64_t count)
+{
+    int bits = 1;
+    while (bits < 32 && (uint64_t(1) << bits) < count)
+        ++bits;
+    return bits;
 }
 
 /// Buffers of the large-pixel sort. The one routine both sizes and carves the workspace.
@@ -343,8 +374,11 @@ struct SortBuffers {
     uint32_t* boff = nullptr;
     uint64_t* keys_in = nullptr;
     uint64_t* keys_out = nullptr;
-    uint32_t* vals_in = nullptr;
-    uint32_t* vals_out = nullptr;
+    uint32_t* places_in = nullptr;
+    uint32_t* places_out = nullptr;
+    uint32_t* owners = nullptr;
+    uint32_t* owner_keys_in = nullptr;
+    uint32_t* owner_keys_out = nullptr;
     void* temp = nullptr;
     size_t temp_bytes = 0;
 };
@@ -355,23 +389,61 @@ SortBuffers sort_layout(const SortPlan& plan, void* base, size_t* total)
     SortBuffers buf;
     const uint64_t nbig = plan.bin_count[kSortBins - 1];
     if (nbig > 0) {
+        const uint64_t n = plan.big_samples;
         buf.sizes = layout.take<uint32_t>(nbig + 1);
         buf.boff = layout.take<uint32_t>(nbig + 1);
-        buf.keys_in = layout.take<uint64_t>(plan.big_samples);
-        buf.keys_out = layout.take<uint64_t>(plan.big_samples);
-        buf.vals_in = layout.take<uint32_t>(plan.big_samples);
-        buf.vals_out = layout.take<uint32_t>(plan.big_samples);
-        size_t scan_bytes = 0, sort_bytes = 0;
+        buf.keys_in = layout.take<uint64_t>(n);
+        buf.keys_out = layout.take<uint64_t>(n);
+        buf.places_in = layout.take<uint32_t>(n);
+        buf.places_out = layout.take<uint32_t>(n);
+        buf.owners = layout.take<uint32_t>(n);
+        buf.owner_keys_in = layout.take<uint32_t>(n);
+        buf.owner_keys_out = layout.take<uint32_t>(n);
+        size_t scan_bytes = 0, depth_bytes = 0, owner_bytes = 0;
         FPC_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(nullptr, scan_bytes, buf.sizes, buf.boff,
                                                      int64_t(nbig + 1)));
-        FPC_CUDA_CHECK(cub::DeviceSegmentedSort::StableSortPairs(
-            nullptr, sort_bytes, buf.keys_in, buf.keys_out, buf.vals_in, buf.vals_out,
-            int64_t(plan.big_samples), int64_t(nbig), buf.boff, buf.boff + 1));
-        buf.temp_bytes = scan_bytes > sort_bytes ? scan_bytes : sort_bytes;
+        FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, depth_bytes, buf.keys_in,
+                                                       buf.keys_out, buf.places_in, buf.places_out,
+                                                       int64_t(n)));
+        FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(
+            nullptr, owner_bytes, buf.owner_keys_in, buf.owner_keys_out, buf.places_out,
+            buf.places_in, int64_t(n), 0, index_bits(nbig)));
+        buf.temp_bytes = std::max(scan_bytes, std::max(depth_bytes, owner_bytes));
         buf.temp = layout.take_bytes(buf.temp_bytes);
     }
     *total = layout.size();
     return buf;
+}
+
+/// The large pixels' sort (the last bin): copy, sort by depth, sort by pixel, write the order.
+void sort_big_pixels(const BandView& b, const SortPlan& plan, const SortBuffers& buf,
+                     cudaStream_t stream)
+{
+    const uint64_t nbig = plan.bin_count[kSortBins - 1];
+    const uint64_t n = plan.big_samples;
+    const uint32_t* list = plan.bin_list[kSortBins - 1];
+    big_count_kernel<<<unsigned((nbig + 1 + 255) / 256), 256, 0, stream>>>(b, list, uint32_t(nbig),
+                                                                           buf.sizes);
+    FPC_CUDA_CHECK_LAUNCH(big_count_kernel);
+    size_t bytes = buf.temp_bytes;
+    FPC_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(buf.temp, bytes, buf.sizes, buf.boff,
+                                                 int64_t(nbig + 1), stream));
+    big_fill_kernel<<<unsigned(nbig), 256, 0, stream>>>(b, list, buf.boff, buf.keys_in,
+                                                        buf.places_in, buf.owners);
+    FPC_CUDA_CHECK_LAUNCH(big_fill_kernel);
+    bytes = buf.temp_bytes;
+    FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(buf.temp, bytes, buf.keys_in, buf.keys_out,
+                                                   buf.places_in, buf.places_out, int64_t(n), 0, 64,
+                                                   stream));
+    big_owner_keys_kernel<<<unsigned((n + 255) / 256), 256, 0, stream>>>(
+        buf.places_out, buf.owners, uint32_t(n), buf.owner_keys_in);
+    FPC_CUDA_CHECK_LAUNCH(big_owner_keys_kernel);
+    bytes = buf.temp_bytes;
+    FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(
+        buf.temp, bytes, buf.owner_keys_in, buf.owner_keys_out, buf.places_out, buf.places_in,
+        int64_t(n), 0, index_bits(nbig), stream));
+    big_scatter_kernel<<<unsigned(nbig), 256, 0, stream>>>(b, list, buf.boff, buf.places_in);
+    FPC_CUDA_CHECK_LAUNCH(big_scatter_kernel);
 }
 
 } // namespace
@@ -396,25 +468,8 @@ void run_sort(const BandView& b, const SortPlan& plan, void* workspace, cudaStre
         run_pixel_sorts<uint64_t>(b, plan, stream);
     else
         run_pixel_sorts<uint32_t>(b, plan, stream);
-    const uint64_t nbig = plan.bin_count[kSortBins - 1];
-    if (nbig == 0)
-        return;
-    const uint32_t* list = plan.bin_list[kSortBins - 1];
-    big_count_kernel<<<unsigned((nbig + 1 + 255) / 256), 256, 0, stream>>>(b, list, uint32_t(nbig),
-                                                                           buf.sizes);
-    FPC_CUDA_CHECK_LAUNCH(big_count_kernel);
-    size_t bytes = buf.temp_bytes;
-    FPC_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(buf.temp, bytes, buf.sizes, buf.boff,
-                                                 int64_t(nbig + 1), stream));
-    big_fill_kernel<<<unsigned(nbig), 256, 0, stream>>>(b, list, buf.boff, buf.keys_in,
-                                                        buf.vals_in);
-    FPC_CUDA_CHECK_LAUNCH(big_fill_kernel);
-    bytes = buf.temp_bytes;
-    FPC_CUDA_CHECK(cub::DeviceSegmentedSort::StableSortPairs(
-        buf.temp, bytes, buf.keys_in, buf.keys_out, buf.vals_in, buf.vals_out,
-        int64_t(plan.big_samples), int64_t(nbig), buf.boff, buf.boff + 1, stream));
-    big_scatter_kernel<<<unsigned(nbig), 256, 0, stream>>>(b, list, buf.boff, buf.vals_out);
-    FPC_CUDA_CHECK_LAUNCH(big_scatter_kernel);
+    if (plan.bin_count[kSortBins - 1] > 0)
+        sort_big_pixels(b, plan, buf, stream);
 }
 
 } // namespace detail

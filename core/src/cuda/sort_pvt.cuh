@@ -26,7 +26,8 @@ size_t sort_workspace_bytes(const SortPlan& plan);
 /// Writes, for every pixel with kUnsorted (the band's tile map written), order[off[p] + k] = stored
 /// index of its k-th sample in (Z, ZBack) order, ties in stored order. The shallowest pixels are
 /// ranked in shared memory; the listed ones sorted one warp (bitonic) or one block (radix) per
-/// pixel, the largest with cub::DeviceSegmentedSort.
+/// pixel, the largest (past kBlockSortMax samples) together: a device-wide radix sort of their
+/// samples by depth, then a stable one by pixel.
 void run_sort(const BandView& band, const SortPlan& plan, void* workspace, cudaStream_t stream);
 
 } // namespace detail
