@@ -347,6 +347,39 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
     }
 }
 
+/// Pixel-parallel chunks deep enough for the warp walk (flatten_cuda_pvt.h: past a mean of 56
+/// a warp composites its pixels one after another with every lane): pixels of 56-135 samples,
+/// some empty, one of 2500 whose transmittance underflows to 0 long before its end (alpha up to
+/// 1, so the walk stops at opacity), sorted or not, with the default options (the kernel
+/// finishes its pixels) and with 1/Z (it does not).
+TEST(CudaFlatten, DeepWarpsWalkedTogetherEqualReference)
+{
+    FPC_REQUIRE_CUDA();
+    const int width = 96, height = 64;
+    std::vector<uint32_t> counts(size_t(width * height));
+    for (size_t p = 0; p < counts.size(); ++p)
+        counts[p] = p % 97 == 5 ? 0u : 56u + uint32_t(p * 7919 % 80);
+    counts[1000] = 2500;
+    for (bool unsorted : {false, true}) {
+        for (float alpha_max : {1.0f, 0.3f}) {
+            const DeepImage deep = points_image(width, height, counts, 77, unsorted, alpha_max);
+            ASSERT_GE(double(deep.sample_count()), 56.0 * double(deep.pixel_count()));
+            for (bool inverse_depth : {false, true}) {
+                FlattenOptions options;
+                options.schedule = Schedule::Pixel;
+                options.inverse_depth = inverse_depth;
+                FlatImage ref = make_flat_image(deep, options);
+                flatten_reference(ref, deep, options);
+                FlatImage flat = poisoned_flat(deep, options);
+                flatten(flat, deep, options, Exec{Backend::Cuda, 1});
+                EXPECT_TRUE(near_reference(flat, ref, deep))
+                    << (unsorted ? "unsorted" : "sorted") << ", alpha up to " << alpha_max
+                    << (inverse_depth ? ", 1/Z" : "");
+            }
+        }
+    }
+}
+
 TEST(CudaFlatten, EmptyImageAndImageWithoutSamples)
 {
     FPC_REQUIRE_CUDA();

@@ -365,9 +365,11 @@ constexpr int kPpcThreads = 256;
 /// In chunks of at least kWarpWalkMean samples per pixel (WALK), warps whose 32 pixels hold at
 /// least kWarpWalkMean * 32 samples composite them one pixel after another with every lane
 /// (warp_walk): staged, a round of kPpcRound samples holds about kPpcRound / mean + 1 of the
-/// warp's pixels, so at a mean of 64 five of its lanes worked while the other 27 waited. Only
-/// those chunks take the walk's registers (64 against 48 staged, 32 direct).
-constexpr uint32_t kWarpWalkMean = 24;
+/// warp's pixels, so at a mean of 64 five of its lanes worked while the other 27 waited. On an
+/// H100 (64M fragments, sorted, G/s) the walk against the staged rounds: 44.7 against 86.3 at a
+/// mean of 32, 59.2 against 71.2 at 48, 72.3 against 61.7 at 64 (a step of 128 samples costs
+/// the same for a pixel of 32). Only those chunks take the walk's registers (64 against 48).
+constexpr uint32_t kWarpWalkMean = 56;
 /// Consecutive samples a lane of the walk folds before the lanes' runs are folded together.
 constexpr int kWalkItems = 4;
 

@@ -21,15 +21,17 @@ namespace cuda {
 /// least pixel_min_pixels non-empty ones); otherwise fragment-parallel. Printable and
 /// comparable (STYLE 7).
 struct GpuSchedulePolicy {
-    /// Measured side by side on an H100 (docs/PERFORMANCE.md, Figure 4 at 64M fragments, the
-    /// warp-staged PPC): on sorted input PPC beats FPC up to a mean depth of 64 (at 16: 81.8
-    /// G/s against 44.1; at 64, deepest pixel 105: 62.3 against 58.0) and loses from 96 on
-    /// (48.9 against 62.3); on unsorted input, where PPC reads each pixel through its sorted
+    /// Measured side by side on an H100 (docs/PERFORMANCE.md, Figure 4 at 64M fragments): on
+    /// sorted input the warp-staged PPC beats FPC up to a mean depth of 64 (at 16: 81.8 G/s
+    /// against 44.1); past a mean of 56 its warps walk their pixels with every lane, and PPC
+    /// beats FPC at every depth measured (96: 90.4 against 61.4; 256: 99.1 against 67.5; 1024,
+    /// deepest pixel about 1150: 86.0 against 69.1); at 4096 a 64M chunk has too few pixels for
+    /// it (pixel_min_pixels). On unsorted input, where PPC reads each pixel through its sorted
     /// order, PPC wins up to 8 (25.1 against 21.9), the two are even at 10 and FPC wins from 12
     /// on (15.4 against 13.6 at 16).
-    double pixel_max_mean = 80.0;
+    double pixel_max_mean = 1024.0;
     double unsorted_pixel_max_mean = 11.0;
-    uint32_t pixel_max_depth = 128;
+    uint32_t pixel_max_depth = 2048;
     /// One thread per pixel: at 1M fragments of mean depth 64 (16,384 pixels) PPC gave 8.7 G/s
     /// against FPC's 15.8; at 65,536 pixels (mean 16) 18.0 against 15.8; even at 32,942.
     uint64_t pixel_min_pixels = 49152;
