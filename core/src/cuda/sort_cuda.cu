@@ -432,9 +432,11 @@ void sort_big_pixels(const BandView& b, const SortPlan& plan, const SortBuffers&
                                                         buf.places_in, buf.owners);
     FPC_CUDA_CHECK_LAUNCH(big_fill_kernel);
     bytes = buf.temp_bytes;
+    // Without ZBack a key's low half repeats its high half (depth_key(z, z)): the high one sorts.
+    const int depth_begin_bit = b.zback ? 0 : 32;
     FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(buf.temp, bytes, buf.keys_in, buf.keys_out,
-                                                   buf.places_in, buf.places_out, int64_t(n), 0, 64,
-                                                   stream));
+                                                   buf.places_in, buf.places_out, int64_t(n),
+                                                   depth_begin_bit, 64, stream));
     big_owner_keys_kernel<<<unsigned((n + 255) / 256), 256, 0, stream>>>(
         buf.places_out, buf.owners, uint32_t(n), buf.owner_keys_in);
     FPC_CUDA_CHECK_LAUNCH(big_owner_keys_kernel);
