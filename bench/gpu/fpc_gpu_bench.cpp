@@ -13,8 +13,9 @@
 ///       once (20 per fragment read, 4 + 20 per pixel for offsets and RGBA + Z written) over the
 ///       device-to-device copy bandwidth measured in the same run. --policy sets Auto's
 ///       GpuSchedulePolicy thresholds, to measure candidates side by side, as
-///       MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS[,ONE_PASS_MEAN[,CLASSIFY_MEAN]]]; --opaque makes
-///       that share of the samples opaque (alpha 1), where the schedules may stop reading a pixel.
+///       MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS[,ONE_PASS_MEAN[,CLASSIFY_MEAN
+///       [,UNSORTED_WALK_MIN[,UNSORTED_WALK_MAX]]]]]; --opaque makes that share of the samples
+///       opaque (alpha 1), where the schedules may stop reading a pixel.
 ///       --order keeps one of the two inputs and --auto-only times Auto alone (PPC and FPC print
 ///       0), so that a profiler's kernel list is one schedule's runs: 2 warm-ups + R. --tail
 ///       gives the middle pixel N samples: what one long pixel costs a schedule.
@@ -234,7 +235,7 @@ bool parse_policy(const char* text, cuda::GpuSchedulePolicy& policy)
         if (field.empty() || *end != '\0' || !(v.back() >= 0.0))
             return false;
     }
-    if (v.size() < 3 || v.size() > 6 || v[2] != std::floor(v[2]) ||
+    if (v.size() < 3 || v.size() > 8 || v[2] != std::floor(v[2]) ||
         (v.size() > 3 && v[3] != std::floor(v[3])))
         return false;
     cuda::GpuSchedulePolicy p = policy;
@@ -247,6 +248,10 @@ bool parse_policy(const char* text, cuda::GpuSchedulePolicy& policy)
         p.one_pass_max_mean = v[4];
     if (v.size() > 5)
         p.classify_max_mean = v[5];
+    if (v.size() > 6)
+        p.unsorted_walk_min_mean = v[6];
+    if (v.size() > 7)
+        p.unsorted_walk_max_mean = v[7];
     policy = p;
     return true;
 }

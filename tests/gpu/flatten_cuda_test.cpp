@@ -314,26 +314,31 @@ TEST(CudaFlatten, DeviceResidentRunsAgreeAndReportWhatTheyFound)
 }
 
 /// Auto's choice follows GpuSchedulePolicy: at a mean depth of 16, sorted chunks composite
-/// pixel-parallel and unsorted ones fragment-parallel, and chunks of too few pixels to fill the
-/// device fragment-parallel; results equal the reference either way.
+/// pixel-parallel and unsorted ones fragment-parallel; at 64, where PPC's warps walk their
+/// pixels, unsorted ones pixel-parallel too; chunks of too few pixels to fill the device
+/// fragment-parallel. Results equal the reference either way.
 TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
 {
     FPC_REQUIRE_CUDA();
     const cuda::GpuSchedulePolicy policy;
     ASSERT_LT(policy.unsorted_pixel_max_mean, 16.0);
+    ASSERT_GT(policy.unsorted_walk_min_mean, 16.0);
+    ASSERT_LE(policy.unsorted_walk_min_mean, 64.0);
+    ASSERT_GE(policy.unsorted_walk_max_mean, 64.0);
     ASSERT_GE(policy.pixel_max_mean, 16.0);
-    ASSERT_GE(policy.pixel_max_depth, 16u);
+    ASSERT_GE(policy.pixel_max_depth, 64u);
     struct Case {
         int width, height;
+        uint32_t depth;
         bool unsorted;
         Schedule expected;
     };
-    ASSERT_GE(uint64_t(256 * 256), policy.pixel_min_pixels);
+    ASSERT_GE(uint64_t(256 * 192), policy.pixel_min_pixels);
     ASSERT_LT(uint64_t(64 * 32), policy.pixel_min_pixels);
     for (const Case& c :
-         {Case{256, 256, false, Schedule::Pixel}, Case{256, 256, true, Schedule::Fragment},
-          Case{64, 32, false, Schedule::Fragment}}) {
-        const std::vector<uint32_t> counts(size_t(c.width * c.height), 16u);
+         {Case{256, 256, 16, false, Schedule::Pixel}, Case{256, 256, 16, true, Schedule::Fragment},
+          Case{64, 32, 16, false, Schedule::Fragment}, Case{256, 192, 64, true, Schedule::Pixel}}) {
+        const std::vector<uint32_t> counts(size_t(c.width * c.height), c.depth);
         const DeepImage deep = points_image(c.width, c.height, counts, 409, c.unsorted, 0.2f);
         cuda::Flattener& f = cuda::thread_flattener();
         f.upload(deep, 0, c.height - 1);
@@ -342,39 +347,43 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
         f.download(flat);
         EXPECT_TRUE(near_reference(flat, fpc_test::reference_of(deep), deep));
         EXPECT_EQ(f.stats().schedule, c.expected)
-            << c.width << "x" << c.height << (c.unsorted ? " unsorted" : " sorted") << ", "
-            << f.stats();
+            << c.width << "x" << c.height << " of " << c.depth
+            << (c.unsorted ? " unsorted" : " sorted") << ", " << f.stats();
     }
 }
 
-/// Pixel-parallel chunks deep enough for the warp walk (flatten_cuda_pvt.h: past a mean of 56
-/// a warp composites its pixels one after another with every lane): pixels of 56-135 samples,
-/// some empty, one of 2500 whose transmittance underflows to 0 long before its end (alpha up to
-/// 1, so the walk stops at opacity), sorted or not, with the default options (the kernel
-/// finishes its pixels) and with 1/Z (it does not).
+/// Pixel-parallel chunks deep enough for the warp walk (composite_pvt.cuh: from a mean of 56 a
+/// warp composites its pixels one after another with every lane, from 24 where it has an
+/// unsorted pixel): pixels of 56-135 samples, and of 24-71 (a mean of 48: the unsorted ones
+/// walked, the sorted ones staged), some empty, one of 2500 whose transmittance underflows to 0
+/// long before its end (alpha up to 1, so the walk stops at opacity), sorted or not, with the
+/// default options (the kernel finishes its pixels) and with 1/Z (it does not).
 TEST(CudaFlatten, DeepWarpsWalkedTogetherEqualReference)
 {
     FPC_REQUIRE_CUDA();
     const int width = 96, height = 64;
-    std::vector<uint32_t> counts(size_t(width * height));
-    for (size_t p = 0; p < counts.size(); ++p)
-        counts[p] = p % 97 == 5 ? 0u : 56u + uint32_t(p * 7919 % 80);
-    counts[1000] = 2500;
-    for (bool unsorted : {false, true}) {
-        for (float alpha_max : {1.0f, 0.3f}) {
-            const DeepImage deep = points_image(width, height, counts, 77, unsorted, alpha_max);
-            ASSERT_GE(double(deep.sample_count()), 56.0 * double(deep.pixel_count()));
-            for (bool inverse_depth : {false, true}) {
-                FlattenOptions options;
-                options.schedule = Schedule::Pixel;
-                options.inverse_depth = inverse_depth;
-                FlatImage ref = make_flat_image(deep, options);
-                flatten_reference(ref, deep, options);
-                FlatImage flat = poisoned_flat(deep, options);
-                flatten(flat, deep, options, Exec{Backend::Cuda, 1});
-                EXPECT_TRUE(near_reference(flat, ref, deep))
-                    << (unsorted ? "unsorted" : "sorted") << ", alpha up to " << alpha_max
-                    << (inverse_depth ? ", 1/Z" : "");
+    for (uint32_t shallowest : {56u, 24u}) {
+        std::vector<uint32_t> counts(size_t(width * height));
+        for (size_t p = 0; p < counts.size(); ++p)
+            counts[p] = p % 97 == 5 ? 0u : shallowest + uint32_t(p * 7919 % (shallowest + 24));
+        counts[1000] = 2500;
+        for (bool unsorted : {false, true}) {
+            for (float alpha_max : {1.0f, 0.3f}) {
+                const DeepImage deep = points_image(width, height, counts, 77, unsorted, alpha_max);
+                ASSERT_GE(double(deep.sample_count()),
+                          double(shallowest) * double(deep.pixel_count()));
+                for (bool inverse_depth : {false, true}) {
+                    FlattenOptions options;
+                    options.schedule = Schedule::Pixel;
+                    options.inverse_depth = inverse_depth;
+                    FlatImage ref = make_flat_image(deep, options);
+                    flatten_reference(ref, deep, options);
+                    FlatImage flat = poisoned_flat(deep, options);
+                    flatten(flat, deep, options, Exec{Backend::Cuda, 1});
+                    EXPECT_TRUE(near_reference(flat, ref, deep))
+                        << "from " << shallowest << (unsorted ? ", unsorted" : ", sorted")
+                        << ", alpha up to " << alpha_max << (inverse_depth ? ", 1/Z" : "");
+                }
             }
         }
     }

@@ -370,6 +370,11 @@ constexpr int kPpcThreads = 256;
 /// mean of 32, 59.2 against 71.2 at 48, 72.3 against 61.7 at 64 (a step of 128 samples costs
 /// the same for a pixel of 32). Only those chunks take the walk's registers (64 against 48).
 constexpr uint32_t kWarpWalkMean = 56;
+/// Warps with an unsorted pixel walk from this mean: staged, they read their pixels through
+/// their order from global memory once the warp's samples pass one round, and that fell to
+/// 8.8 G/s at a mean of 32 and 7.2 at 48 (H100, 64M, PPC forced), where the walk from 24 gave
+/// 20.7 and 26.5.
+constexpr uint32_t kUnsortedWarpWalkMean = 24;
 /// Consecutive samples a lane of the walk folds before the lanes' runs are folded together.
 constexpr int kWalkItems = 4;
 
@@ -515,7 +520,9 @@ __global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView p
         }
     };
     const uint32_t r0 = b.off[p0], r1 = b.off[min(p0 + 32u, uint32_t(b.npix))];
-    if (WALK && r1 - r0 >= kWarpWalkMean * 32u) {
+    const uint32_t walk_mean =
+        __any_sync(0xffffffffu, active && unsorted) ? kUnsortedWarpWalkMean : kWarpWalkMean;
+    if (WALK && r1 - r0 >= walk_mean * 32u) {
         if constexpr (WALK)
             warp_walk<NC, FRONT>(b, pass, lane, f, s, e, active, t, c, found);
     } else if (!STAGED || r1 - r0 <= kPpcDirect) {

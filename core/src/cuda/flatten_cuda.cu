@@ -334,13 +334,14 @@ void launch_ppc(int ncol, unsigned blocks, cudaStream_t s, const BandView& b, co
 
 /// The PPC kernel for a chunk: without shared memory up to kPpcDirect / 32 samples per pixel on
 /// average (its warps would nearly all read directly anyway), staged in shared memory beyond,
-/// and from kWarpWalkMean with the warp walk for deep warps.
+/// and with the warp walk for deep warps from kWarpWalkMean (kUnsortedWarpWalkMean when the
+/// chunk has unsorted pixels).
 template <bool FRONT>
 void launch_ppc(int ncol, unsigned blocks, cudaStream_t s, const BandView& b, const PassView& pv,
-                const FinishView& fv)
+                const FinishView& fv, bool any_unsorted)
 {
     const uint64_t samples = uint64_t(b.nsamp), pixels = uint64_t(b.npix);
-    if (samples >= pixels * kWarpWalkMean)
+    if (samples >= pixels * (any_unsorted ? kUnsortedWarpWalkMean : kWarpWalkMean))
         launch_ppc<FRONT, true, true>(ncol, blocks, s, b, pv, fv);
     else if (samples * 32u > pixels * kPpcDirect)
         launch_ppc<FRONT, true, false>(ncol, blocks, s, b, pv, fv);
@@ -414,7 +415,9 @@ std::ostream& operator<<(std::ostream& os, const GpuSchedulePolicy& policy)
               << ", pixel_max_depth=" << policy.pixel_max_depth
               << ", pixel_min_pixels=" << policy.pixel_min_pixels
               << ", one_pass_max_mean=" << policy.one_pass_max_mean
-              << ", classify_max_mean=" << policy.classify_max_mean << "}";
+              << ", classify_max_mean=" << policy.classify_max_mean
+              << ", unsorted_walk_min_mean=" << policy.unsorted_walk_min_mean
+              << ", unsorted_walk_max_mean=" << policy.unsorted_walk_max_mean << "}";
 }
 
 std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
@@ -803,14 +806,15 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             fused_front = one_pass; // the one pass finished every pixel
         } else if (schedule == Schedule::Pixel && one_front_pass) {
             launch_ppc<true>(passes[0].ncol, grid(uint64_t(m.npix), kPpcThreads), s, b, passes[0],
-                             fv);
+                             fv, h.unsorted_pixels > 0);
             fused_front = true;
         } else if (uint64_t(h.general_pixels) < rest_pixels) {
             // After a sort this is the lower bound (above): a band whose every remaining pixel
             // has ties once sorted runs these passes over pixels they then skip.
             for (const PassView& pv : passes) {
                 if (schedule == Schedule::Pixel) {
-                    launch_ppc<false>(pv.ncol, grid(uint64_t(m.npix), kPpcThreads), s, b, pv, fv);
+                    launch_ppc<false>(pv.ncol, grid(uint64_t(m.npix), kPpcThreads), s, b, pv, fv,
+                                      h.unsorted_pixels > 0);
                 } else {
                     map_tiles();
                     launch_fpc(pv.ncol, tiles, s, b, pv, m.buf.partials);

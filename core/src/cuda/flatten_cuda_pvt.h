@@ -15,11 +15,11 @@ FPC_NAMESPACE_BEGIN
 namespace cuda {
 
 /// When Schedule::Auto composites a chunk pixel-parallel on the GPU: when its pixels are
-/// shallow and even (mean depth of non-empty pixels at most pixel_max_mean, or
-/// unsorted_pixel_max_mean when at least half the chunk's samples are in unsorted pixels, and
-/// deepest pixel at most pixel_max_depth) and there are enough of them to fill the device (at
-/// least pixel_min_pixels non-empty ones); otherwise fragment-parallel. Printable and
-/// comparable (STYLE 7).
+/// shallow and even (mean depth of non-empty pixels at most pixel_max_mean; when at least half
+/// the chunk's samples are in unsorted pixels, at most unsorted_pixel_max_mean or from
+/// unsorted_walk_min_mean to unsorted_walk_max_mean; deepest pixel at most pixel_max_depth) and
+/// there are enough of them to fill the device (at least pixel_min_pixels non-empty ones);
+/// otherwise fragment-parallel. Printable and comparable (STYLE 7).
 struct GpuSchedulePolicy {
     /// Measured side by side on an H100 (docs/PERFORMANCE.md, Figure 4 at 64M fragments): on
     /// sorted input the warp-staged PPC beats FPC up to a mean depth of 64 (at 16: 81.8 G/s
@@ -28,9 +28,13 @@ struct GpuSchedulePolicy {
     /// deepest pixel about 1150: 86.0 against 69.1); at 4096 a 64M chunk has too few pixels for
     /// it (pixel_min_pixels). On unsorted input, where PPC reads each pixel through its sorted
     /// order, PPC wins up to 8 (25.1 against 21.9), the two are even at 10 and FPC wins from 12
-    /// on (15.4 against 13.6 at 16).
+    /// on (15.4 against 13.6 at 16) until the warps walk their pixels: walked from a mean of 24,
+    /// PPC gave 26.5 against 25.7 at 48, 30.7 against 26.7 at 96, 22.4 against 20.8 at 256 and
+    /// 18.8 against 22.3 at 1024.
     double pixel_max_mean = 1024.0;
     double unsorted_pixel_max_mean = 11.0;
+    double unsorted_walk_min_mean = 48.0;
+    double unsorted_walk_max_mean = 512.0;
     uint32_t pixel_max_depth = 2048;
     /// One thread per pixel: at 1M fragments of mean depth 64 (16,384 pixels) PPC gave 8.7 G/s
     /// against FPC's 15.8; at 65,536 pixels (mean 16) 18.0 against 15.8; even at 32,942.
@@ -55,9 +59,11 @@ struct GpuSchedulePolicy {
     Schedule pick(uint64_t nonempty_pixels, double mean_depth, uint32_t max_depth,
                   bool mostly_unsorted) const
     {
-        const double max_mean = mostly_unsorted ? unsorted_pixel_max_mean : pixel_max_mean;
-        return nonempty_pixels >= pixel_min_pixels && mean_depth <= max_mean &&
-                       max_depth <= pixel_max_depth
+        const bool pixel_mean = mostly_unsorted ? mean_depth <= unsorted_pixel_max_mean ||
+                                                      (mean_depth >= unsorted_walk_min_mean &&
+                                                       mean_depth <= unsorted_walk_max_mean)
+                                                : mean_depth <= pixel_max_mean;
+        return nonempty_pixels >= pixel_min_pixels && pixel_mean && max_depth <= pixel_max_depth
                    ? Schedule::Pixel
                    : Schedule::Fragment;
     }
@@ -66,6 +72,8 @@ struct GpuSchedulePolicy {
     {
         return a.pixel_max_mean == b.pixel_max_mean &&
                a.unsorted_pixel_max_mean == b.unsorted_pixel_max_mean &&
+               a.unsorted_walk_min_mean == b.unsorted_walk_min_mean &&
+               a.unsorted_walk_max_mean == b.unsorted_walk_max_mean &&
                a.pixel_max_depth == b.pixel_max_depth && a.pixel_min_pixels == b.pixel_min_pixels &&
                a.one_pass_max_mean == b.one_pass_max_mean &&
                a.classify_max_mean == b.classify_max_mean;
