@@ -14,8 +14,10 @@
 ///       device-to-device copy bandwidth measured in the same run. --policy sets Auto's
 ///       GpuSchedulePolicy thresholds, to measure candidates side by side, as
 ///       MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS[,ONE_PASS_MEAN[,CLASSIFY_MEAN
-///       [,UNSORTED_WALK_MIN[,UNSORTED_WALK_MAX]]]]]; --opaque makes that share of the samples
-///       opaque (alpha 1), where the schedules may stop reading a pixel.
+///       [,UNSORTED_WALK_MIN[,UNSORTED_WALK_MAX[,WARP_PIXEL_MEAN[,WARP_PIXEL_MIN_PIXELS
+///       [,WARP_PIXEL_MAX_PIXELS[,WARP_PIXEL_MAX_DEPTH_SHARE]]]]]]]]] (flatten_cuda_pvt.h);
+///       --opaque makes that share of the samples opaque (alpha 1), where the schedules may stop
+///       reading a pixel.
 ///       --order keeps one of the two inputs and --auto-only times Auto alone (PPC and FPC print
 ///       0), so that a profiler's kernel list is one schedule's runs: 2 warm-ups + R. --tail
 ///       gives the middle pixel N samples: what one long pixel costs a schedule.
@@ -235,7 +237,7 @@ bool parse_policy(const char* text, cuda::GpuSchedulePolicy& policy)
         if (field.empty() || *end != '\0' || !(v.back() >= 0.0))
             return false;
     }
-    if (v.size() < 3 || v.size() > 8 || v[2] != std::floor(v[2]) ||
+    if (v.size() < 3 || v.size() > 12 || v[2] != std::floor(v[2]) ||
         (v.size() > 3 && v[3] != std::floor(v[3])))
         return false;
     cuda::GpuSchedulePolicy p = policy;
@@ -252,6 +254,14 @@ bool parse_policy(const char* text, cuda::GpuSchedulePolicy& policy)
         p.unsorted_walk_min_mean = v[6];
     if (v.size() > 7)
         p.unsorted_walk_max_mean = v[7];
+    if (v.size() > 8)
+        p.warp_pixel_min_mean = v[8];
+    if (v.size() > 9)
+        p.warp_pixel_min_pixels = uint64_t(v[9]);
+    if (v.size() > 10)
+        p.warp_pixel_max_pixels = uint64_t(v[10]);
+    if (v.size() > 11)
+        p.warp_pixel_max_depth_share = v[11];
     policy = p;
     return true;
 }

@@ -315,8 +315,9 @@ TEST(CudaFlatten, DeviceResidentRunsAgreeAndReportWhatTheyFound)
 
 /// Auto's choice follows GpuSchedulePolicy: at a mean depth of 16, sorted chunks composite
 /// pixel-parallel and unsorted ones fragment-parallel; at 64, where PPC's warps walk their
-/// pixels, unsorted ones pixel-parallel too; chunks of too few pixels to fill the device
-/// fragment-parallel. Results equal the reference either way.
+/// pixels, unsorted ones pixel-parallel too; chunks of too few pixels to fill the device a
+/// thread each fragment-parallel at a mean of 8 and when unsorted, pixel-parallel (a warp
+/// each) at 48 when sorted. Results equal the reference either way.
 TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
 {
     FPC_REQUIRE_CUDA();
@@ -327,6 +328,11 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
     ASSERT_GE(policy.unsorted_walk_max_mean, 64.0);
     ASSERT_GE(policy.pixel_max_mean, 16.0);
     ASSERT_GE(policy.pixel_max_depth, 64u);
+    ASSERT_GT(policy.warp_pixel_min_mean, 8.0);
+    ASSERT_LE(policy.warp_pixel_min_mean, 48.0);
+    ASSERT_LE(policy.warp_pixel_min_pixels, uint64_t(64 * 32));
+    ASSERT_GT(policy.warp_pixel_max_pixels, uint64_t(64 * 32));
+    ASSERT_GE(policy.warp_pixel_max_depth_share * 48.0 * double(64 * 32), 48.0);
     struct Case {
         int width, height;
         uint32_t depth;
@@ -337,7 +343,8 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
     ASSERT_LT(uint64_t(64 * 32), policy.pixel_min_pixels);
     for (const Case& c :
          {Case{256, 256, 16, false, Schedule::Pixel}, Case{256, 256, 16, true, Schedule::Fragment},
-          Case{64, 32, 16, false, Schedule::Fragment}, Case{256, 192, 64, true, Schedule::Pixel}}) {
+          Case{64, 32, 8, false, Schedule::Fragment}, Case{64, 32, 48, false, Schedule::Pixel},
+          Case{64, 32, 48, true, Schedule::Fragment}, Case{256, 192, 64, true, Schedule::Pixel}}) {
         const std::vector<uint32_t> counts(size_t(c.width * c.height), c.depth);
         const DeepImage deep = points_image(c.width, c.height, counts, 409, c.unsorted, 0.2f);
         cuda::Flattener& f = cuda::thread_flattener();
@@ -352,16 +359,23 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
     }
 }
 
-/// Pixel-parallel chunks deep enough for the warp walk (composite_pvt.cuh: from a mean of 56 a
-/// warp composites its pixels one after another with every lane, from 24 where it has an
-/// unsorted pixel): pixels of 56-135 samples, and of 24-71 (a mean of 48: the unsorted ones
-/// walked, the sorted ones staged), some empty, one of 2500 whose transmittance underflows to 0
-/// long before its end (alpha up to 1, so the walk stops at opacity), sorted or not, with the
-/// default options (the kernel finishes its pixels) and with 1/Z (it does not).
+/// Pixel-parallel chunks deep enough for the warp walk (composite_pvt.cuh): a warp per pixel
+/// (the default policy's choice for these few pixels when sorted), and a warp per 32 pixels
+/// (unsorted, or under a policy without a warp per pixel: from a mean of 56 a warp composites
+/// its pixels one after another with every lane, from 24 where it has an unsorted pixel). Pixels
+/// of 56-135 samples, and of 24-71 (a mean of 48: the unsorted ones walked, the sorted ones
+/// staged), some empty, one of 2500 whose transmittance underflows to 0 long before its end
+/// (alpha up to 1, so the walk stops at opacity), sorted or not, with the default options (the
+/// kernel finishes its pixels) and with 1/Z (it does not).
 TEST(CudaFlatten, DeepWarpsWalkedTogetherEqualReference)
 {
     FPC_REQUIRE_CUDA();
     const int width = 96, height = 64;
+    cuda::GpuSchedulePolicy warp_per_32;
+    warp_per_32.warp_pixel_max_pixels = 0;
+    ASSERT_TRUE(cuda::GpuSchedulePolicy{}.warp_per_pixel(uint64_t(width * height), 48.0, false));
+    ASSERT_FALSE(cuda::GpuSchedulePolicy{}.warp_per_pixel(uint64_t(width * height), 48.0, true));
+    ASSERT_FALSE(warp_per_32.warp_per_pixel(uint64_t(width * height), 48.0, false));
     for (uint32_t shallowest : {56u, 24u}) {
         std::vector<uint32_t> counts(size_t(width * height));
         for (size_t p = 0; p < counts.size(); ++p)
@@ -378,11 +392,18 @@ TEST(CudaFlatten, DeepWarpsWalkedTogetherEqualReference)
                     options.inverse_depth = inverse_depth;
                     FlatImage ref = make_flat_image(deep, options);
                     flatten_reference(ref, deep, options);
-                    FlatImage flat = poisoned_flat(deep, options);
-                    flatten(flat, deep, options, Exec{Backend::Cuda, 1});
-                    EXPECT_TRUE(near_reference(flat, ref, deep))
-                        << "from " << shallowest << (unsorted ? ", unsorted" : ", sorted")
-                        << ", alpha up to " << alpha_max << (inverse_depth ? ", 1/Z" : "");
+                    for (const cuda::GpuSchedulePolicy& policy :
+                         {cuda::GpuSchedulePolicy{}, warp_per_32}) {
+                        cuda::Flattener& f = cuda::thread_flattener();
+                        f.upload(deep, 0, height - 1);
+                        f.run(options, policy);
+                        FlatImage flat = poisoned_flat(deep, options);
+                        f.download(flat);
+                        EXPECT_TRUE(near_reference(flat, ref, deep))
+                            << "from " << shallowest << (unsorted ? ", unsorted" : ", sorted")
+                            << ", alpha up to " << alpha_max << (inverse_depth ? ", 1/Z" : "")
+                            << ", " << policy;
+                    }
                 }
             }
         }
@@ -631,10 +652,12 @@ void check_one_pass(bool unsorted, bool zback)
     const FlatImage ref = fpc_test::reference_of(deep);
     cuda::Flattener& f = cuda::thread_flattener();
     f.upload(deep, 0, height - 1);
+    cuda::GpuSchedulePolicy thread_per_pixel; // no warp per pixel for the few pixels left
+    thread_per_pixel.warp_pixel_max_pixels = 0;
     for (Schedule schedule : {Schedule::Pixel, Schedule::Auto}) {
         FlattenOptions options;
         options.schedule = schedule;
-        f.run(options);
+        f.run(options, thread_per_pixel);
         FlatImage flat = poisoned_flat(deep);
         f.download(flat);
         EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule);

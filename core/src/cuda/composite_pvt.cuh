@@ -362,21 +362,30 @@ constexpr uint32_t kPpcRound = 256;
 constexpr uint32_t kPpcDirect = 128;
 constexpr int kPpcThreads = 256;
 
-/// In chunks of at least kWarpWalkMean samples per pixel (WALK), warps whose 32 pixels hold at
-/// least kWarpWalkMean * 32 samples composite them one pixel after another with every lane
-/// (warp_walk): staged, a round of kPpcRound samples holds about kPpcRound / mean + 1 of the
-/// warp's pixels, so at a mean of 64 five of its lanes worked while the other 27 waited. On an
-/// H100 (64M fragments, sorted, G/s) the walk against the staged rounds: 44.7 against 86.3 at a
-/// mean of 32, 59.2 against 71.2 at 48, 72.3 against 61.7 at 64 (a step of 128 samples costs
-/// the same for a pixel of 32). Only those chunks take the walk's registers (64 against 48).
+/// In chunks of at least kWarpWalkMean samples per pixel (PpcForm::Walk), warps whose 32 pixels
+/// hold at least kWarpWalkMean * 32 samples composite them one pixel after another with every
+/// lane (warp_walk): staged, a round of kPpcRound samples holds about kPpcRound / mean + 1 of
+/// the warp's pixels, so at a mean of 64 five of its lanes worked while the other 27 waited. On
+/// an H100 (64M fragments, sorted, G/s) the walk against the staged rounds: 44.7 against 86.3
+/// at a mean of 32, 59.2 against 71.2 at 48, 72.3 against 61.7 at 64 (a step of 128 samples
+/// costs the same for a pixel of 32). Only those chunks take the walk's registers (64 against
+/// 48).
 constexpr uint32_t kWarpWalkMean = 56;
 /// Warps with an unsorted pixel walk from this mean: staged, they read their pixels through
-/// their order from global memory once the warp's samples pass one round, and that fell to
-/// 8.8 G/s at a mean of 32 and 7.2 at 48 (H100, 64M, PPC forced), where the walk from 24 gave
-/// 20.7 and 26.5.
+/// their order from global memory once the warp's samples pass one round. H100, 64M unsorted,
+/// PPC forced, G/s: staged 8.8 at a mean of 32 and 7.2 at 48; walked 20.5 and 26.4.
 constexpr uint32_t kUnsortedWarpWalkMean = 24;
 /// Consecutive samples a lane of the walk folds before the lanes' runs are folded together.
+/// H100, 64M sorted, Auto, G/s at means 32 / 48 / 64 / 256: 4 (walking from 56, staged below)
+/// 86.4 / 71.0 / 71.6 / 99.0; 2 (from 32) 86.0 / 68.3 / 66.8 / 83.7; 1 (from 24) 48.2 / 50.7 /
+/// 54.1 / 62.0.
 constexpr int kWalkItems = 4;
+
+/// How the PPC kernel reads a chunk's pixels. Direct: each thread its own pixel from global
+/// memory. Staged: past kPpcDirect samples a warp stages its 32 pixels' samples in shared
+/// memory. Walk: staged, and deep warps walk their pixels with every lane. WarpPerPixel: a
+/// warp walks one pixel, for chunks of too few pixels to fill the device a thread each.
+enum class PpcForm { Direct, Staged, Walk, WarpPerPixel };
 
 /// (t, c) followed by (bt, bc), front to back: c += t * bc, t *= bt; nothing behind an opaque
 /// front (t = 0) contributes, so no 0 * Inf.
@@ -479,22 +488,26 @@ __device__ __forceinline__ void warp_walk(const BandView& b, const PassView& pas
 /// FRONT: this pass is the image's only one (one alpha group of at most kPassColours colours)
 /// and the options are the defaults, and the kernel also does finish_kernel's work for the
 /// pixels it owns: front Z, front ids, and the outputs of empty and all-zero-alpha pixels; one
-/// read of the pixel instead of two. STAGED false: every warp reads directly, and the kernel
-/// takes no shared memory (full occupancy, for chunks of at most kPpcDirect / 32 samples per
-/// pixel on average). WALK (STAGED too): deep warps go to warp_walk. The composite keeps its own
+/// read of the pixel instead of two. FORM (PpcForm) says how the pixels are read; Direct takes
+/// no shared memory (full occupancy, for chunks of at most kPpcDirect / 32 samples per pixel on
+/// average). The composite keeps its own
 /// locals rather than the one pass's FrontToBack (shallow_pvt.cuh): with its members the same
 /// kernel (same registers) ran 3-12 % slower at mean depths 16-64 on an H100 (docs/PERFORMANCE.md,
 /// "Sixth run").
-template <int NC, bool FRONT, bool STAGED, bool WALK>
+template <int NC, bool FRONT, PpcForm FORM>
 __global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView pass, FinishView fv)
 {
+    constexpr bool kStaged = FORM == PpcForm::Staged || FORM == PpcForm::Walk;
+    constexpr bool kPerWarp = FORM == PpcForm::WarpPerPixel;
     constexpr int kWarps = kPpcThreads / 32;
-    const uint32_t p = global_thread();
     const uint32_t lane = threadIdx.x & 31u, warp = threadIdx.x / 32u;
-    const uint32_t p0 = p - lane; // the warp's first pixel
+    // The warp's first pixel; WarpPerPixel: its only one, held by lane 0.
+    const uint32_t p0 =
+        kPerWarp ? blockIdx.x * kWarps + warp : blockIdx.x * kPpcThreads + warp * 32u;
+    const uint32_t p = kPerWarp ? p0 : p0 + lane;
     if (p0 >= uint32_t(b.npix))
         return; // the whole warp
-    const bool mine = p < uint32_t(b.npix);
+    const bool mine = p < uint32_t(b.npix) && (!kPerWarp || lane == 0);
     const uint32_t f = mine ? b.flags[p] : 0u;
     const uint32_t s = mine ? b.off[p] : 0u, e = mine ? b.off[p + 1] : 0u;
     const bool active = mine && is_simple_pending(f) && (FRONT || s != e);
@@ -520,14 +533,17 @@ __global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView p
         }
     };
     const uint32_t r0 = b.off[p0], r1 = b.off[min(p0 + 32u, uint32_t(b.npix))];
-    const uint32_t walk_mean =
-        __any_sync(0xffffffffu, active && unsorted) ? kUnsortedWarpWalkMean : kWarpWalkMean;
-    if (WALK && r1 - r0 >= walk_mean * 32u) {
-        if constexpr (WALK)
+    bool walk = kPerWarp;
+    if constexpr (FORM == PpcForm::Walk) {
+        const bool any_unsorted = __any_sync(0xffffffffu, active && unsorted);
+        walk = r1 - r0 >= (any_unsorted ? kUnsortedWarpWalkMean : kWarpWalkMean) * 32u;
+    }
+    if (walk) {
+        if constexpr (kPerWarp || FORM == PpcForm::Walk) // the others keep their registers
             warp_walk<NC, FRONT>(b, pass, lane, f, s, e, active, t, c, found);
-    } else if (!STAGED || r1 - r0 <= kPpcDirect) {
+    } else if (!kStaged || r1 - r0 <= kPpcDirect) {
         composite_from_global();
-    } else if constexpr (STAGED) {
+    } else if constexpr (kStaged) {
         __shared__ float s_alpha[kWarps][kPpcRound];
         __shared__ float s_col[NC > 0 ? NC : 1][kWarps][kPpcRound];
         const bool one_round = r1 - r0 <= kPpcRound;

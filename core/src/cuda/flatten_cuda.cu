@@ -318,35 +318,49 @@ unsigned grid(uint64_t n, unsigned threads = 256)
     return unsigned((n + threads - 1) / threads);
 }
 
-template <bool FRONT, bool STAGED, bool WALK>
-void launch_ppc(int ncol, unsigned blocks, cudaStream_t s, const BandView& b, const PassView& pv,
+template <bool FRONT, PpcForm FORM>
+void launch_ppc(int ncol, cudaStream_t s, const BandView& b, const PassView& pv,
                 const FinishView& fv)
 {
+    const uint64_t threads = uint64_t(b.npix) * (FORM == PpcForm::WarpPerPixel ? 32u : 1u);
+    const unsigned blocks = grid(threads, kPpcThreads);
     switch (ncol) {
-    case 0: ppc_kernel<0, FRONT, STAGED, WALK><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
-    case 1: ppc_kernel<1, FRONT, STAGED, WALK><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
-    case 2: ppc_kernel<2, FRONT, STAGED, WALK><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
-    case 3: ppc_kernel<3, FRONT, STAGED, WALK><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
-    default: ppc_kernel<4, FRONT, STAGED, WALK><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
+    case 0: ppc_kernel<0, FRONT, FORM><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
+    case 1: ppc_kernel<1, FRONT, FORM><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
+    case 2: ppc_kernel<2, FRONT, FORM><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
+    case 3: ppc_kernel<3, FRONT, FORM><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
+    default: ppc_kernel<4, FRONT, FORM><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
     }
     FPC_CUDA_CHECK_LAUNCH(ppc_kernel);
 }
 
-/// The PPC kernel for a chunk: without shared memory up to kPpcDirect / 32 samples per pixel on
-/// average (its warps would nearly all read directly anyway), staged in shared memory beyond,
-/// and with the warp walk for deep warps from kWarpWalkMean (kUnsortedWarpWalkMean when the
-/// chunk has unsorted pixels).
-template <bool FRONT>
-void launch_ppc(int ncol, unsigned blocks, cudaStream_t s, const BandView& b, const PassView& pv,
-                const FinishView& fv, bool any_unsorted)
+/// How the PPC kernel reads a chunk: a warp per pixel where the policy says so
+/// (GpuSchedulePolicy::warp_per_pixel); else without shared memory up to kPpcDirect / 32
+/// samples per pixel on average (its warps would nearly all read directly anyway), staged in
+/// shared memory beyond, and with the warp walk for deep warps from kWarpWalkMean
+/// (kUnsortedWarpWalkMean when the chunk has unsorted pixels).
+PpcForm ppc_form(const BandView& b, bool any_unsorted, bool warp_per_pixel)
 {
     const uint64_t samples = uint64_t(b.nsamp), pixels = uint64_t(b.npix);
+    if (warp_per_pixel)
+        return PpcForm::WarpPerPixel;
     if (samples >= pixels * (any_unsorted ? kUnsortedWarpWalkMean : kWarpWalkMean))
-        launch_ppc<FRONT, true, true>(ncol, blocks, s, b, pv, fv);
-    else if (samples * 32u > pixels * kPpcDirect)
-        launch_ppc<FRONT, true, false>(ncol, blocks, s, b, pv, fv);
-    else
-        launch_ppc<FRONT, false, false>(ncol, blocks, s, b, pv, fv);
+        return PpcForm::Walk;
+    if (samples * 32u > pixels * kPpcDirect)
+        return PpcForm::Staged;
+    return PpcForm::Direct;
+}
+
+template <bool FRONT>
+void launch_ppc(PpcForm form, int ncol, cudaStream_t s, const BandView& b, const PassView& pv,
+                const FinishView& fv)
+{
+    switch (form) {
+    case PpcForm::Direct: launch_ppc<FRONT, PpcForm::Direct>(ncol, s, b, pv, fv); break;
+    case PpcForm::Staged: launch_ppc<FRONT, PpcForm::Staged>(ncol, s, b, pv, fv); break;
+    case PpcForm::Walk: launch_ppc<FRONT, PpcForm::Walk>(ncol, s, b, pv, fv); break;
+    case PpcForm::WarpPerPixel: launch_ppc<FRONT, PpcForm::WarpPerPixel>(ncol, s, b, pv, fv); break;
+    }
 }
 
 /// shallow_kernel over a band, a grid of as many blocks as the device holds at once (its loop
@@ -417,7 +431,11 @@ std::ostream& operator<<(std::ostream& os, const GpuSchedulePolicy& policy)
               << ", one_pass_max_mean=" << policy.one_pass_max_mean
               << ", classify_max_mean=" << policy.classify_max_mean
               << ", unsorted_walk_min_mean=" << policy.unsorted_walk_min_mean
-              << ", unsorted_walk_max_mean=" << policy.unsorted_walk_max_mean << "}";
+              << ", unsorted_walk_max_mean=" << policy.unsorted_walk_max_mean
+              << ", warp_pixel_min_mean=" << policy.warp_pixel_min_mean
+              << ", warp_pixel_min_pixels=" << policy.warp_pixel_min_pixels
+              << ", warp_pixel_max_pixels=" << policy.warp_pixel_max_pixels
+              << ", warp_pixel_max_depth_share=" << policy.warp_pixel_max_depth_share << "}";
 }
 
 std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
@@ -791,30 +809,32 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             general_pending = true;
         }
 
+        const double mean = rest_pixels ? double(rest_samples) / double(rest_pixels) : 0.0;
+        const bool mostly_unsorted = 2 * h.unsorted_samples >= rest_samples;
         Schedule schedule = options.schedule;
         if (schedule == Schedule::Auto && rest_pixels == 0) {
             schedule = Schedule::Pixel; // the one pass was pixel-parallel
         } else if (schedule == Schedule::Auto) {
-            const double mean = rest_pixels ? double(rest_samples) / double(rest_pixels) : 0.0;
-            schedule = policy.pick(rest_pixels, mean, uint32_t(h.max_depth),
-                                   2 * h.unsorted_samples >= rest_samples);
+            schedule = policy.pick(uint64_t(m.npix), rest_pixels, mean, uint32_t(h.max_depth),
+                                   mostly_unsorted);
         }
         st.schedule = schedule;
+        const PpcForm form =
+            ppc_form(b, h.unsorted_pixels > 0,
+                     policy.warp_per_pixel(uint64_t(m.npix), mean, mostly_unsorted));
 
         // Simple pixels: the paper's two schedules.
         if (rest_pixels == 0) {
             fused_front = one_pass; // the one pass finished every pixel
         } else if (schedule == Schedule::Pixel && one_front_pass) {
-            launch_ppc<true>(passes[0].ncol, grid(uint64_t(m.npix), kPpcThreads), s, b, passes[0],
-                             fv, h.unsorted_pixels > 0);
+            launch_ppc<true>(form, passes[0].ncol, s, b, passes[0], fv);
             fused_front = true;
         } else if (uint64_t(h.general_pixels) < rest_pixels) {
             // After a sort this is the lower bound (above): a band whose every remaining pixel
             // has ties once sorted runs these passes over pixels they then skip.
             for (const PassView& pv : passes) {
                 if (schedule == Schedule::Pixel) {
-                    launch_ppc<false>(pv.ncol, grid(uint64_t(m.npix), kPpcThreads), s, b, pv, fv,
-                                      h.unsorted_pixels > 0);
+                    launch_ppc<false>(form, pv.ncol, s, b, pv, fv);
                 } else {
                     map_tiles();
                     launch_fpc(pv.ncol, tiles, s, b, pv, m.buf.partials);

@@ -14,12 +14,14 @@
 FPC_NAMESPACE_BEGIN
 namespace cuda {
 
-/// When Schedule::Auto composites a chunk pixel-parallel on the GPU: when its pixels are
-/// shallow and even (mean depth of non-empty pixels at most pixel_max_mean; when at least half
-/// the chunk's samples are in unsorted pixels, at most unsorted_pixel_max_mean or from
-/// unsorted_walk_min_mean to unsorted_walk_max_mean; deepest pixel at most pixel_max_depth) and
-/// there are enough of them to fill the device (at least pixel_min_pixels non-empty ones);
-/// otherwise fragment-parallel. Printable and comparable (STYLE 7).
+/// When Schedule::Auto composites a chunk pixel-parallel on the GPU: when PPC would give each
+/// of its pixels a warp (warp_per_pixel) and its deepest pixel holds at most
+/// warp_pixel_max_depth_share of its samples; else when its pixels are shallow and even (mean depth
+/// of non-empty pixels at most pixel_max_mean; when at least half the chunk's samples are in
+/// unsorted pixels, at most unsorted_pixel_max_mean or from unsorted_walk_min_mean to
+/// unsorted_walk_max_mean; deepest pixel at most pixel_max_depth) and there are enough of them to
+/// fill the device a thread each (at least pixel_min_pixels non-empty ones); otherwise
+/// fragment-parallel. Printable and comparable (STYLE 7).
 struct GpuSchedulePolicy {
     /// Measured side by side on an H100 (docs/PERFORMANCE.md, Figure 4 at 64M fragments): on
     /// sorted input the warp-staged PPC beats FPC up to a mean depth of 64 (at 16: 81.8 G/s
@@ -29,12 +31,13 @@ struct GpuSchedulePolicy {
     /// it (pixel_min_pixels). On unsorted input, where PPC reads each pixel through its sorted
     /// order, PPC wins up to 8 (25.1 against 21.9), the two are even at 10 and FPC wins from 12
     /// on (15.4 against 13.6 at 16) until the warps walk their pixels: walked from a mean of 24,
-    /// PPC gave 26.5 against 25.7 at 48, 30.7 against 26.7 at 96, 22.4 against 20.8 at 256 and
-    /// 18.8 against 22.3 at 1024.
+    /// PPC gave 26.4 against 25.8 at 48, 30.7 against 26.7 at 96, 22.5 against 20.8 at 256
+    /// (where a window to 256 missed, the chunk's mean being just past it), 18.6 at 512 (FPC:
+    /// 20.8 at 256, 22.2 at 1024) and 18.5 against 22.2 at 1024.
     double pixel_max_mean = 1024.0;
     double unsorted_pixel_max_mean = 11.0;
     double unsorted_walk_min_mean = 48.0;
-    double unsorted_walk_max_mean = 512.0;
+    double unsorted_walk_max_mean = 384.0;
     uint32_t pixel_max_depth = 2048;
     /// One thread per pixel: at 1M fragments of mean depth 64 (16,384 pixels) PPC gave 8.7 G/s
     /// against FPC's 15.8; at 65,536 pixels (mean 16) 18.0 against 15.8; even at 32,942.
@@ -54,11 +57,43 @@ struct GpuSchedulePolicy {
     /// unsorted 12 26.1 -> 28.8, 32 23.5 -> 24.3; 1M sorted 16 17.2 -> 22.3. At 64 the tiled
     /// classify is as fast (thread per pixel: 62.1 against 61.1 sorted, 14.2 against 14.7 at 1M).
     double classify_max_mean = 32.0;
+    /// Sorted chunks of warp_pixel_min_pixels to warp_pixel_max_pixels pixels (empty ones
+    /// counted) whose non-empty ones hold at least warp_pixel_min_mean samples on average
+    /// composite a pixel per warp (PPC's warp walk, 128 samples a step), under Auto and Pixel:
+    /// the walk of 32 pixels a warp leaves the device underfilled there. H100, sorted, G/s, a
+    /// warp per pixel against the schedule it replaced: 64M, mean 1024 (65,536 pixels) 110.9
+    /// against 85.7 (32 pixels a warp), 4096 (16,384) 112.7 against FPC's 72.7, 256 (262,144)
+    /// 97.8 against 99.2, 64 (1M pixels) 60.2 against 72.4; 1M, against FPC, 48 17.8 against
+    /// 16.6, 128 19.0 against 14.6, 1024 (1,024 pixels) 19.5 against 17.8, 4096 (256) 13.4
+    /// against 19.1, 32 even, 24 16.5 against 18.5. On unsorted input it lost at 64M (1024: 13.7
+    /// against FPC's 22.3; 4096: 7.5 against 18.4) and gained at most 18 % at 1M.
+    double warp_pixel_min_mean = 40.0;
+    uint64_t warp_pixel_min_pixels = 1024;
+    uint64_t warp_pixel_max_pixels = 200000;
+    /// One warp walks the deepest pixel 128 samples a step while the device walks some
+    /// thousands of warps at once, so that pixel must be a small share of the chunk's samples
+    /// or it is the whole run. H200, one pixel of 8,000 samples (`fig4 --tail 8000`), ms, a warp
+    /// per pixel against FPC: 1M mean 48 0.122 against 0.076, 1024 0.102 against 0.063; 64M
+    /// 1024 0.567 against 0.853, 4096 0.554 against 0.838. 1/512 keeps the 1M runs' deepest
+    /// pixels (about 1,150 at a mean of 1024) and the 64M ones, and sends the 1M tails to FPC.
+    double warp_pixel_max_depth_share = 1.0 / 512.0;
+
+    /// Whether PPC gives each of a chunk's pixels a warp.
+    bool warp_per_pixel(uint64_t pixels, double mean_depth, bool mostly_unsorted) const
+    {
+        return !mostly_unsorted && mean_depth >= warp_pixel_min_mean &&
+               pixels >= warp_pixel_min_pixels && pixels < warp_pixel_max_pixels;
+    }
 
     /// The schedule for a chunk with these statistics.
-    Schedule pick(uint64_t nonempty_pixels, double mean_depth, uint32_t max_depth,
+    Schedule pick(uint64_t pixels, uint64_t nonempty_pixels, double mean_depth, uint32_t max_depth,
                   bool mostly_unsorted) const
     {
+        if (warp_per_pixel(pixels, mean_depth, mostly_unsorted))
+            return double(max_depth) <=
+                           warp_pixel_max_depth_share * mean_depth * double(nonempty_pixels)
+                       ? Schedule::Pixel
+                       : Schedule::Fragment;
         const bool pixel_mean = mostly_unsorted ? mean_depth <= unsorted_pixel_max_mean ||
                                                       (mean_depth >= unsorted_walk_min_mean &&
                                                        mean_depth <= unsorted_walk_max_mean)
@@ -74,6 +109,10 @@ struct GpuSchedulePolicy {
                a.unsorted_pixel_max_mean == b.unsorted_pixel_max_mean &&
                a.unsorted_walk_min_mean == b.unsorted_walk_min_mean &&
                a.unsorted_walk_max_mean == b.unsorted_walk_max_mean &&
+               a.warp_pixel_min_mean == b.warp_pixel_min_mean &&
+               a.warp_pixel_min_pixels == b.warp_pixel_min_pixels &&
+               a.warp_pixel_max_pixels == b.warp_pixel_max_pixels &&
+               a.warp_pixel_max_depth_share == b.warp_pixel_max_depth_share &&
                a.pixel_max_depth == b.pixel_max_depth && a.pixel_min_pixels == b.pixel_min_pixels &&
                a.one_pass_max_mean == b.one_pass_max_mean &&
                a.classify_max_mean == b.classify_max_mean;
