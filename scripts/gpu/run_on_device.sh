@@ -11,7 +11,8 @@
 # With FPC_DEVICE_BASE=REV it also holds REV's libfpc_core in .device/variants/base/lib (built in
 # a git worktree under build-base/), for device_run.sh's compare mode: the same binaries timed
 # over every library under .device/variants/ and this build's in one call. REV must keep this
-# tree's public headers (the binaries' ABI).
+# tree's public headers and core/src/cuda/flatten_cuda_pvt.h (the binaries' ABI: the benchmark
+# and the tests pass GpuSchedulePolicy, and a library without its newer fields misreads them).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
 build=${1:-$root/build-gpu}
