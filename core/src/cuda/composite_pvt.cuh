@@ -384,7 +384,8 @@ constexpr int kWalkItems = 4;
 /// How the PPC kernel reads a chunk's pixels. Direct: each thread its own pixel from global
 /// memory. Staged: past kPpcDirect samples a warp stages its 32 pixels' samples in shared
 /// memory. Walk: staged, and deep warps walk their pixels with every lane. WarpPerPixel: a
-/// warp walks one pixel, for chunks of too few pixels to fill the device a thread each.
+/// warp walks one pixel, for deep chunks whose pixels are too few to fill the device a thread
+/// or 32 to a warp (GpuSchedulePolicy::warp_per_pixel).
 enum class PpcForm { Direct, Staged, Walk, WarpPerPixel };
 
 /// (t, c) followed by (bt, bc), front to back: c += t * bc, t *= bt; nothing behind an opaque
