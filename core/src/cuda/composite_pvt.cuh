@@ -491,10 +491,9 @@ __device__ __forceinline__ void warp_walk(const BandView& b, const PassView& pas
 /// pixels it owns: front Z, front ids, and the outputs of empty and all-zero-alpha pixels; one
 /// read of the pixel instead of two. FORM (PpcForm) says how the pixels are read; Direct takes
 /// no shared memory (full occupancy, for chunks of at most kPpcDirect / 32 samples per pixel on
-/// average). The composite keeps its own
-/// locals rather than the one pass's FrontToBack (shallow_pvt.cuh): with its members the same
-/// kernel (same registers) ran 3-12 % slower at mean depths 16-64 on an H100 (docs/PERFORMANCE.md,
-/// "Sixth run").
+/// average). The composite keeps its own locals rather than the one pass's FrontToBack
+/// (shallow_pvt.cuh): with its members the same kernel (same registers) ran 3-12 % slower at
+/// mean depths 16-64 on an H100 (docs/PERFORMANCE.md, "Sixth run").
 template <int NC, bool FRONT, PpcForm FORM>
 __global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView pass, FinishView fv)
 {
