@@ -12,7 +12,8 @@
 # compare: figure 4's Auto at 64M and 1M over each library in .device/variants/NAME/lib
 # (FPC_DEVICE_BASE makes variants/base; any other libfpc_core put there is timed too) and this
 # build's, in turn, under the same binaries (COMPARE_POLICY adds a run of this build per --policy
-# in it, separated by spaces; COMPARE_ARGS are more fig4 arguments for every run, --tail N say).
+# in it, separated by spaces; COMPARE_ARGS are more fig4 arguments for every run, --tail N say;
+# COMPARE_SIZES trims the sizes).
 set -uo pipefail
 modes=" ${*:-tests sanitize sorts fig4 file table1} "
 want() { [[ $modes == *" $1 "* ]]; }
@@ -118,7 +119,7 @@ fi
 if want compare; then
   depths=${COMPARE_DEPTHS:-$fig4_depths}
   cat "$here"/variants/*/REV 2>/dev/null | tee -a "$summary"
-  for size in 64M 1M; do
+  for size in ${COMPARE_SIZES:-64M 1M}; do
     reps=3; [[ $size == 1M ]] && reps=7
     n=0
     for variant in "${variants[@]}" new ${COMPARE_POLICY:-}; do
