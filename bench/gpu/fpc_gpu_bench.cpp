@@ -15,7 +15,8 @@
 ///       GpuSchedulePolicy thresholds, to measure candidates side by side, as
 ///       MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS[,ONE_PASS_MEAN[,CLASSIFY_MEAN
 ///       [,UNSORTED_WALK_MIN[,UNSORTED_WALK_MAX[,WARP_PIXEL_MEAN[,WARP_PIXEL_MIN_PIXELS
-///       [,WARP_PIXEL_MAX_PIXELS[,WARP_PIXEL_MAX_DEPTH_SHARE]]]]]]]]] (flatten_cuda_pvt.h);
+///       [,WARP_PIXEL_MAX_PIXELS[,WARP_PIXEL_MAX_DEPTH_SHARE[,DEEP_ONE_PASS]]]]]]]]]]
+///       (flatten_cuda_pvt.h; DEEP_ONE_PASS 0 or 1);
 ///       --opaque makes that share of the samples opaque (alpha 1), where the schedules may stop
 ///       reading a pixel.
 ///       --order keeps one of the two inputs and --auto-only times Auto alone (PPC and FPC print
@@ -237,8 +238,8 @@ bool parse_policy(const char* text, cuda::GpuSchedulePolicy& policy)
         if (field.empty() || *end != '\0' || !(v.back() >= 0.0))
             return false;
     }
-    if (v.size() < 3 || v.size() > 12 || v[2] != std::floor(v[2]) ||
-        (v.size() > 3 && v[3] != std::floor(v[3])))
+    if (v.size() < 3 || v.size() > 13 || v[2] != std::floor(v[2]) ||
+        (v.size() > 3 && v[3] != std::floor(v[3])) || (v.size() > 12 && v[12] > 1.0))
         return false;
     cuda::GpuSchedulePolicy p = policy;
     p.pixel_max_mean = v[0];
@@ -262,6 +263,8 @@ bool parse_policy(const char* text, cuda::GpuSchedulePolicy& policy)
         p.warp_pixel_max_pixels = uint64_t(v[10]);
     if (v.size() > 11)
         p.warp_pixel_max_depth_share = v[11];
+    if (v.size() > 12)
+        p.deep_one_pass = v[12] != 0.0;
     policy = p;
     return true;
 }
@@ -301,8 +304,8 @@ int fig4(int argc, char** argv)
         else if (a == "--policy" && i + 1 < argc) {
             if (!parse_policy(argv[++i], policy)) {
                 std::cerr << "fig4: --policy takes "
-                             "MEAN,UNSORTED_MEAN,MAX_DEPTH[,MIN_PIXELS[,ONE_PASS_MEAN"
-                             "[,CLASSIFY_MEAN]]], not "
+                             "MEAN,UNSORTED_MEAN,MAX_DEPTH[,...] (up to 13 fields, "
+                             "fpc_gpu_bench.cpp's usage), not "
                           << argv[i] << "\n";
                 return 2;
             }

@@ -191,12 +191,13 @@ TEST_P(CudaFlattenSuite, ShallowBandsEqualReference)
 
 namespace {
 
-/// Runs the suite's image under every schedule with `policy` (its one pass off) and compares
+/// Runs the suite's image under every schedule with `policy` (its one passes off) and compares
 /// each with the reference: how a chunk is classified must not change the result.
 void expect_reference_when_classified(const DeepImage& deep, cuda::GpuSchedulePolicy policy)
 {
     const FlatImage ref = fpc_test::reference_of(deep);
     policy.one_pass_max_mean = 0.0;
+    policy.deep_one_pass = false;
     cuda::Flattener& f = cuda::thread_flattener();
     f.upload(deep, deep.data_window().ymin, deep.data_window().ymax);
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto}) {
@@ -359,50 +360,70 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
     }
 }
 
-/// Pixel-parallel chunks deep enough for the warp walk (composite_pvt.cuh): a warp per pixel
-/// (the default policy's choice for these few pixels when sorted), and a warp per 32 pixels
-/// (unsorted, or under a policy without a warp per pixel: from a mean of 56 a warp composites
-/// its pixels one after another with every lane, from 24 where it has an unsorted pixel). Pixels
-/// of 56-135 samples, and of 24-71 (a mean of 48: the unsorted ones walked, the sorted ones
-/// staged), some empty, one of 2500 whose transmittance underflows to 0 long before its end
-/// (alpha up to 1, so the walk stops at opacity), sorted or not, with the default options (the
-/// kernel finishes its pixels) and with 1/Z (it does not).
+/// Pixel-parallel chunks deep enough for the warp walk (composite_pvt.cuh) and the deep one pass
+/// (deep_pass_pvt.cuh). Under the default policy a sorted chunk of these few pixels takes the
+/// deep one pass, which finishes every pixel but the long one and the one with two samples at
+/// one depth (left to FPC and the general path); without it, a warp per pixel in PPC; under a
+/// policy without either, and unsorted, a warp per 32 pixels (from a mean of 56 a warp
+/// composites its pixels one after another with every lane, from 24 where it has an unsorted
+/// pixel). Pixels of 56-135 samples, and of 24-71 (a mean of 48: the unsorted ones walked, the
+/// sorted ones staged), some empty, one of 2500 whose transmittance underflows to 0 long before
+/// its end (alpha up to 1, so the walk stops at opacity), sorted or not, with the default
+/// options (the kernels finish their pixels) and with 1/Z (they do not: no one pass).
 TEST(CudaFlatten, DeepWarpsWalkedTogetherEqualReference)
 {
     FPC_REQUIRE_CUDA();
     const int width = 96, height = 64;
-    cuda::GpuSchedulePolicy warp_per_32;
+    const size_t long_pixel = 1000, tied_pixel = 2001;
+    cuda::GpuSchedulePolicy ppc_warp_per_pixel, warp_per_32;
+    ppc_warp_per_pixel.deep_one_pass = false;
     warp_per_32.warp_pixel_max_pixels = 0;
-    ASSERT_TRUE(cuda::GpuSchedulePolicy{}.warp_per_pixel(uint64_t(width * height), 48.0, false));
-    ASSERT_FALSE(cuda::GpuSchedulePolicy{}.warp_per_pixel(uint64_t(width * height), 48.0, true));
+    const cuda::GpuSchedulePolicy policies[] = {cuda::GpuSchedulePolicy{}, ppc_warp_per_pixel,
+                                                warp_per_32};
+    ASSERT_FALSE(ppc_warp_per_pixel.deep_pass(uint64_t(width * height), 48.0));
+    ASSERT_TRUE(ppc_warp_per_pixel.warp_per_pixel(uint64_t(width * height), 48.0, false));
+    ASSERT_FALSE(ppc_warp_per_pixel.warp_per_pixel(uint64_t(width * height), 48.0, true));
     ASSERT_FALSE(warp_per_32.warp_per_pixel(uint64_t(width * height), 48.0, false));
+    ASSERT_FALSE(warp_per_32.deep_pass(uint64_t(width * height), 48.0));
     for (uint32_t shallowest : {56u, 24u}) {
         std::vector<uint32_t> counts(size_t(width * height));
         for (size_t p = 0; p < counts.size(); ++p)
             counts[p] = p % 97 == 5 ? 0u : shallowest + uint32_t(p * 7919 % (shallowest + 24));
-        counts[1000] = 2500;
+        counts[long_pixel] = 2500;
         for (bool unsorted : {false, true}) {
             for (float alpha_max : {1.0f, 0.3f}) {
-                const DeepImage deep = points_image(width, height, counts, 77, unsorted, alpha_max);
+                DeepImage deep = points_image(width, height, counts, 77, unsorted, alpha_max);
+                float* z = deep.floats(4) + deep.offsets()[tied_pixel];
+                z[1] = z[0]; // a coincident pair, whatever the order
                 ASSERT_GE(double(deep.sample_count()),
                           double(shallowest) * double(deep.pixel_count()));
+                const double mean = double(deep.sample_count()) / double(width * height);
+                ASSERT_TRUE(cuda::GpuSchedulePolicy{}.deep_pass(uint64_t(width * height), mean));
+                ASSERT_GT(counts[long_pixel],
+                          cuda::GpuSchedulePolicy{}.deep_pass_max_depth(deep.sample_count()));
                 for (bool inverse_depth : {false, true}) {
                     FlattenOptions options;
                     options.schedule = Schedule::Pixel;
                     options.inverse_depth = inverse_depth;
                     FlatImage ref = make_flat_image(deep, options);
                     flatten_reference(ref, deep, options);
-                    for (const cuda::GpuSchedulePolicy& policy :
-                         {cuda::GpuSchedulePolicy{}, warp_per_32}) {
+                    for (const cuda::GpuSchedulePolicy& policy : policies) {
                         cuda::Flattener& f = cuda::thread_flattener();
                         f.upload(deep, 0, height - 1);
                         f.run(options, policy);
-                        FlatImage flat = poisoned_flat(deep, options);
+                        FlatImage flat = poisoned_flat(deep);
                         f.download(flat);
                         EXPECT_TRUE(near_reference(flat, ref, deep))
                             << "from " << shallowest << (unsorted ? ", unsorted" : ", sorted")
                             << ", alpha up to " << alpha_max << (inverse_depth ? ", 1/Z" : "")
                             << ", " << policy;
+                        const cuda::GpuRunStats& st = f.stats();
+                        const bool deep_pass =
+                            !inverse_depth && policy.deep_pass(uint64_t(width * height), mean);
+                        EXPECT_EQ(st.one_pass_pixels,
+                                  deep_pass && !unsorted ? st.nonempty_pixels - 2 : 0)
+                            << st << ", " << policy;
+                        EXPECT_GE(st.general_pixels, 1) << st;
                     }
                 }
             }

@@ -306,6 +306,17 @@ __device__ __forceinline__ uint32_t stored_order_flags(uint32_t f)
 /// (64M fragments at depth 2, H200; the tiled classify 3.3).
 constexpr uint32_t kThreadClassifyMax = 64;
 
+/// pixel_bits of pixel [s, e), the same on every lane of the warp, which reads it together, 32
+/// samples a step.
+__device__ __forceinline__ uint32_t pixel_bits_by_warp(const BandView& b, uint32_t lane, uint32_t s,
+                                                       uint32_t e)
+{
+    uint32_t bits = 0;
+    for (uint32_t i = s + lane; i < e; i += 32)
+        bits |= sample_bits(b, i, e, 0);
+    return __reduce_or_sync(0xffffffffu, bits);
+}
+
 /// pixel_bits of each lane's pixel [s, e): a lane's own loop up to kThreadClassifyMax samples,
 /// the whole warp's past that. Every lane of the warp calls it (an empty range for none).
 __device__ __forceinline__ uint32_t warp_pixel_bits(const BandView& b, uint32_t s, uint32_t e)
@@ -316,12 +327,8 @@ __device__ __forceinline__ uint32_t warp_pixel_bits(const BandView& b, uint32_t 
     for (unsigned long_lanes = __ballot_sync(0xffffffffu, !alone); long_lanes != 0;
          long_lanes &= long_lanes - 1) {
         const int owner = __ffs(int(long_lanes)) - 1;
-        const uint32_t ls = __shfl_sync(0xffffffffu, s, owner);
-        const uint32_t le = __shfl_sync(0xffffffffu, e, owner);
-        uint32_t shared = 0;
-        for (uint32_t i = ls + lane; i < le; i += 32)
-            shared |= sample_bits(b, i, le, 0);
-        shared = __reduce_or_sync(0xffffffffu, shared);
+        const uint32_t shared = pixel_bits_by_warp(b, lane, __shfl_sync(0xffffffffu, s, owner),
+                                                   __shfl_sync(0xffffffffu, e, owner));
         if (int(lane) == owner)
             bits = shared;
     }
@@ -402,11 +409,61 @@ __device__ __forceinline__ void over_behind(double& t, double (&c)[NC > 0 ? NC :
     t *= bt;
 }
 
+/// The composite of a step of kWalkItems * 32 consecutive samples of one pixel, on every lane:
+/// each lane folds its kWalkItems samples (alpha a, colours col, stored index idx, UINT_MAX for
+/// none), then a butterfly of shuffles folds the lanes' runs in lane order. Both lanes of a pair
+/// compute front over back from the same operands, so every lane ends with the same bits (and
+/// leaves the pixel at the same opaque step). FRONT and want_first (the same on every lane):
+/// first is the step's first sample of non-zero alpha, else (or for none) UINT_MAX.
+template <int NC, bool FRONT>
+__device__ __forceinline__ void
+fold_walk_step(uint32_t lane, const float (&a)[kWalkItems],
+               const float (&col)[NC > 0 ? NC : 1][kWalkItems], const uint32_t (&idx)[kWalkItems],
+               bool want_first, double& rt, double (&rc)[NC > 0 ? NC : 1], uint32_t& first)
+{
+    constexpr int kC = NC > 0 ? NC : 1;
+    rt = 1.0;
+#pragma unroll
+    for (int k = 0; k < kC; ++k)
+        rc[k] = 0.0;
+    uint32_t mine = UINT_MAX;
+#pragma unroll
+    for (int j = 0; j < kWalkItems; ++j) {
+        if (FRONT && mine == UINT_MAX && a[j] > 0.0f)
+            mine = idx[j];
+        double sc[kC];
+#pragma unroll
+        for (int k = 0; k < NC; ++k)
+            sc[k] = double(col[k][j]);
+        over_behind<NC>(rt, rc, 1.0 - double(a[j]), sc);
+    }
+#pragma unroll
+    for (uint32_t m = 1; m < 32u; m <<= 1) {
+        double ot = __shfl_xor_sync(0xffffffffu, rt, int(m)), oc[kC];
+#pragma unroll
+        for (int k = 0; k < NC; ++k)
+            oc[k] = __shfl_xor_sync(0xffffffffu, rc[k], int(m));
+        if (lane & m) { // the other lane's run is in front
+            over_behind<NC>(ot, oc, rt, rc);
+            rt = ot;
+#pragma unroll
+            for (int k = 0; k < NC; ++k)
+                rc[k] = oc[k];
+        } else {
+            over_behind<NC>(rt, rc, ot, oc);
+        }
+    }
+    first = UINT_MAX;
+    if (FRONT && want_first) {
+        const uint32_t hits = __ballot_sync(0xffffffffu, mine != UINT_MAX);
+        if (hits)
+            first = __shfl_sync(0xffffffffu, mine, __ffs(int(hits)) - 1);
+    }
+}
+
 /// The warp composites its pixels that are active one after another, kWalkItems * 32 samples a
-/// step: each lane folds its kWalkItems consecutive samples, then a butterfly of shuffles folds
-/// the lanes' runs in lane order. Both lanes of a pair compute front over back from the same
-/// operands, so every lane ends a step with the same bits and leaves the pixel at the same
-/// opaque step. Lane q gets pixel q's t, c and (FRONT) first sample of non-zero alpha.
+/// step (fold_walk_step), stopping at opacity. Lane q gets pixel q's t, c and (FRONT) first
+/// sample of non-zero alpha.
 template <int NC, bool FRONT>
 __device__ __forceinline__ void warp_walk(const BandView& b, const PassView& pass, uint32_t lane,
                                           uint32_t f, uint32_t s, uint32_t e, bool active,
@@ -432,39 +489,11 @@ __device__ __forceinline__ void warp_walk(const BandView& b, const PassView& pas
                 for (int k = 0; k < NC; ++k)
                     col[k][j] = idx[j] != UINT_MAX ? pass.col[k][idx[j]] : 0.0f;
             }
-            double rt = 1.0, rc[kC] = {};
-            uint32_t first = UINT_MAX;
-#pragma unroll
-            for (int j = 0; j < kWalkItems; ++j) {
-                if (FRONT && first == UINT_MAX && a[j] > 0.0f)
-                    first = idx[j];
-                double sc[kC];
-#pragma unroll
-                for (int k = 0; k < NC; ++k)
-                    sc[k] = double(col[k][j]);
-                over_behind<NC>(rt, rc, 1.0 - double(a[j]), sc);
-            }
-#pragma unroll
-            for (uint32_t m = 1; m < 32u; m <<= 1) {
-                double ot = __shfl_xor_sync(0xffffffffu, rt, int(m)), oc[kC];
-#pragma unroll
-                for (int k = 0; k < NC; ++k)
-                    oc[k] = __shfl_xor_sync(0xffffffffu, rc[k], int(m));
-                if (lane & m) { // the other lane's run is in front
-                    over_behind<NC>(ot, oc, rt, rc);
-                    rt = ot;
-#pragma unroll
-                    for (int k = 0; k < NC; ++k)
-                        rc[k] = oc[k];
-                } else {
-                    over_behind<NC>(rt, rc, ot, oc);
-                }
-            }
-            if (FRONT && pfound == UINT_MAX) {
-                const uint32_t hits = __ballot_sync(0xffffffffu, first != UINT_MAX);
-                if (hits)
-                    pfound = __shfl_sync(0xffffffffu, first, __ffs(int(hits)) - 1);
-            }
+            double rt, rc[kC];
+            uint32_t first;
+            fold_walk_step<NC, FRONT>(lane, a, col, idx, pfound == UINT_MAX, rt, rc, first);
+            if (FRONT && pfound == UINT_MAX)
+                pfound = first;
             over_behind<NC>(pt, pc, rt, rc);
             if (pt == 0.0)
                 break; // opaque: nothing behind contributes

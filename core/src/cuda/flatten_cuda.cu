@@ -5,6 +5,7 @@
 #include "cuda/band_pvt.cuh"
 #include "cuda/composite_pvt.cuh"
 #include "cuda/cuda_check_pvt.cuh"
+#include "cuda/deep_pass_pvt.cuh"
 #include "cuda/device.h"
 #include "cuda/flatten_cuda.h"
 #include "cuda/flatten_cuda_pvt.h"
@@ -389,6 +390,31 @@ void launch_shallow(int ncol, int sms, cudaStream_t s, const BandView& b, const 
     }
 }
 
+/// deep_pass_kernel over a chunk, a grid of as many blocks as the device holds at once (or one
+/// warp per pixel, if fewer).
+template <int NC>
+void launch_deep_pass(int sms, cudaStream_t s, const BandView& b, const PassView& pv,
+                      const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t max_len)
+{
+    const unsigned blocks =
+        std::min(grid(uint64_t(b.npix) * 32u, kDeepPassThreads),
+                 unsigned(resident_blocks(deep_pass_kernel<NC>, kDeepPassThreads) * sms));
+    deep_pass_kernel<NC><<<blocks, kDeepPassThreads, 0, s>>>(b, pv, fv, st, lists, max_len);
+    FPC_CUDA_CHECK_LAUNCH(deep_pass_kernel);
+}
+
+void launch_deep_pass(int ncol, int sms, cudaStream_t s, const BandView& b, const PassView& pv,
+                      const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t max_len)
+{
+    switch (ncol) {
+    case 0: launch_deep_pass<0>(sms, s, b, pv, fv, st, lists, max_len); break;
+    case 1: launch_deep_pass<1>(sms, s, b, pv, fv, st, lists, max_len); break;
+    case 2: launch_deep_pass<2>(sms, s, b, pv, fv, st, lists, max_len); break;
+    case 3: launch_deep_pass<3>(sms, s, b, pv, fv, st, lists, max_len); break;
+    default: launch_deep_pass<4>(sms, s, b, pv, fv, st, lists, max_len); break;
+    }
+}
+
 void launch_fpc(int ncol, unsigned tiles, cudaStream_t s, const BandView& b, const PassView& pv,
                 const FpcPartials& part)
 {
@@ -435,7 +461,8 @@ std::ostream& operator<<(std::ostream& os, const GpuSchedulePolicy& policy)
               << ", warp_pixel_min_mean=" << policy.warp_pixel_min_mean
               << ", warp_pixel_min_pixels=" << policy.warp_pixel_min_pixels
               << ", warp_pixel_max_pixels=" << policy.warp_pixel_max_pixels
-              << ", warp_pixel_max_depth_share=" << policy.warp_pixel_max_depth_share << "}";
+              << ", warp_pixel_max_depth_share=" << policy.warp_pixel_max_depth_share
+              << ", deep_one_pass=" << policy.deep_one_pass << "}";
 }
 
 std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
@@ -730,7 +757,10 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
     const bool one_pass = m.nsamp > 0 &&
                           double(m.nsamp) <= policy.one_pass_max_mean * double(m.npix) &&
                           one_front_pass && options.schedule != Schedule::Fragment;
-    if (!one_pass && !classify_pixels)
+    const bool deep_pass = m.nsamp > 0 && !one_pass && one_front_pass &&
+                           options.schedule != Schedule::Fragment &&
+                           policy.deep_pass(uint64_t(m.npix), double(m.nsamp) / double(m.npix));
+    if (!one_pass && !classify_pixels && !deep_pass)
         FPC_CUDA_CHECK(cudaMemsetAsync(m.buf.flags, 0, size_t(m.npix) * sizeof(uint32_t), s));
     bool fused_front = false; // the PPC pass (or the one pass) also wrote Z, ids and empty pixels
     uint64_t general_pixels = 0;
@@ -758,6 +788,10 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
                 launch_shallow<0, true>(m.sms, s, b, passes[0], fv, m.buf.stats, m.buf.lists);
                 m.read_stats();
             }
+        } else if (deep_pass) {
+            launch_deep_pass(passes[0].ncol, m.sms, s, b, passes[0], fv, m.buf.stats, m.buf.lists,
+                             policy.deep_pass_max_depth(uint64_t(m.nsamp)));
+            m.read_stats();
         } else {
             if (classify_pixels) {
                 stats_kernel<true>
@@ -825,7 +859,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
 
         // Simple pixels: the paper's two schedules.
         if (rest_pixels == 0) {
-            fused_front = one_pass; // the one pass finished every pixel
+            fused_front = one_pass || deep_pass; // the one pass finished every pixel
         } else if (schedule == Schedule::Pixel && one_front_pass) {
             launch_ppc<true>(form, passes[0].ncol, s, b, passes[0], fv);
             fused_front = true;

@@ -7,6 +7,7 @@
 #include <fpc/flat_image.h>
 #include <fpc/flatten.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <iosfwd>
 #include <memory>
@@ -77,6 +78,32 @@ struct GpuSchedulePolicy {
     /// 1024 0.567 against 0.853, 4096 0.554 against 0.838. 1/512 keeps the 1M runs' deepest
     /// pixels (about 1,150 at a mean of 1024) and the 64M ones, and sends the 1M tails to FPC.
     double warp_pixel_max_depth_share = 1.0 / 512.0;
+    /// Chunks that would give a warp per pixel by their size and mean depth (empty pixels
+    /// counted) take the deep one pass first, under Auto and Pixel when the options are the
+    /// defaults and one compositing pass does (deep_pass_pvt.cuh): a warp per pixel checks the
+    /// order as it composites and finishes each sorted pixel of at most deep_pass_max_depth
+    /// samples, and classifies the rest, in one launch where the statistics pass, the tile map,
+    /// classify_kernel and the PPC pass took four. H100, Auto, G/s, against those four: 1M sorted
+    /// mean 48 16.9 -> 24.6, 64 18.4 -> 30.2, 1024 18.8 -> 29.0 (36 us); 64M sorted 1024 112.9
+    /// -> 137.6, 4096 116.0 -> 136.4; unsorted (every pixel left, sorted as before) within the
+    /// noise. Its window is warp_per_pixel's: past 200,000 pixels it gained on sorted chunks (64M
+    /// 96 89.5 -> 106.3, 256 99.3 -> 124.9) but cost unsorted ones the wasted read (64M 64 27.0
+    /// -> 19.0, 256 22.7 -> 21.2), and below a mean of 40 it lost (64M 32 87.0 -> 38.5).
+    bool deep_one_pass = true;
+
+    /// Whether a chunk of this many pixels holding this many samples each on average (empty
+    /// ones counted) takes the deep one pass.
+    bool deep_pass(uint64_t pixels, double mean_depth) const
+    {
+        return deep_one_pass && warp_per_pixel(pixels, mean_depth, false);
+    }
+
+    /// The deepest pixel the deep one pass takes in a chunk of this many samples: the one that
+    /// pick() would still give a warp (warp_pixel_max_depth_share).
+    uint32_t deep_pass_max_depth(uint64_t samples) const
+    {
+        return uint32_t(std::min(warp_pixel_max_depth_share * double(samples), 4294967295.0));
+    }
 
     /// Whether PPC gives each of a chunk's pixels a warp.
     bool warp_per_pixel(uint64_t pixels, double mean_depth, bool mostly_unsorted) const
@@ -113,7 +140,8 @@ struct GpuSchedulePolicy {
                a.warp_pixel_min_pixels == b.warp_pixel_min_pixels &&
                a.warp_pixel_max_pixels == b.warp_pixel_max_pixels &&
                a.warp_pixel_max_depth_share == b.warp_pixel_max_depth_share &&
-               a.pixel_max_depth == b.pixel_max_depth && a.pixel_min_pixels == b.pixel_min_pixels &&
+               a.deep_one_pass == b.deep_one_pass && a.pixel_max_depth == b.pixel_max_depth &&
+               a.pixel_min_pixels == b.pixel_min_pixels &&
                a.one_pass_max_mean == b.one_pass_max_mean &&
                a.classify_max_mean == b.classify_max_mean;
     }
