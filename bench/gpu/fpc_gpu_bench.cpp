@@ -239,7 +239,7 @@ bool parse_policy(const char* text, cuda::GpuSchedulePolicy& policy)
             return false;
     }
     if (v.size() < 3 || v.size() > 13 || v[2] != std::floor(v[2]) ||
-        (v.size() > 3 && v[3] != std::floor(v[3])) || (v.size() > 12 && v[12] > 1.0))
+        (v.size() > 3 && v[3] != std::floor(v[3])) || (v.size() > 12 && v[12] != 0.0 && v[12] != 1.0))
         return false;
     cuda::GpuSchedulePolicy p = policy;
     p.pixel_max_mean = v[0];

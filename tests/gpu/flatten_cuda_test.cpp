@@ -317,8 +317,9 @@ TEST(CudaFlatten, DeviceResidentRunsAgreeAndReportWhatTheyFound)
 /// Auto's choice follows GpuSchedulePolicy: at a mean depth of 16, sorted chunks composite
 /// pixel-parallel and unsorted ones fragment-parallel; at 64, where PPC's warps walk their
 /// pixels, unsorted ones pixel-parallel too; chunks of too few pixels to fill the device a
-/// thread each fragment-parallel at a mean of 8 and when unsorted, pixel-parallel (a warp
-/// each) at 48 when sorted. Results equal the reference either way.
+/// thread each fragment-parallel at a mean of 8 and when unsorted past kDeepPassSortMax,
+/// pixel-parallel (the deep one pass, a warp each) at 48, sorted or not. Results equal the
+/// reference either way.
 TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
 {
     FPC_REQUIRE_CUDA();
@@ -334,6 +335,10 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
     ASSERT_LE(policy.warp_pixel_min_pixels, uint64_t(64 * 32));
     ASSERT_GT(policy.warp_pixel_max_pixels, uint64_t(64 * 32));
     ASSERT_GE(policy.warp_pixel_max_depth_share * 48.0 * double(64 * 32), 48.0);
+    ASSERT_GE(policy.warp_pixel_max_depth_share * 160.0 * double(64 * 32), 160.0);
+    ASSERT_TRUE(policy.deep_one_pass);
+    ASSERT_LE(48u, cuda::kDeepPassSortMax);
+    ASSERT_GT(160u, cuda::kDeepPassSortMax);
     struct Case {
         int width, height;
         uint32_t depth;
@@ -345,7 +350,8 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
     for (const Case& c :
          {Case{256, 256, 16, false, Schedule::Pixel}, Case{256, 256, 16, true, Schedule::Fragment},
           Case{64, 32, 8, false, Schedule::Fragment}, Case{64, 32, 48, false, Schedule::Pixel},
-          Case{64, 32, 48, true, Schedule::Fragment}, Case{256, 192, 64, true, Schedule::Pixel}}) {
+          Case{64, 32, 48, true, Schedule::Pixel}, Case{64, 32, 160, true, Schedule::Fragment},
+          Case{256, 192, 64, true, Schedule::Pixel}}) {
         const std::vector<uint32_t> counts(size_t(c.width * c.height), c.depth);
         const DeepImage deep = points_image(c.width, c.height, counts, 409, c.unsorted, 0.2f);
         cuda::Flattener& f = cuda::thread_flattener();
@@ -361,9 +367,11 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
 }
 
 /// Pixel-parallel chunks deep enough for the warp walk (composite_pvt.cuh) and the deep one pass
-/// (deep_pass_pvt.cuh). Under the default policy a sorted chunk of these few pixels takes the
-/// deep one pass, which finishes every pixel but the long one and the one with two samples at
-/// one depth (left to FPC and the general path); without it, a warp per pixel in PPC; under a
+/// (deep_pass_pvt.cuh). Under the default policy a chunk of these few pixels takes the deep one
+/// pass, which finishes every pixel but the long one, the one with two samples at one depth
+/// (left to FPC and the general path) and unsorted ones of more than kDeepPassSortMax samples
+/// (left to the band sorts; it sorts the others itself); without it, a warp per pixel in PPC
+/// when sorted; under a
 /// policy without either, and unsorted, a warp per 32 pixels (from a mean of 56 a warp
 /// composites its pixels one after another with every lane, from 24 where it has an unsorted
 /// pixel). Pixels of 56-135 samples, and of 24-71 (a mean of 48: the unsorted ones walked, the
@@ -390,6 +398,15 @@ TEST(CudaFlatten, DeepWarpsWalkedTogetherEqualReference)
         for (size_t p = 0; p < counts.size(); ++p)
             counts[p] = p % 97 == 5 ? 0u : shallowest + uint32_t(p * 7919 % (shallowest + 24));
         counts[long_pixel] = 2500;
+        // The pixels the deep pass finishes: all but the long and the tied one, and when
+        // unsorted those of at most kDeepPassSortMax samples.
+        auto deep_pass_pixels = [&](bool unsorted) {
+            int64_t n = 0;
+            for (size_t p = 0; p < counts.size(); ++p)
+                n += counts[p] > 0 && p != long_pixel && p != tied_pixel &&
+                     (!unsorted || counts[p] <= cuda::kDeepPassSortMax);
+            return n;
+        };
         for (bool unsorted : {false, true}) {
             for (float alpha_max : {1.0f, 0.3f}) {
                 DeepImage deep = points_image(width, height, counts, 77, unsorted, alpha_max);
@@ -420,8 +437,10 @@ TEST(CudaFlatten, DeepWarpsWalkedTogetherEqualReference)
                         const cuda::GpuRunStats& st = f.stats();
                         const bool deep_pass =
                             !inverse_depth && policy.deep_pass(uint64_t(width * height), mean);
-                        EXPECT_EQ(st.one_pass_pixels,
-                                  deep_pass && !unsorted ? st.nonempty_pixels - 2 : 0)
+                        EXPECT_EQ(st.one_pass_pixels, deep_pass ? deep_pass_pixels(unsorted) : 0)
+                            << st << ", " << policy;
+                        EXPECT_EQ(st.one_pass_sorted,
+                                  deep_pass && unsorted ? deep_pass_pixels(unsorted) : 0)
                             << st << ", " << policy;
                         EXPECT_GE(st.general_pixels, 1) << st;
                     }
@@ -797,6 +816,92 @@ TEST(CudaFlatten, OnePassFinishesEverySimpleShallowPixel)
     FPC_REQUIRE_CUDA();
     check_one_pass_finishes(3, cuda::GpuSchedulePolicy{}.one_pass_max_mean);
     check_one_pass_finishes(8, 4.5);
+}
+
+namespace {
+
+/// Whether the deep one pass (deep_pass_pvt.cuh) finishes pixel p of `deep` (ZBack as channel
+/// 5): point samples at distinct depths, at most max_len of them, and in order or at most
+/// kDeepPassSortMax; *sorted_here says it had to sort it.
+bool deep_pass_finishes(const DeepImage& deep, int64_t p, uint32_t max_len, bool* sorted_here)
+{
+    const uint32_t n = deep.samples_in_pixel(p);
+    const float* z = deep.floats(4) + deep.offsets()[p];
+    const float* zback = deep.floats(5) + deep.offsets()[p];
+    std::vector<float> depths(z, z + n);
+    bool points = true, in_order = true;
+    for (uint32_t k = 0; k < n; ++k) {
+        points = points && zback[k] <= z[k];
+        in_order = in_order && (k == 0 || z[k - 1] < z[k]);
+    }
+    std::sort(depths.begin(), depths.end());
+    const bool distinct = std::adjacent_find(depths.begin(), depths.end()) == depths.end();
+    *sorted_here = !in_order;
+    return n > 0 && n <= max_len && points && distinct && (in_order || n <= cuda::kDeepPassSortMax);
+}
+
+} // namespace
+
+/// A chunk that takes the deep one pass (a warp per pixel, 128 samples a step; ZBack channel):
+/// pixels of 1, 127-129, 257 and 385 samples in order; out of order at a lane's edge (samples
+/// 3/4), a warp's (31/32) and a step's (127/128, 255/256), and reversed; two samples at one
+/// depth inside a lane, at a lane's edge and at a step's; a volume; an opaque first sample
+/// before a break far behind it; one pixel past the pass's length bound. The pixels it finishes
+/// are the ones deep_pass_finishes predicts (the others go to the band sorts, FPC or the
+/// general path), and the result equals the reference under Auto and Pixel.
+TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
+{
+    FPC_REQUIRE_CUDA();
+    const int width = 128, height = 64;
+    std::vector<uint32_t> counts(size_t(width * height), 64);
+    const uint32_t special[] = {1,   127, 128, 129, 257, 385, 64,  64,   300,
+                                300, 100, 300, 64,  64,  64,  200, 1100, 0};
+    for (size_t k = 0; k < std::size(special); ++k)
+        counts[100 + 37 * k] = special[k];
+    DeepImage deep = points_image(width, height, counts, 501, false, 0.3f);
+    const cuda::GpuSchedulePolicy policy;
+    const uint32_t max_len = policy.deep_pass_max_depth(deep.sample_count());
+    ASSERT_TRUE(policy.deep_pass(uint64_t(width * height),
+                                 double(deep.sample_count()) / double(width * height)));
+    ASSERT_GT(max_len, 385u);
+    ASSERT_LT(max_len, 1100u);
+    auto z_of = [&](size_t k) { return deep.floats(4) + deep.offsets()[100 + 37 * k]; };
+    std::swap(z_of(6)[3], z_of(6)[4]);     // 64: a lane's edge
+    std::swap(z_of(7)[31], z_of(7)[32]);   // 64: a warp's
+    std::swap(z_of(8)[127], z_of(8)[128]); // 300: a step's
+    std::swap(z_of(9)[255], z_of(9)[256]); // 300: the second step's
+    std::reverse(z_of(10), z_of(10) + 100);
+    z_of(11)[128] = z_of(11)[127];                        // 300: a tie at a step's edge
+    z_of(12)[2] = z_of(12)[1];                            // 64: inside a lane
+    z_of(13)[4] = z_of(13)[3];                            // 64: at a lane's edge
+    deep.floats(3)[deep.offsets()[100 + 37 * 15]] = 1.0f; // 200: opaque, then
+    std::swap(z_of(15)[150], z_of(15)[151]);              // out of order behind it
+    deep = with_point_zback(deep);
+    deep.floats(5)[deep.offsets()[100 + 37 * 14] + 40] += 0.0005f; // 64: a volume
+    int64_t finished = 0, sorted_here = 0;
+    for (int64_t p = 0; p < deep.pixel_count(); ++p) {
+        bool sorted = false;
+        if (deep_pass_finishes(deep, p, max_len, &sorted)) {
+            ++finished;
+            sorted_here += sorted;
+        }
+    }
+    ASSERT_EQ(sorted_here, 3); // the lane's and the warp's edge, the reversed pixel
+    const FlatImage ref = fpc_test::reference_of(deep);
+    cuda::Flattener& f = cuda::thread_flattener();
+    f.upload(deep, 0, height - 1);
+    for (Schedule schedule : {Schedule::Pixel, Schedule::Auto}) {
+        FlattenOptions options;
+        options.schedule = schedule;
+        f.run(options, policy);
+        FlatImage flat = poisoned_flat(deep);
+        f.download(flat);
+        EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule);
+        const cuda::GpuRunStats& st = f.stats();
+        EXPECT_EQ(st.one_pass_pixels, finished) << st;
+        EXPECT_EQ(st.one_pass_sorted, sorted_here) << st;
+        EXPECT_GE(st.general_pixels, 4) << st; // the three ties and the volume
+    }
 }
 
 TEST(CudaFlattenLarge, PixelsOf1To100000SamplesUnsorted)

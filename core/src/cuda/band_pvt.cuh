@@ -18,7 +18,7 @@ enum : uint32_t {
     kUnsorted = 1u, ///< stored order is not (Z, ZBack) order: read samples through `order`
     kVolume = 2u,   ///< holds a volume sample (ZBack > Z)
     kTie = 4u,      ///< two consecutive samples (in sorted order) share Z
-    kDone = 8u,     ///< composited and finished by shallow_kernel: every later pass skips it
+    kDone = 8u,     ///< composited and finished by a one pass: every later pass skips it
 };
 
 /// Pixels that need the general (volumetric, merging) path; all others are "simple".
@@ -94,9 +94,9 @@ struct DevStats {
     unsigned long long rank_unsorted; ///< unsorted pixels of <= kRankSort samples
     unsigned long long general_pixels;
     unsigned long long general_samples;
-    unsigned long long done_pixels;   ///< non-empty pixels finished by shallow_kernel (kDone)
-    unsigned long long done_samples;  ///< their samples
-    unsigned long long done_unsorted; ///< of those, pixels it sorted itself
+    unsigned long long done_pixels;          ///< non-empty pixels finished by a one pass (kDone)
+    unsigned long long done_samples;         ///< their samples
+    unsigned long long done_unsorted;        ///< of those, pixels it sorted itself
     unsigned long long bin_count[kSortBins]; ///< larger unsorted pixels, per bin
     unsigned long long big_samples;          ///< samples of the last bin's pixels
 };

@@ -1,13 +1,14 @@
 // The one pass over deep chunks: a warp per pixel checks the pixel's order while it composites it,
-// in one read, and finishes it; the pixels it leaves (out of order, volumes, coincident depths,
-// too long) it classifies itself, so that the usual passes take them from there. It stands in
-// for the statistics pass, the tile map, classify_kernel and the PPC pass of a sorted chunk that
-// the policy would give a warp per pixel (GpuSchedulePolicy::deep_pass). Included by
-// flatten_cuda.cu.
+// in one read, and finishes it, sorting it in registers first when it is out of order and fits
+// one step; the pixels it leaves (out of order past one step, volumes, coincident depths, too
+// long) it classifies itself, so that the usual passes take them from there. It stands in for
+// the statistics pass, the tile map, classify_kernel and the PPC pass of a chunk that the policy
+// would give a warp per pixel (GpuSchedulePolicy::deep_pass). Included by flatten_cuda.cu.
 #pragma once
 
 #include "cuda/band_pvt.cuh"
 #include "cuda/composite_pvt.cuh"
+#include "cuda/flatten_cuda_pvt.h"
 #include "cuda/shallow_pvt.cuh"
 
 #include <climits>
@@ -18,20 +19,94 @@ namespace cuda {
 namespace detail {
 
 constexpr int kDeepPassThreads = 256;
+static_assert(kDeepPassSortMax == kWalkItems * 32u, "the deep pass sorts pixels of one step");
 
-/// Whether pixel [s, e) holds point samples (ZBack not beyond Z) at strictly increasing depths,
-/// none NaN, and if so its composite in sum, the same on every lane. The warp walks it
-/// kWalkItems * 32 samples a step (fold_walk_step, the PPC walk's arithmetic), loading each
-/// sample's alpha and colours with its depth; past opacity it reads the depths only.
+/// (z, position) a is before b.
+__device__ __forceinline__ bool depth_before(float za, uint32_t pa, float zb, uint32_t pb)
+{
+    return za < zb || (za == zb && pa < pb);
+}
+
+/// Sorts one step's samples by depth, stably, across the warp: a bitonic network over (depth,
+/// position) pairs, element lane * kWalkItems + j in lane's register j, partners within a lane
+/// swapped in registers and across lanes by shuffles. Padding has depth +Inf and positions past
+/// the pixel's, so it ends up last.
+__device__ __forceinline__ void sort_step_by_depth(uint32_t lane, float (&z)[kWalkItems],
+                                                   uint32_t (&pos)[kWalkItems])
+{
+    constexpr uint32_t kStep = kWalkItems * 32u;
+#pragma unroll
+    for (uint32_t k = 2; k <= kStep; k <<= 1) {
+#pragma unroll
+        for (uint32_t d = k >> 1; d > 0; d >>= 1) {
+            if (d >= uint32_t(kWalkItems)) { // partner in lane ^ (d / kWalkItems), register j
+#pragma unroll
+                for (int j = 0; j < kWalkItems; ++j) {
+                    const uint32_t e = lane * kWalkItems + uint32_t(j);
+                    const float oz = __shfl_xor_sync(0xffffffffu, z[j], int(d / kWalkItems));
+                    const uint32_t op = __shfl_xor_sync(0xffffffffu, pos[j], int(d / kWalkItems));
+                    const bool lower = (e & d) == 0, ascending = (e & k) == 0;
+                    if (depth_before(oz, op, z[j], pos[j]) == (lower == ascending)) {
+                        z[j] = oz;
+                        pos[j] = op;
+                    }
+                }
+            } else { // partner in register j ^ d of this lane
+#pragma unroll
+                for (int j = 0; j < kWalkItems; ++j) {
+                    const int jj = j | int(d);
+                    if (jj == j)
+                        continue;
+                    const bool ascending = ((lane * kWalkItems + uint32_t(j)) & k) == 0;
+                    if (depth_before(z[jj], pos[jj], z[j], pos[j]) == ascending) {
+                        const float tz = z[j];
+                        const uint32_t tp = pos[j];
+                        z[j] = z[jj], pos[j] = pos[jj];
+                        z[jj] = tz, pos[jj] = tp;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Whether the depths z of the warp's step, in order, rise strictly among its first n samples
+/// (lane * kWalkItems + j); `before` is the depth in front of the step's first.
+__device__ __forceinline__ bool rises_strictly(uint32_t lane, const float (&z)[kWalkItems],
+                                               uint32_t n, float before, bool first_of_pixel)
+{
+    float prev = __shfl_up_sync(0xffffffffu, z[kWalkItems - 1], 1);
+    if (lane == 0)
+        prev = before;
+    bool rising = true;
+#pragma unroll
+    for (int j = 0; j < kWalkItems; ++j) {
+        const uint32_t e = lane * kWalkItems + uint32_t(j);
+        if (e >= n)
+            break;
+        rising = rising && ((e == 0 && first_of_pixel) || prev < z[j]); // NaN never rises
+        prev = z[j];
+    }
+    return __all_sync(0xffffffffu, rising);
+}
+
+/// Whether pixel [s, e) holds point samples (ZBack not beyond Z) at distinct depths, none NaN,
+/// in order or of at most kDeepPassSortMax samples, and if so its composite in sum, the same on
+/// every lane (was_unsorted: it was sorted here). The warp walks it kWalkItems * 32 samples a
+/// step (fold_walk_step, the PPC walk's arithmetic), loading each sample's alpha and colours with
+/// its depth; past opacity it reads the depths only. A pixel of one step found out of order is
+/// sorted by depth in registers (sort_step_by_depth) and its samples read again in that order,
+/// from the cache lines just read.
 template <int NC>
 __device__ __forceinline__ bool composite_deep(const BandView& b, const PassView& pass,
                                                uint32_t lane, uint32_t s, uint32_t e,
-                                               FrontToBack<NC>& sum)
+                                               FrontToBack<NC>& sum, bool& was_unsorted)
 {
     constexpr int kC = NC > 0 ? NC : 1;
     float step_last = 0.0f; // the depth of the step before's last sample
     for (uint32_t i0 = s; i0 < e; i0 += kWalkItems * 32u) {
         const bool colours = sum.t != 0.0; // the same on every lane
+        const uint32_t n = min(e - i0, kWalkItems * 32u);
         float z[kWalkItems], a[kWalkItems], col[kC][kWalkItems];
         uint32_t idx[kWalkItems];
         bool points = true;
@@ -40,7 +115,7 @@ __device__ __forceinline__ bool composite_deep(const BandView& b, const PassView
             const uint32_t i = i0 + lane * kWalkItems + uint32_t(j);
             idx[j] = i < e ? i : UINT_MAX;
             const bool load = idx[j] != UINT_MAX;
-            z[j] = load ? b.z[i] : 0.0f;
+            z[j] = load ? b.z[i] : INFINITY;
             if (load) // a volume, or NaN, is not taken
                 points = points && (b.zback ? b.zback[i] : z[j]) <= z[j];
             a[j] = load && colours ? pass.alpha[i] : 0.0f;
@@ -48,20 +123,28 @@ __device__ __forceinline__ bool composite_deep(const BandView& b, const PassView
             for (int k = 0; k < NC; ++k)
                 col[k][j] = load && colours ? pass.col[k][i] : 0.0f;
         }
-        // The lane before holds the samples just before this lane's when this lane has any.
-        float before = __shfl_up_sync(0xffffffffu, z[kWalkItems - 1], 1);
-        if (lane == 0)
-            before = step_last;
-        bool in_order = points;
-#pragma unroll
-        for (int j = 0; j < kWalkItems; ++j) {
-            if (idx[j] == UINT_MAX)
-                break;
-            in_order = in_order && (idx[j] == s || before < z[j]); // NaN is never in order
-            before = z[j];
-        }
-        if (!__all_sync(0xffffffffu, in_order))
+        if (!__all_sync(0xffffffffu, points))
             return false;
+        if (!rises_strictly(lane, z, n, step_last, i0 == s)) {
+            if (e - s > kDeepPassSortMax)
+                return false; // out of order past one step: the band sorts take it
+            uint32_t pos[kWalkItems];
+#pragma unroll
+            for (int j = 0; j < kWalkItems; ++j)
+                pos[j] = lane * kWalkItems + uint32_t(j);
+            sort_step_by_depth(lane, z, pos);
+            if (!rises_strictly(lane, z, n, 0.0f, true))
+                return false; // two samples at one depth: the general path's
+            was_unsorted = true;
+#pragma unroll
+            for (int j = 0; j < kWalkItems; ++j) {
+                idx[j] = pos[j] < n ? s + pos[j] : UINT_MAX;
+                a[j] = idx[j] != UINT_MAX ? pass.alpha[idx[j]] : 0.0f;
+#pragma unroll
+                for (int k = 0; k < NC; ++k)
+                    col[k][j] = idx[j] != UINT_MAX ? pass.col[k][idx[j]] : 0.0f;
+            }
+        }
         // Read by the next step only, which follows a full one.
         step_last = __shfl_sync(0xffffffffu, z[kWalkItems - 1], 31);
         if (colours) {
@@ -81,8 +164,13 @@ __device__ __forceinline__ bool composite_deep(const BandView& b, const PassView
 /// max_len samples that composite_deep takes gets its outputs, front Z and ids (finish_kernel's
 /// work) and kDone; any other gets the class bits and statistics stats_kernel<true> gives it,
 /// its sort class among them. Every pixel's count goes into the chunk's statistics.
+///
+/// Four blocks a multiprocessor: the in-warp sort took the kernel from 64 registers to 80 and 3
+/// blocks, which cost 64M sorted chunks 10 % (H100, mean 1024: 116.8 G/s against 130.8); held
+/// to 64 (16 bytes spilled) they keep it (129.8) and the sort's gain (1M unsorted 64: 16.5
+/// against 14.5 at 80 registers, 7.8 without the sort).
 template <int NC>
-__global__ void __launch_bounds__(kDeepPassThreads)
+__global__ void __launch_bounds__(kDeepPassThreads, 4)
     deep_pass_kernel(BandView b, PassView pass, FinishView fv, DevStats* st, BinLists lists,
                      uint32_t max_len)
 {
@@ -92,14 +180,16 @@ __global__ void __launch_bounds__(kDeepPassThreads)
     for (uint32_t p = global_thread() / 32u; p < uint32_t(b.npix); p += warps) {
         const uint32_t s = b.off[p], e = b.off[p + 1], n = e - s;
         FrontToBack<NC> sum;
-        const bool finished = n <= max_len && composite_deep<NC>(b, pass, lane, s, e, sum);
+        bool was_unsorted = false;
+        const bool finished =
+            n <= max_len && composite_deep<NC>(b, pass, lane, s, e, sum, was_unsorted);
         const uint32_t f = finished ? kDone : stored_order_flags(pixel_bits_by_warp(b, lane, s, e));
         if (lane != 0)
             continue;
         tally.pixel(n);
         b.flags[p] = f;
         if (finished) {
-            tally.done(n, false);
+            tally.done(n, was_unsorted);
             sum.store(b, pass, fv, p);
         } else {
             tally.classified(st, lists, p, n, f, 0);

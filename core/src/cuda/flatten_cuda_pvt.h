@@ -15,6 +15,11 @@
 FPC_NAMESPACE_BEGIN
 namespace cuda {
 
+/// Pixels of at most this many samples that the deep one pass (GpuSchedulePolicy::deep_one_pass)
+/// finds out of order it sorts itself, in its warp's registers; longer ones it leaves to the
+/// band sorts.
+constexpr uint32_t kDeepPassSortMax = 128;
+
 /// When Schedule::Auto composites a chunk pixel-parallel on the GPU: when PPC would give each
 /// of its pixels a warp (warp_per_pixel) and its deepest pixel holds at most
 /// warp_pixel_max_depth_share of its samples; else when its pixels are shallow and even (mean depth
@@ -85,9 +90,11 @@ struct GpuSchedulePolicy {
     /// samples, and classifies the rest, in one launch where the statistics pass, the tile map,
     /// classify_kernel and the PPC pass took four. H100, Auto, G/s, against those four: 1M sorted
     /// mean 48 16.9 -> 24.6, 64 18.4 -> 30.2, 1024 18.8 -> 29.0 (36 us); 64M sorted 1024 112.9
-    /// -> 137.6, 4096 116.0 -> 136.4; unsorted (every pixel left, sorted as before) within the
-    /// noise. Its window is warp_per_pixel's: past 200,000 pixels it gained on sorted chunks (64M
-    /// 96 89.5 -> 106.3, 256 99.3 -> 124.9) but cost unsorted ones the wasted read (64M 64 27.0
+    /// -> 137.6, 4096 116.0 -> 136.4. Unsorted pixels of at most kDeepPassSortMax samples it
+    /// sorts itself (1M unsorted 48 7.7 -> 13.2, 64 7.8 -> 16.5); chunks with longer ones still
+    /// take the band sorts for those, within the noise of before. Its window is warp_per_pixel's:
+    /// past 200,000 pixels it gained on sorted chunks (64M 96 89.5 -> 106.3, 256 99.3 -> 124.9) but
+    /// cost unsorted ones the wasted read (64M 64 27.0
     /// -> 19.0, 256 22.7 -> 21.2), and below a mean of 40 it lost (64M 32 87.0 -> 38.5).
     bool deep_one_pass = true;
 
@@ -162,8 +169,9 @@ struct GpuRunStats {
     uint64_t unsorted_samples = 0;
     int64_t general_pixels = 0; ///< pixels with volumes or coincident depths
     uint64_t general_samples = 0;
-    /// Non-empty pixels the one pass over a shallow band finished (shallow_pvt.cuh), and how
-    /// many of them it sorted itself; the counts above are of the pixels it left.
+    /// Non-empty pixels a one pass finished (shallow_pvt.cuh, deep_pass_pvt.cuh), and how many
+    /// of them it sorted itself; the unsorted and general counts above are of the pixels it
+    /// left, the others of the whole chunk.
     int64_t one_pass_pixels = 0;
     int64_t one_pass_sorted = 0;
     Schedule schedule = Schedule::Auto; ///< the schedule that ran (never Auto)
