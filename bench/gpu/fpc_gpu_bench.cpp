@@ -65,6 +65,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 using namespace fpc;
@@ -225,8 +226,10 @@ double time_cpu(const DeepImage& image, Schedule schedule, int reps, bool warm_u
     return median(t);
 }
 
-/// --policy's fields into policy's thresholds; false (policy unchanged) for anything else, a
-/// field with trailing characters among it.
+/// --policy's fields into policy's thresholds, in the order fig4's usage lists them; false
+/// (policy unchanged) for anything else: fewer than 3 fields or more than there are, a field
+/// with trailing characters, a negative one, a count that is not a whole number in its type's
+/// range, a switch other than 0 or 1.
 bool parse_policy(const char* text, cuda::GpuSchedulePolicy& policy)
 {
     std::vector<double> v;
@@ -238,33 +241,34 @@ bool parse_policy(const char* text, cuda::GpuSchedulePolicy& policy)
         if (field.empty() || *end != '\0' || !(v.back() >= 0.0))
             return false;
     }
-    if (v.size() < 3 || v.size() > 13 || v[2] != std::floor(v[2]) ||
-        (v.size() > 3 && v[3] != std::floor(v[3])) || (v.size() > 12 && v[12] != 0.0 && v[12] != 1.0))
-        return false;
     cuda::GpuSchedulePolicy p = policy;
-    p.pixel_max_mean = v[0];
-    p.unsorted_pixel_max_mean = v[1];
-    p.pixel_max_depth = uint32_t(v[2]);
-    if (v.size() > 3)
-        p.pixel_min_pixels = uint64_t(v[3]);
-    if (v.size() > 4)
-        p.one_pass_max_mean = v[4];
-    if (v.size() > 5)
-        p.classify_max_mean = v[5];
-    if (v.size() > 6)
-        p.unsorted_walk_min_mean = v[6];
-    if (v.size() > 7)
-        p.unsorted_walk_max_mean = v[7];
-    if (v.size() > 8)
-        p.warp_pixel_min_mean = v[8];
-    if (v.size() > 9)
-        p.warp_pixel_min_pixels = uint64_t(v[9]);
-    if (v.size() > 10)
-        p.warp_pixel_max_pixels = uint64_t(v[10]);
-    if (v.size() > 11)
-        p.warp_pixel_max_depth_share = v[11];
-    if (v.size() > 12)
-        p.deep_one_pass = v[12] != 0.0;
+    size_t next = 0;
+    bool valid = v.size() >= 3;
+    auto take = [&](auto& threshold) {
+        using T = std::decay_t<decltype(threshold)>;
+        if (next < v.size()) {
+            const double x = v[next];
+            if constexpr (std::is_integral_v<T>)
+                valid = valid && x == std::floor(x) && x <= double(std::numeric_limits<T>::max());
+            threshold = T(x);
+        }
+        ++next;
+    };
+    take(p.pixel_max_mean);
+    take(p.unsorted_pixel_max_mean);
+    take(p.pixel_max_depth);
+    take(p.pixel_min_pixels);
+    take(p.one_pass_max_mean);
+    take(p.classify_max_mean);
+    take(p.unsorted_walk_min_mean);
+    take(p.unsorted_walk_max_mean);
+    take(p.warp_pixel_min_mean);
+    take(p.warp_pixel_min_pixels);
+    take(p.warp_pixel_max_pixels);
+    take(p.warp_pixel_max_depth_share);
+    take(p.deep_one_pass);
+    if (!valid || v.size() > next)
+        return false;
     policy = p;
     return true;
 }
