@@ -317,9 +317,9 @@ TEST(CudaFlatten, DeviceResidentRunsAgreeAndReportWhatTheyFound)
 /// Auto's choice follows GpuSchedulePolicy: at a mean depth of 16, sorted chunks composite
 /// pixel-parallel and unsorted ones fragment-parallel; at 64, where PPC's warps walk their
 /// pixels, unsorted ones pixel-parallel too; chunks of too few pixels to fill the device a
-/// thread each fragment-parallel at a mean of 8 and when unsorted past kDeepPassSortMax,
-/// pixel-parallel (the deep one pass, a warp each) at 48, sorted or not. Results equal the
-/// reference either way.
+/// thread each fragment-parallel at a mean of 8, pixel-parallel (the deep one pass, a warp each)
+/// at 48, sorted or not, and past kDeepPassSortMax unsorted (the pixels the deep pass leaves are
+/// sorted by the band sorts, then each gets a warp). Results equal the reference either way.
 TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
 {
     FPC_REQUIRE_CUDA();
@@ -350,7 +350,7 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
     for (const Case& c :
          {Case{256, 256, 16, false, Schedule::Pixel}, Case{256, 256, 16, true, Schedule::Fragment},
           Case{64, 32, 8, false, Schedule::Fragment}, Case{64, 32, 48, false, Schedule::Pixel},
-          Case{64, 32, 48, true, Schedule::Pixel}, Case{64, 32, 160, true, Schedule::Fragment},
+          Case{64, 32, 48, true, Schedule::Pixel}, Case{64, 32, 160, true, Schedule::Pixel},
           Case{256, 192, 64, true, Schedule::Pixel}}) {
         const std::vector<uint32_t> counts(size_t(c.width * c.height), c.depth);
         const DeepImage deep = points_image(c.width, c.height, counts, 409, c.unsorted, 0.2f);

@@ -462,7 +462,8 @@ std::ostream& operator<<(std::ostream& os, const GpuSchedulePolicy& policy)
               << ", warp_pixel_min_pixels=" << policy.warp_pixel_min_pixels
               << ", warp_pixel_max_pixels=" << policy.warp_pixel_max_pixels
               << ", warp_pixel_max_depth_share=" << policy.warp_pixel_max_depth_share
-              << ", deep_one_pass=" << policy.deep_one_pass << "}";
+              << ", deep_one_pass=" << policy.deep_one_pass
+              << ", deep_rest_max_pixels=" << policy.deep_rest_max_pixels << "}";
 }
 
 std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
@@ -845,9 +846,16 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
 
         const double mean = rest_pixels ? double(rest_samples) / double(rest_pixels) : 0.0;
         const bool mostly_unsorted = 2 * h.unsorted_samples >= rest_samples;
+        // When the deep pass leaves few pixels, each gets a warp (reading it through its order)
+        // unless one is past the pass's length bound (FPC's): FPC would read the whole chunk.
+        const bool few_left = deep_pass && rest_pixels <= policy.deep_rest_max_pixels;
         Schedule schedule = options.schedule;
         if (schedule == Schedule::Auto && rest_pixels == 0) {
             schedule = Schedule::Pixel; // the one pass was pixel-parallel
+        } else if (schedule == Schedule::Auto && few_left) {
+            schedule = h.max_depth <= policy.deep_pass_max_depth(uint64_t(m.nsamp))
+                           ? Schedule::Pixel
+                           : Schedule::Fragment;
         } else if (schedule == Schedule::Auto) {
             schedule = policy.pick(uint64_t(m.npix), rest_pixels, mean, uint32_t(h.max_depth),
                                    mostly_unsorted);
@@ -855,7 +863,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         st.schedule = schedule;
         const PpcForm form =
             ppc_form(b, h.unsorted_pixels > 0,
-                     policy.warp_per_pixel(uint64_t(m.npix), mean, mostly_unsorted));
+                     few_left || policy.warp_per_pixel(uint64_t(m.npix), mean, mostly_unsorted));
 
         // Simple pixels: the paper's two schedules.
         if (rest_pixels == 0) {

@@ -97,6 +97,13 @@ struct GpuSchedulePolicy {
     /// cost unsorted ones the wasted read (64M 64 27.0
     /// -> 19.0, 256 22.7 -> 21.2), and below a mean of 40 it lost (64M 32 87.0 -> 38.5).
     bool deep_one_pass = true;
+    /// Under Auto, when the deep one pass leaves at most this many pixels (unsorted ones past
+    /// kDeepPassSortMax, in the main), each gets a warp in PPC, which skips the finished ones,
+    /// where FPC would read the whole chunk; more are left to pick(). H100, unsorted, G/s, a warp
+    /// each against pick()'s FPC: 1M mean 96 (a few pixels left) 10.7 against 9.3, 256 (4,096
+    /// left) 9.5 against 8.6, 1024 (1,024) 9.2 against 8.0; but 64M 4096 (16,384) 7.6 against
+    /// 19.5 and 1024 (65,536) 13.8 against 22.2.
+    uint64_t deep_rest_max_pixels = 8192;
 
     /// Whether a chunk of this many pixels holding this many samples each on average (empty
     /// ones counted) takes the deep one pass.
@@ -147,8 +154,9 @@ struct GpuSchedulePolicy {
                a.warp_pixel_min_pixels == b.warp_pixel_min_pixels &&
                a.warp_pixel_max_pixels == b.warp_pixel_max_pixels &&
                a.warp_pixel_max_depth_share == b.warp_pixel_max_depth_share &&
-               a.deep_one_pass == b.deep_one_pass && a.pixel_max_depth == b.pixel_max_depth &&
-               a.pixel_min_pixels == b.pixel_min_pixels &&
+               a.deep_one_pass == b.deep_one_pass &&
+               a.deep_rest_max_pixels == b.deep_rest_max_pixels &&
+               a.pixel_max_depth == b.pixel_max_depth && a.pixel_min_pixels == b.pixel_min_pixels &&
                a.one_pass_max_mean == b.one_pass_max_mean &&
                a.classify_max_mean == b.classify_max_mean;
     }
