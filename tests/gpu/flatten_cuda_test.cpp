@@ -335,10 +335,10 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
     ASSERT_LE(policy.warp_pixel_min_pixels, uint64_t(64 * 32));
     ASSERT_GT(policy.warp_pixel_max_pixels, uint64_t(64 * 32));
     ASSERT_GE(policy.warp_pixel_max_depth_share * 48.0 * double(64 * 32), 48.0);
-    ASSERT_GE(policy.warp_pixel_max_depth_share * 160.0 * double(64 * 32), 160.0);
+    ASSERT_GE(policy.warp_pixel_max_depth_share * 600.0 * double(64 * 32), 600.0);
     ASSERT_TRUE(policy.deep_one_pass);
     ASSERT_LE(48u, cuda::kDeepPassSortMax);
-    ASSERT_GT(160u, cuda::kDeepPassSortMax);
+    ASSERT_GT(600u, cuda::kDeepPassSortMax);
     struct Case {
         int width, height;
         uint32_t depth;
@@ -350,7 +350,7 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
     for (const Case& c :
          {Case{256, 256, 16, false, Schedule::Pixel}, Case{256, 256, 16, true, Schedule::Fragment},
           Case{64, 32, 8, false, Schedule::Fragment}, Case{64, 32, 48, false, Schedule::Pixel},
-          Case{64, 32, 48, true, Schedule::Pixel}, Case{64, 32, 160, true, Schedule::Pixel},
+          Case{64, 32, 48, true, Schedule::Pixel}, Case{64, 32, 600, true, Schedule::Pixel},
           Case{256, 192, 64, true, Schedule::Pixel}}) {
         const std::vector<uint32_t> counts(size_t(c.width * c.height), c.depth);
         const DeepImage deep = points_image(c.width, c.height, counts, 409, c.unsorted, 0.2f);
@@ -822,8 +822,9 @@ namespace {
 
 /// Whether the deep one pass (deep_pass_pvt.cuh) finishes pixel p of `deep` (ZBack as channel
 /// 5): point samples at distinct depths, at most max_len of them, and in order or at most
-/// kDeepPassSortMax; *sorted_here says it had to sort it.
-bool deep_pass_finishes(const DeepImage& deep, int64_t p, uint32_t max_len, bool* sorted_here)
+/// sort_max; *sorted_here says it had to sort it.
+bool deep_pass_finishes(const DeepImage& deep, int64_t p, uint32_t max_len, uint32_t sort_max,
+                        bool* sorted_here)
 {
     const uint32_t n = deep.samples_in_pixel(p);
     const float* z = deep.floats(4) + deep.offsets()[p];
@@ -837,25 +838,28 @@ bool deep_pass_finishes(const DeepImage& deep, int64_t p, uint32_t max_len, bool
     std::sort(depths.begin(), depths.end());
     const bool distinct = std::adjacent_find(depths.begin(), depths.end()) == depths.end();
     *sorted_here = !in_order;
-    return n > 0 && n <= max_len && points && distinct && (in_order || n <= cuda::kDeepPassSortMax);
+    return n > 0 && n <= max_len && points && distinct && (in_order || n <= sort_max);
 }
 
 } // namespace
 
 /// A chunk that takes the deep one pass (a warp per pixel, 128 samples a step; ZBack channel):
 /// pixels of 1, 127-129, 257 and 385 samples in order; out of order at a lane's edge (samples
-/// 3/4), a warp's (31/32) and a step's (127/128, 255/256), and reversed; two samples at one
-/// depth inside a lane, at a lane's edge and at a step's; a volume; an opaque first sample
-/// before a break far behind it; one pixel past the pass's length bound. The pixels it finishes
-/// are the ones deep_pass_finishes predicts (the others go to the band sorts, FPC or the
-/// general path), and the result equals the reference under Auto and Pixel.
+/// 3/4), a warp's (31/32) and a step's (127/128, 255/256), and reversed (100 and
+/// kDeepPassSortMax samples); out of order one sample past kDeepPassSortMax and further; two
+/// samples at one depth inside a lane, at a lane's edge and at a step's; a volume; an opaque
+/// first sample before a break far behind it; one pixel past the pass's length bound. The pixels it
+/// finishes are the ones deep_pass_finishes predicts (the others go to the band sorts, FPC or the
+/// general path), and the result equals the reference under Auto and Pixel, with the sort of
+/// pixels past one step and without it (deep_sort_max_mean).
 TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
 {
     FPC_REQUIRE_CUDA();
     const int width = 128, height = 64;
     std::vector<uint32_t> counts(size_t(width * height), 64);
-    const uint32_t special[] = {1,   127, 128, 129, 257, 385, 64,  64,   300,
-                                300, 100, 300, 64,  64,  64,  200, 1100, 0};
+    constexpr uint32_t kSorts = cuda::kDeepPassSortMax;
+    const uint32_t special[] = {1,   127, 128, 129, 257, 385,  64, 64,     300,        300, 100,
+                                300, 64,  64,  64,  200, 1100, 0,  kSorts, kSorts + 1, 700};
     for (size_t k = 0; k < std::size(special); ++k)
         counts[100 + 37 * k] = special[k];
     DeepImage deep = points_image(width, height, counts, 501, false, 0.3f);
@@ -863,7 +867,8 @@ TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
     const uint32_t max_len = policy.deep_pass_max_depth(deep.sample_count());
     ASSERT_TRUE(policy.deep_pass(uint64_t(width * height),
                                  double(deep.sample_count()) / double(width * height)));
-    ASSERT_GT(max_len, 385u);
+    ASSERT_GT(max_len, 700u);
+    ASSERT_LT(kSorts + 1, 700u);
     ASSERT_LT(max_len, 1100u);
     auto z_of = [&](size_t k) { return deep.floats(4) + deep.offsets()[100 + 37 * k]; };
     std::swap(z_of(6)[3], z_of(6)[4]);     // 64: a lane's edge
@@ -876,31 +881,48 @@ TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
     z_of(13)[4] = z_of(13)[3];                            // 64: at a lane's edge
     deep.floats(3)[deep.offsets()[100 + 37 * 15]] = 1.0f; // 200: opaque, then
     std::swap(z_of(15)[150], z_of(15)[151]);              // out of order behind it
+    std::reverse(z_of(18), z_of(18) + kSorts);
+    std::swap(z_of(19)[300], z_of(19)[301]); // one past what the pass sorts
+    std::swap(z_of(20)[5], z_of(20)[6]);     // 700
     deep = with_point_zback(deep);
     deep.floats(5)[deep.offsets()[100 + 37 * 14] + 40] += 0.0005f; // 64: a volume
-    int64_t finished = 0, sorted_here = 0;
-    for (int64_t p = 0; p < deep.pixel_count(); ++p) {
-        bool sorted = false;
-        if (deep_pass_finishes(deep, p, max_len, &sorted)) {
-            ++finished;
-            sorted_here += sorted;
+    // What the pass finishes and sorts, sorting pixels of up to sort_max.
+    auto predict = [&](uint32_t sort_max, int64_t& finished, int64_t& sorted_here) {
+        finished = sorted_here = 0;
+        for (int64_t p = 0; p < deep.pixel_count(); ++p) {
+            bool sorted = false;
+            if (deep_pass_finishes(deep, p, max_len, sort_max, &sorted)) {
+                ++finished;
+                sorted_here += sorted;
+            }
         }
-    }
-    ASSERT_EQ(sorted_here, 3); // the lane's and the warp's edge, the reversed pixel
+    };
+    cuda::GpuSchedulePolicy one_step = policy;
+    one_step.deep_sort_max_mean = 0.0;
+    int64_t finished = 0, sorted_here = 0, one_step_finished = 0, one_step_sorted = 0;
+    predict(kSorts, finished, sorted_here);
+    predict(cuda::kDeepPassStepSortMax, one_step_finished, one_step_sorted);
+    // The lane's, the warp's and both steps' edges, the reversed ones, the break behind opacity;
+    // in one step, the lane's and the warp's edge and the reversed 100.
+    ASSERT_EQ(sorted_here, 7);
+    ASSERT_EQ(one_step_sorted, 3);
     const FlatImage ref = fpc_test::reference_of(deep);
     cuda::Flattener& f = cuda::thread_flattener();
     f.upload(deep, 0, height - 1);
-    for (Schedule schedule : {Schedule::Pixel, Schedule::Auto}) {
-        FlattenOptions options;
-        options.schedule = schedule;
-        f.run(options, policy);
-        FlatImage flat = poisoned_flat(deep);
-        f.download(flat);
-        EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule);
-        const cuda::GpuRunStats& st = f.stats();
-        EXPECT_EQ(st.one_pass_pixels, finished) << st;
-        EXPECT_EQ(st.one_pass_sorted, sorted_here) << st;
-        EXPECT_GE(st.general_pixels, 4) << st; // the three ties and the volume
+    for (const cuda::GpuSchedulePolicy& pol : {policy, one_step}) {
+        const bool long_sorts = pol == policy;
+        for (Schedule schedule : {Schedule::Pixel, Schedule::Auto}) {
+            FlattenOptions options;
+            options.schedule = schedule;
+            f.run(options, pol);
+            FlatImage flat = poisoned_flat(deep);
+            f.download(flat);
+            EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule) << ", " << pol;
+            const cuda::GpuRunStats& st = f.stats();
+            EXPECT_EQ(st.one_pass_pixels, long_sorts ? finished : one_step_finished) << st;
+            EXPECT_EQ(st.one_pass_sorted, long_sorts ? sorted_here : one_step_sorted) << st;
+            EXPECT_GE(st.general_pixels, 4) << st; // the three ties and the volume
+        }
     }
 }
 

@@ -1,9 +1,10 @@
 // The one pass over deep chunks: a warp per pixel checks the pixel's order while it composites it,
-// in one read, and finishes it, sorting it in registers first when it is out of order and fits
-// one step; the pixels it leaves (out of order past one step, volumes, coincident depths, too
-// long) it classifies itself, so that the usual passes take them from there. It stands in for
-// the statistics pass, the tile map, classify_kernel and the PPC pass of a chunk that the policy
-// would give a warp per pixel (GpuSchedulePolicy::deep_pass). Included by flatten_cuda.cu.
+// in one read, and finishes it. A pixel found out of order it sorts first when it fits: one step
+// in registers, up to kDeepPassSortMax samples in shared memory and walked again. The pixels it
+// leaves (out of order past that, volumes, coincident depths, too long) it classifies itself, so
+// that the usual passes take them from there. It stands in for the statistics pass, the tile map,
+// classify_kernel and the PPC pass of a chunk that the policy would give a warp per pixel
+// (GpuSchedulePolicy::deep_pass). Included by flatten_cuda.cu.
 #pragma once
 
 #include "cuda/band_pvt.cuh"
@@ -19,7 +20,13 @@ namespace cuda {
 namespace detail {
 
 constexpr int kDeepPassThreads = 256;
-static_assert(kDeepPassSortMax == kWalkItems * 32u, "the deep pass sorts pixels of one step");
+constexpr uint32_t kDeepPassStep = kWalkItems * 32u;
+static_assert(kDeepPassStepSortMax == kDeepPassStep, "the deep pass sorts a step in registers");
+static_assert((kDeepPassSortMax & (kDeepPassSortMax - 1)) == 0 && kDeepPassSortMax > kDeepPassStep,
+              "the deep pass sorts pixels past one step in whole bitonic networks");
+
+/// The shared memory of a deep_pass_kernel block that sorts pixels of up to kDeepPassSortMax.
+constexpr size_t kDeepPassSortBytes = kDeepPassThreads / 32 * kDeepPassSortMax * sizeof(uint64_t);
 
 /// (z, position) a is before b.
 __device__ __forceinline__ bool depth_before(float za, uint32_t pa, float zb, uint32_t pb)
@@ -90,51 +97,91 @@ __device__ __forceinline__ bool rises_strictly(uint32_t lane, const float (&z)[k
     return __all_sync(0xffffffffu, rising);
 }
 
-/// Whether pixel [s, e) holds point samples (ZBack not beyond Z) at distinct depths, none NaN,
-/// in order or of at most kDeepPassSortMax samples, and if so its composite in sum, the same on
-/// every lane (was_unsorted: it was sorted here). The warp walks it kWalkItems * 32 samples a
-/// step (fold_walk_step, the PPC walk's arithmetic), loading each sample's alpha and colours with
-/// its depth; past opacity it reads the depths only. A pixel of one step found out of order is
-/// sorted by depth in registers (sort_step_by_depth) and its samples read again in that order,
-/// from the cache lines just read.
-template <int NC>
-__device__ __forceinline__ bool composite_deep(const BandView& b, const PassView& pass,
-                                               uint32_t lane, uint32_t s, uint32_t e,
-                                               FrontToBack<NC>& sum, bool& was_unsorted)
+/// Sorts pixel [s, s + n), n <= kDeepPassSortMax, by depth, stably, across the warp: a bitonic
+/// network over the warp's keys in shared memory, (order_key(z), position) so that every key is
+/// distinct, padded to a power of two (at least 32) with the largest key. Afterwards the low
+/// half of keys[r] is the position in the pixel of its r-th sample in depth order.
+__device__ __forceinline__ void sort_pixel_by_depth(const BandView& b, uint32_t lane, uint32_t s,
+                                                    uint32_t n, uint64_t* keys)
+{
+    uint32_t size = 32;
+    while (size < n)
+        size <<= 1;
+    __syncwarp(); // every lane is done reading the pixel before's order
+    for (uint32_t r = lane; r < size; r += 32)
+        keys[r] = r < n ? (uint64_t(order_key(b.z[s + r])) << 32) | r : ~uint64_t(0);
+    __syncwarp();
+    for (uint32_t k = 2; k <= size; k <<= 1) {
+        for (uint32_t d = k >> 1; d > 0; d >>= 1) {
+            for (uint32_t t = lane; t < size / 2; t += 32) { // pair t: lo, and lo + d
+                const uint32_t lo = ((t & ~(d - 1)) << 1) | (t & (d - 1)), hi = lo | d;
+                const uint64_t a = keys[lo], c = keys[hi];
+                if ((a > c) == ((lo & k) == 0)) {
+                    keys[lo] = c;
+                    keys[hi] = a;
+                }
+            }
+            __syncwarp();
+        }
+    }
+}
+
+/// How a warp's walk of a pixel ended.
+enum class DeepWalk { Composited, NotPoints, OutOfOrder, Tied };
+
+/// The warp walks pixel [s, e) kDeepPassStep samples a step, in stored order or (kSorted) in the
+/// order of sort_pixel_by_depth's keys, and composites it in sum, the same on every lane
+/// (fold_walk_step, the PPC walk's arithmetic), while it checks that the samples are points
+/// (ZBack not beyond Z) at strictly rising depths, none NaN (else Tied). It loads each sample's
+/// alpha and colours with its depth; past opacity it reads the depths only. A pixel of one step
+/// found out of order in stored order is sorted by depth in registers (sort_step_by_depth) and
+/// its samples read again in that order, from the cache lines just read; a longer one is
+/// OutOfOrder (was_unsorted: it was sorted here).
+template <int NC, bool kSorted>
+__device__ __forceinline__ DeepWalk walk_deep(const BandView& b, const PassView& pass,
+                                              uint32_t lane, uint32_t s, uint32_t e,
+                                              const uint64_t* sorted, FrontToBack<NC>& sum,
+                                              bool& was_unsorted)
 {
     constexpr int kC = NC > 0 ? NC : 1;
     float step_last = 0.0f; // the depth of the step before's last sample
-    for (uint32_t i0 = s; i0 < e; i0 += kWalkItems * 32u) {
+    for (uint32_t i0 = s; i0 < e; i0 += kDeepPassStep) {
         const bool colours = sum.t != 0.0; // the same on every lane
-        const uint32_t n = min(e - i0, kWalkItems * 32u);
+        const uint32_t n = min(e - i0, kDeepPassStep);
         float z[kWalkItems], a[kWalkItems], col[kC][kWalkItems];
         uint32_t idx[kWalkItems];
         bool points = true;
 #pragma unroll
         for (int j = 0; j < kWalkItems; ++j) {
-            const uint32_t i = i0 + lane * kWalkItems + uint32_t(j);
-            idx[j] = i < e ? i : UINT_MAX;
+            const uint32_t i = i0 + lane * kWalkItems + uint32_t(j); // the place in the walk
+            if constexpr (kSorted)
+                idx[j] = i < e ? s + uint32_t(sorted[i - s]) : UINT_MAX;
+            else
+                idx[j] = i < e ? i : UINT_MAX;
             const bool load = idx[j] != UINT_MAX;
-            z[j] = load ? b.z[i] : INFINITY;
+            const uint32_t at = kSorted ? idx[j] : i; // the sample's
+            z[j] = load ? b.z[at] : INFINITY;
             if (load) // a volume, or NaN, is not taken
-                points = points && (b.zback ? b.zback[i] : z[j]) <= z[j];
-            a[j] = load && colours ? pass.alpha[i] : 0.0f;
+                points = points && (b.zback ? b.zback[at] : z[j]) <= z[j];
+            a[j] = load && colours ? pass.alpha[at] : 0.0f;
 #pragma unroll
             for (int k = 0; k < NC; ++k)
-                col[k][j] = load && colours ? pass.col[k][i] : 0.0f;
+                col[k][j] = load && colours ? pass.col[k][at] : 0.0f;
         }
         if (!__all_sync(0xffffffffu, points))
-            return false;
+            return DeepWalk::NotPoints;
         if (!rises_strictly(lane, z, n, step_last, i0 == s)) {
-            if (e - s > kDeepPassSortMax)
-                return false; // out of order past one step: the band sorts take it
+            if (kSorted)
+                return DeepWalk::Tied;
+            if (e - s > kDeepPassStep)
+                return DeepWalk::OutOfOrder;
             uint32_t pos[kWalkItems];
 #pragma unroll
             for (int j = 0; j < kWalkItems; ++j)
                 pos[j] = lane * kWalkItems + uint32_t(j);
             sort_step_by_depth(lane, z, pos);
             if (!rises_strictly(lane, z, n, 0.0f, true))
-                return false; // two samples at one depth: the general path's
+                return DeepWalk::Tied;
             was_unsorted = true;
 #pragma unroll
             for (int j = 0; j < kWalkItems; ++j) {
@@ -156,7 +203,28 @@ __device__ __forceinline__ bool composite_deep(const BandView& b, const PassView
             over_behind<NC>(sum.t, sum.c, rt, rc);
         }
     }
-    return true;
+    return DeepWalk::Composited;
+}
+
+/// Whether pixel [s, e) holds point samples at distinct depths, none NaN, in order, of one step
+/// or (kSortLong) of at most kDeepPassSortMax samples, and if so its composite in sum
+/// (was_unsorted: it was sorted here). A pixel past one step found out of order is sorted in
+/// the warp's keys and walked again in that order.
+template <int NC, bool kSortLong>
+__device__ __forceinline__ bool
+composite_deep(const BandView& b, const PassView& pass, uint32_t lane, uint32_t s, uint32_t e,
+               uint64_t* keys, FrontToBack<NC>& sum, bool& was_unsorted)
+{
+    DeepWalk walk = walk_deep<NC, false>(b, pass, lane, s, e, nullptr, sum, was_unsorted);
+    if constexpr (kSortLong) {
+        if (walk == DeepWalk::OutOfOrder && e - s <= kDeepPassSortMax) {
+            sort_pixel_by_depth(b, lane, s, e - s, keys);
+            sum = FrontToBack<NC>();
+            was_unsorted = true;
+            walk = walk_deep<NC, true>(b, pass, lane, s, e, keys, sum, was_unsorted);
+        }
+    }
+    return walk == DeepWalk::Composited;
 }
 
 /// The one pass over a deep chunk under the default options with one compositing pass (the
@@ -165,15 +233,22 @@ __device__ __forceinline__ bool composite_deep(const BandView& b, const PassView
 /// work) and kDone; any other gets the class bits and statistics stats_kernel<true> gives it,
 /// its sort class among them. Every pixel's count goes into the chunk's statistics.
 ///
-/// Four blocks a multiprocessor: the in-warp sort took the kernel from 64 registers to 80 and 3
-/// blocks, which cost 64M sorted chunks 10 % (H100, mean 1024: 116.8 G/s against 130.8); held
-/// to 64 (16 bytes spilled) they keep it (129.8) and the sort's gain (1M unsorted 64: 16.5
-/// against 14.5 at 80 registers, 7.8 without the sort).
-template <int NC>
+/// kSortLong (GpuSchedulePolicy::deep_sort_max_mean) gives each warp kDeepPassSortMax keys of
+/// the block's shared memory (kDeepPassSortBytes) to sort pixels past one step in. It is a
+/// separate kernel because the second walk costs the first registers: at 3 colours the kernel
+/// without it spills nothing, with it 40 bytes, and on 64M sorted chunks of mean 1024 (pixels
+/// too long for it) it ran 5 % slower (H100: 123.3 G/s against 130.4).
+///
+/// Four blocks a multiprocessor: left to itself the kernel takes up to 78 registers and 3
+/// blocks, which cost 64M sorted chunks 10 % (H100, mean 1024: 116.8 G/s against 130.8, with the
+/// sort in registers); held to 64 they keep it.
+template <int NC, bool kSortLong>
 __global__ void __launch_bounds__(kDeepPassThreads, 4)
     deep_pass_kernel(BandView b, PassView pass, FinishView fv, DevStats* st, BinLists lists,
                      uint32_t max_len)
 {
+    extern __shared__ uint64_t s_keys[]; // kDeepPassSortBytes with kSortLong, else none
+    uint64_t* keys = s_keys + threadIdx.x / 32u * kDeepPassSortMax;
     Tally tally;
     const uint32_t lane = threadIdx.x & 31u;
     const uint32_t warps = gridDim.x * (blockDim.x / 32u);
@@ -181,8 +256,8 @@ __global__ void __launch_bounds__(kDeepPassThreads, 4)
         const uint32_t s = b.off[p], e = b.off[p + 1], n = e - s;
         FrontToBack<NC> sum;
         bool was_unsorted = false;
-        const bool finished =
-            n <= max_len && composite_deep<NC>(b, pass, lane, s, e, sum, was_unsorted);
+        const bool finished = n <= max_len && composite_deep<NC, kSortLong>(
+                                                  b, pass, lane, s, e, keys, sum, was_unsorted);
         const uint32_t f = finished ? kDone : stored_order_flags(pixel_bits_by_warp(b, lane, s, e));
         if (lane != 0)
             continue;

@@ -306,11 +306,12 @@ OutputBuffers output_layout(Layout& layout, const ChannelPlan& plan, int npix, u
     return b;
 }
 
-/// Blocks of `threads` of `kernel` a multiprocessor holds at once (at least 1).
-template <class Kernel> int resident_blocks(Kernel kernel, int threads)
+/// Blocks of `threads` of `kernel`, with `smem` bytes of dynamic shared memory, a multiprocessor
+/// holds at once (at least 1).
+template <class Kernel> int resident_blocks(Kernel kernel, int threads, size_t smem = 0)
 {
     int per_sm = 0;
-    FPC_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, kernel, threads, 0));
+    FPC_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, kernel, threads, smem));
     return std::max(1, per_sm);
 }
 
@@ -391,27 +392,41 @@ void launch_shallow(int ncol, int sms, cudaStream_t s, const BandView& b, const 
 }
 
 /// deep_pass_kernel over a chunk, a grid of as many blocks as the device holds at once (or one
-/// warp per pixel, if fewer).
-template <int NC>
+/// warp per pixel, if fewer); kSortLong gives it the shared memory to sort pixels past one step.
+template <int NC, bool kSortLong>
 void launch_deep_pass(int sms, cudaStream_t s, const BandView& b, const PassView& pv,
                       const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t max_len)
 {
-    const unsigned blocks =
-        std::min(grid(uint64_t(b.npix) * 32u, kDeepPassThreads),
-                 unsigned(resident_blocks(deep_pass_kernel<NC>, kDeepPassThreads) * sms));
-    deep_pass_kernel<NC><<<blocks, kDeepPassThreads, 0, s>>>(b, pv, fv, st, lists, max_len);
+    const size_t smem = kSortLong ? kDeepPassSortBytes : 0;
+    const unsigned blocks = std::min(
+        grid(uint64_t(b.npix) * 32u, kDeepPassThreads),
+        unsigned(resident_blocks(deep_pass_kernel<NC, kSortLong>, kDeepPassThreads, smem) * sms));
+    deep_pass_kernel<NC, kSortLong>
+        <<<blocks, kDeepPassThreads, smem, s>>>(b, pv, fv, st, lists, max_len);
     FPC_CUDA_CHECK_LAUNCH(deep_pass_kernel);
 }
 
+template <int NC>
+void launch_deep_pass(int sms, cudaStream_t s, const BandView& b, const PassView& pv,
+                      const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t max_len,
+                      bool sort_long)
+{
+    if (sort_long)
+        launch_deep_pass<NC, true>(sms, s, b, pv, fv, st, lists, max_len);
+    else
+        launch_deep_pass<NC, false>(sms, s, b, pv, fv, st, lists, max_len);
+}
+
 void launch_deep_pass(int ncol, int sms, cudaStream_t s, const BandView& b, const PassView& pv,
-                      const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t max_len)
+                      const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t max_len,
+                      bool sort_long)
 {
     switch (ncol) {
-    case 0: launch_deep_pass<0>(sms, s, b, pv, fv, st, lists, max_len); break;
-    case 1: launch_deep_pass<1>(sms, s, b, pv, fv, st, lists, max_len); break;
-    case 2: launch_deep_pass<2>(sms, s, b, pv, fv, st, lists, max_len); break;
-    case 3: launch_deep_pass<3>(sms, s, b, pv, fv, st, lists, max_len); break;
-    default: launch_deep_pass<4>(sms, s, b, pv, fv, st, lists, max_len); break;
+    case 0: launch_deep_pass<0>(sms, s, b, pv, fv, st, lists, max_len, sort_long); break;
+    case 1: launch_deep_pass<1>(sms, s, b, pv, fv, st, lists, max_len, sort_long); break;
+    case 2: launch_deep_pass<2>(sms, s, b, pv, fv, st, lists, max_len, sort_long); break;
+    case 3: launch_deep_pass<3>(sms, s, b, pv, fv, st, lists, max_len, sort_long); break;
+    default: launch_deep_pass<4>(sms, s, b, pv, fv, st, lists, max_len, sort_long); break;
     }
 }
 
@@ -463,7 +478,8 @@ std::ostream& operator<<(std::ostream& os, const GpuSchedulePolicy& policy)
               << ", warp_pixel_max_pixels=" << policy.warp_pixel_max_pixels
               << ", warp_pixel_max_depth_share=" << policy.warp_pixel_max_depth_share
               << ", deep_one_pass=" << policy.deep_one_pass
-              << ", deep_rest_max_pixels=" << policy.deep_rest_max_pixels << "}";
+              << ", deep_rest_max_pixels=" << policy.deep_rest_max_pixels
+              << ", deep_sort_max_mean=" << policy.deep_sort_max_mean << "}";
 }
 
 std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
@@ -791,7 +807,8 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             }
         } else if (deep_pass) {
             launch_deep_pass(passes[0].ncol, m.sms, s, b, passes[0], fv, m.buf.stats, m.buf.lists,
-                             policy.deep_pass_max_depth(uint64_t(m.nsamp)));
+                             policy.deep_pass_max_depth(uint64_t(m.nsamp)),
+                             double(m.nsamp) <= policy.deep_sort_max_mean * double(m.npix));
             m.read_stats();
         } else {
             if (classify_pixels) {

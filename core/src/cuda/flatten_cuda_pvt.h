@@ -16,9 +16,11 @@ FPC_NAMESPACE_BEGIN
 namespace cuda {
 
 /// Pixels of at most this many samples that the deep one pass (GpuSchedulePolicy::deep_one_pass)
-/// finds out of order it sorts itself, in its warp's registers; longer ones it leaves to the
-/// band sorts.
-constexpr uint32_t kDeepPassSortMax = 128;
+/// finds out of order it sorts itself: those of one step, up to kDeepPassStepSortMax, in its
+/// warp's registers, longer ones in shared memory where GpuSchedulePolicy::deep_sort_max_mean
+/// lets it; longer ones still it leaves to the band sorts.
+constexpr uint32_t kDeepPassSortMax = 512;
+constexpr uint32_t kDeepPassStepSortMax = 128;
 
 /// When Schedule::Auto composites a chunk pixel-parallel on the GPU: when PPC would give each
 /// of its pixels a warp (warp_per_pixel) and its deepest pixel holds at most
@@ -91,10 +93,10 @@ struct GpuSchedulePolicy {
     /// classify_kernel and the PPC pass took four. H100, Auto, G/s, against those four: 1M sorted
     /// mean 48 16.9 -> 24.6, 64 18.4 -> 30.2, 1024 18.8 -> 29.0 (36 us); 64M sorted 1024 112.9
     /// -> 137.6, 4096 116.0 -> 136.4. Unsorted pixels of at most kDeepPassSortMax samples it
-    /// sorts itself (1M unsorted 48 7.7 -> 13.2, 64 7.8 -> 16.5); chunks with longer ones still
-    /// take the band sorts for those, within the noise of before. Its window is warp_per_pixel's:
-    /// past 200,000 pixels it gained on sorted chunks (64M 96 89.5 -> 106.3, 256 99.3 -> 124.9) but
-    /// cost unsorted ones the wasted read (64M 64 27.0
+    /// sorts itself (one step in registers: 1M unsorted 48 7.7 -> 13.2, 64 7.8 -> 16.5; longer
+    /// ones: deep_sort_max_mean); chunks with longer ones still take the band sorts for those. Its
+    /// window is warp_per_pixel's: past 200,000 pixels it gained on sorted chunks (64M 96 89.5 ->
+    /// 106.3, 256 99.3 -> 124.9) but cost unsorted ones the wasted read (64M 64 27.0
     /// -> 19.0, 256 22.7 -> 21.2), and below a mean of 40 it lost (64M 32 87.0 -> 38.5).
     bool deep_one_pass = true;
     /// Under Auto, when the deep one pass leaves at most this many pixels (unsorted ones past
@@ -104,6 +106,14 @@ struct GpuSchedulePolicy {
     /// left) 9.5 against 8.6, 1024 (1,024) 9.2 against 8.0; but 64M 4096 (16,384) 7.6 against
     /// 19.5 and 1024 (65,536) 13.8 against 22.2.
     uint64_t deep_rest_max_pixels = 8192;
+    /// The deep one pass sorts out-of-order pixels past one step (kDeepPassStepSortMax, up to
+    /// kDeepPassSortMax) in shared memory in chunks of at most this mean depth (empty pixels
+    /// counted), where such pixels are common; deeper chunks, of few pixels that fit, take the
+    /// kernel without that sort, whose walk keeps its registers. H100, Auto, G/s, against the
+    /// band sorts: 1M unsorted mean 96 10.7 -> 16.4, 128 9.8 -> 13.0, 256 9.2 -> 9.7 (H200: 9.9
+    /// -> 15.1, 9.1 -> 12.4, 8.3 -> 10.3); the sorting kernel on 64M sorted 1024 cost 5 % (123.3
+    /// against 130.4).
+    double deep_sort_max_mean = 512.0;
 
     /// Whether a chunk of this many pixels holding this many samples each on average (empty
     /// ones counted) takes the deep one pass.
@@ -156,6 +166,7 @@ struct GpuSchedulePolicy {
                a.warp_pixel_max_depth_share == b.warp_pixel_max_depth_share &&
                a.deep_one_pass == b.deep_one_pass &&
                a.deep_rest_max_pixels == b.deep_rest_max_pixels &&
+               a.deep_sort_max_mean == b.deep_sort_max_mean &&
                a.pixel_max_depth == b.pixel_max_depth && a.pixel_min_pixels == b.pixel_min_pixels &&
                a.one_pass_max_mean == b.one_pass_max_mean &&
                a.classify_max_mean == b.classify_max_mean;
