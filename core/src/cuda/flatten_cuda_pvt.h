@@ -48,8 +48,10 @@ struct GpuSchedulePolicy {
     double unsorted_walk_max_mean = 384.0;
     uint32_t pixel_max_depth = 2048;
     /// One thread per pixel: at 1M fragments of mean depth 64 (16,384 pixels) PPC gave 8.7 G/s
-    /// against FPC's 15.8; at 65,536 pixels (mean 16) 18.0 against 15.8; even at 32,942.
-    uint64_t pixel_min_pixels = 49152;
+    /// against FPC's 15.8; at 65,536 pixels (mean 16) 18.0 against 15.8; even at 32,942; at
+    /// 43,890 (mean 24, sorted) 18.9-19.8 against 16.7-18.0 in three H100 sweeps, where 49,152
+    /// had sent the chunk to FPC (Auto 0.886 of PPC in the last).
+    uint64_t pixel_min_pixels = 40000;
     /// Chunks of at most this many samples per pixel (empty pixels counted) go through the one
     /// pass that sorts, composites and finishes each short pixel in one read (shallow_pvt.cuh),
     /// under Auto and Pixel when the options are the defaults and one compositing pass does. On
