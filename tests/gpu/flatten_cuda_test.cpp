@@ -317,9 +317,10 @@ TEST(CudaFlatten, DeviceResidentRunsAgreeAndReportWhatTheyFound)
 /// Auto's choice follows GpuSchedulePolicy: at a mean depth of 16, sorted chunks composite
 /// pixel-parallel and unsorted ones fragment-parallel; at 64, where PPC's warps walk their
 /// pixels, unsorted ones pixel-parallel too; chunks of too few pixels to fill the device a
-/// thread each fragment-parallel at a mean of 8, pixel-parallel (the deep one pass, a warp each)
-/// at 48, sorted or not, and past kDeepPassSortMax unsorted (the pixels the deep pass leaves are
-/// sorted by the band sorts, then each gets a warp). Results equal the reference either way.
+/// thread each fragment-parallel at a mean of 8 and 24 (below deep_pass_min_mean), pixel-parallel
+/// (the deep one pass, a warp each) at 32 unsorted and 48 sorted or not, and past
+/// kDeepPassSortMax unsorted (the pixels the deep pass leaves are sorted by the band sorts, then
+/// each gets a warp). Results equal the reference either way.
 TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
 {
     FPC_REQUIRE_CUDA();
@@ -337,6 +338,8 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
     ASSERT_GE(policy.warp_pixel_max_depth_share * 48.0 * double(64 * 32), 48.0);
     ASSERT_GE(policy.warp_pixel_max_depth_share * 600.0 * double(64 * 32), 600.0);
     ASSERT_TRUE(policy.deep_one_pass);
+    ASSERT_TRUE(policy.deep_pass(uint64_t(64 * 32), 32.0));
+    ASSERT_FALSE(policy.deep_pass(uint64_t(64 * 32), 24.0));
     ASSERT_LE(48u, cuda::kDeepPassSortMax);
     ASSERT_GT(600u, cuda::kDeepPassSortMax);
     struct Case {
@@ -350,7 +353,8 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
     for (const Case& c :
          {Case{256, 256, 16, false, Schedule::Pixel}, Case{256, 256, 16, true, Schedule::Fragment},
           Case{64, 32, 8, false, Schedule::Fragment}, Case{64, 32, 48, false, Schedule::Pixel},
-          Case{64, 32, 48, true, Schedule::Pixel}, Case{64, 32, 600, true, Schedule::Pixel},
+          Case{64, 32, 48, true, Schedule::Pixel}, Case{64, 32, 32, true, Schedule::Pixel},
+          Case{64, 32, 24, false, Schedule::Fragment}, Case{64, 32, 600, true, Schedule::Pixel},
           Case{256, 192, 64, true, Schedule::Pixel}}) {
         const std::vector<uint32_t> counts(size_t(c.width * c.height), c.depth);
         const DeepImage deep = points_image(c.width, c.height, counts, 409, c.unsorted, 0.2f);

@@ -479,7 +479,8 @@ std::ostream& operator<<(std::ostream& os, const GpuSchedulePolicy& policy)
               << ", warp_pixel_max_depth_share=" << policy.warp_pixel_max_depth_share
               << ", deep_one_pass=" << policy.deep_one_pass
               << ", deep_rest_max_pixels=" << policy.deep_rest_max_pixels
-              << ", deep_sort_max_mean=" << policy.deep_sort_max_mean << "}";
+              << ", deep_sort_max_mean=" << policy.deep_sort_max_mean
+              << ", deep_pass_min_mean=" << policy.deep_pass_min_mean << "}";
 }
 
 std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)

@@ -87,19 +87,20 @@ struct GpuSchedulePolicy {
     /// 1024 0.567 against 0.853, 4096 0.554 against 0.838. 1/512 keeps the 1M runs' deepest
     /// pixels (about 1,150 at a mean of 1024) and the 64M ones, and sends the 1M tails to FPC.
     double warp_pixel_max_depth_share = 1.0 / 512.0;
-    /// Chunks that would give a warp per pixel by their size and mean depth (empty pixels
-    /// counted) take the deep one pass first, under Auto and Pixel when the options are the
-    /// defaults and one compositing pass does (deep_pass_pvt.cuh): a warp per pixel checks the
-    /// order as it composites and finishes each sorted pixel of at most deep_pass_max_depth
-    /// samples, and classifies the rest, in one launch where the statistics pass, the tile map,
-    /// classify_kernel and the PPC pass took four. H100, Auto, G/s, against those four: 1M sorted
-    /// mean 48 16.9 -> 24.6, 64 18.4 -> 30.2, 1024 18.8 -> 29.0 (36 us); 64M sorted 1024 112.9
+    /// Chunks of the size that gets a warp per pixel (warp_per_pixel) and of mean depth at least
+    /// deep_pass_min_mean (empty pixels counted) take the deep one pass first, under Auto and Pixel
+    /// when the options are the defaults and one compositing pass does (deep_pass_pvt.cuh): a warp
+    /// per pixel checks the order as it composites and finishes each sorted pixel of at most
+    /// deep_pass_max_depth samples, and classifies the rest, in one launch where the statistics
+    /// pass, the tile map, classify_kernel and the PPC pass took four. H100, Auto, G/s, against
+    /// those four: 1M sorted mean 48 16.9 -> 24.6, 64 18.4 -> 30.2, 1024 18.8 -> 29.0 (36 us); 64M
+    /// sorted 1024 112.9
     /// -> 137.6, 4096 116.0 -> 136.4. Unsorted pixels of at most kDeepPassSortMax samples it
     /// sorts itself (one step in registers: 1M unsorted 48 7.7 -> 13.2, 64 7.8 -> 16.5; longer
     /// ones: deep_sort_max_mean); chunks with longer ones still take the band sorts for those. Its
-    /// window is warp_per_pixel's: past 200,000 pixels it gained on sorted chunks (64M 96 89.5 ->
-    /// 106.3, 256 99.3 -> 124.9) but cost unsorted ones the wasted read (64M 64 27.0
-    /// -> 19.0, 256 22.7 -> 21.2), and below a mean of 40 it lost (64M 32 87.0 -> 38.5).
+    /// window of pixels is warp_per_pixel's: past 200,000 pixels it gained on sorted chunks (64M
+    /// 96 89.5 -> 106.3, 256 99.3 -> 124.9) but cost unsorted ones the wasted read (64M 64 27.0
+    /// -> 19.0, 256 22.7 -> 21.2), and at a mean of 32 sorted ones too (64M 87.0 -> 38.5).
     bool deep_one_pass = true;
     /// Under Auto, when the deep one pass leaves at most this many pixels (unsorted ones past
     /// kDeepPassSortMax, in the main), each gets a warp in PPC, which skips the finished ones,
@@ -116,12 +117,21 @@ struct GpuSchedulePolicy {
     /// -> 15.1, 9.1 -> 12.4, 8.3 -> 10.3); the sorting kernel on 64M sorted 1024 cost 5 % (123.3
     /// against 130.4).
     double deep_sort_max_mean = 512.0;
+    /// The deep one pass takes chunks from this mean depth (empty pixels counted; its window of
+    /// pixels is warp_per_pixel's), below warp_pixel_min_mean: finishing every pixel in one
+    /// launch outweighs the warps' idle lanes from about 28 samples. H100, 1M, Auto, G/s, the
+    /// deep pass against the schedules of a thread per pixel (31 repetitions): sorted mean 26
+    /// 16.8 against 18.6, 28 17.8 against 17.1, 30 19.4 / 17.3, 32 19.0 / 17.2, 36 19.3 / 15.7, 40
+    /// (39.9, below warp_pixel_min_mean) 23.8 / 15.2; unsorted 26 8.9 / 9.1, 28 9.6 / 8.7, 32
+    /// 10.3 / 8.2, 36 11.2 / 7.9. From 16 it lost (16: 13.2 against 20.7; unsorted 6.0 / 8.9).
+    double deep_pass_min_mean = 27.0;
 
     /// Whether a chunk of this many pixels holding this many samples each on average (empty
     /// ones counted) takes the deep one pass.
     bool deep_pass(uint64_t pixels, double mean_depth) const
     {
-        return deep_one_pass && warp_per_pixel(pixels, mean_depth, false);
+        return deep_one_pass && mean_depth >= deep_pass_min_mean &&
+               pixels >= warp_pixel_min_pixels && pixels < warp_pixel_max_pixels;
     }
 
     /// The deepest pixel the deep one pass takes in a chunk of this many samples: the one that
@@ -169,6 +179,7 @@ struct GpuSchedulePolicy {
                a.deep_one_pass == b.deep_one_pass &&
                a.deep_rest_max_pixels == b.deep_rest_max_pixels &&
                a.deep_sort_max_mean == b.deep_sort_max_mean &&
+               a.deep_pass_min_mean == b.deep_pass_min_mean &&
                a.pixel_max_depth == b.pixel_max_depth && a.pixel_min_pixels == b.pixel_min_pixels &&
                a.one_pass_max_mean == b.one_pass_max_mean &&
                a.classify_max_mean == b.classify_max_mean;
