@@ -306,15 +306,22 @@ __device__ __forceinline__ uint32_t stored_order_flags(uint32_t f)
 /// (64M fragments at depth 2, H200; the tiled classify 3.3).
 constexpr uint32_t kThreadClassifyMax = 64;
 
-/// pixel_bits of pixel [s, e), the same on every lane of the warp, which reads it together, 32
-/// samples a step.
+/// The class bits samples [from, to) of a pixel ending at e set, the same on every lane of the
+/// warp, which reads them together, 32 samples a step.
+__device__ __forceinline__ uint32_t part_bits_by_warp(const BandView& b, uint32_t lane,
+                                                      uint32_t from, uint32_t to, uint32_t e)
+{
+    uint32_t bits = 0;
+    for (uint32_t i = from + lane; i < to; i += 32)
+        bits |= sample_bits(b, i, e, 0);
+    return __reduce_or_sync(0xffffffffu, bits);
+}
+
+/// pixel_bits of pixel [s, e), the same on every lane of the warp, which reads it together.
 __device__ __forceinline__ uint32_t pixel_bits_by_warp(const BandView& b, uint32_t lane, uint32_t s,
                                                        uint32_t e)
 {
-    uint32_t bits = 0;
-    for (uint32_t i = s + lane; i < e; i += 32)
-        bits |= sample_bits(b, i, e, 0);
-    return __reduce_or_sync(0xffffffffu, bits);
+    return part_bits_by_warp(b, lane, s, e, e);
 }
 
 /// pixel_bits of each lane's pixel [s, e): a lane's own loop up to kThreadClassifyMax samples,

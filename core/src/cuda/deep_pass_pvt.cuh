@@ -135,9 +135,9 @@ enum class DeepWalk { Composited, NotPoints, OutOfOrder, Tied };
 /// (ZBack not beyond Z) at strictly rising depths, none NaN (else Tied). It loads each sample's
 /// alpha and colours with its depth; past opacity it reads the depths only. A pixel of one step
 /// found out of order in stored order is sorted by depth in registers (sort_step_by_depth) and
-/// its samples read again in that order, from the cache lines just read; a longer one is
-/// OutOfOrder (was_unsorted: it was sorted here).
-template <int NC, bool kSorted>
+/// its samples read again in that order, from the cache lines just read (unless !kSortsStep: a
+/// part of a pixel); a longer one is OutOfOrder (was_unsorted: it was sorted here).
+template <int NC, bool kSorted, bool kSortsStep = true>
 __device__ __forceinline__ DeepWalk walk_deep(const BandView& b, const PassView& pass,
                                               uint32_t lane, uint32_t s, uint32_t e,
                                               const uint64_t* sorted, FrontToBack<NC>& sum,
@@ -171,25 +171,29 @@ __device__ __forceinline__ DeepWalk walk_deep(const BandView& b, const PassView&
         if (!__all_sync(0xffffffffu, points))
             return DeepWalk::NotPoints;
         if (!rises_strictly(lane, z, n, step_last, i0 == s)) {
-            if (kSorted)
+            if constexpr (kSorted) {
                 return DeepWalk::Tied;
-            if (e - s > kDeepPassStep)
+            } else if constexpr (!kSortsStep) {
                 return DeepWalk::OutOfOrder;
-            uint32_t pos[kWalkItems];
+            } else {
+                if (e - s > kDeepPassStep)
+                    return DeepWalk::OutOfOrder;
+                uint32_t pos[kWalkItems];
 #pragma unroll
-            for (int j = 0; j < kWalkItems; ++j)
-                pos[j] = lane * kWalkItems + uint32_t(j);
-            sort_step_by_depth(lane, z, pos);
-            if (!rises_strictly(lane, z, n, 0.0f, true))
-                return DeepWalk::Tied;
-            was_unsorted = true;
+                for (int j = 0; j < kWalkItems; ++j)
+                    pos[j] = lane * kWalkItems + uint32_t(j);
+                sort_step_by_depth(lane, z, pos);
+                if (!rises_strictly(lane, z, n, 0.0f, true))
+                    return DeepWalk::Tied;
+                was_unsorted = true;
 #pragma unroll
-            for (int j = 0; j < kWalkItems; ++j) {
-                idx[j] = pos[j] < n ? s + pos[j] : UINT_MAX;
-                a[j] = idx[j] != UINT_MAX ? pass.alpha[idx[j]] : 0.0f;
+                for (int j = 0; j < kWalkItems; ++j) {
+                    idx[j] = pos[j] < n ? s + pos[j] : UINT_MAX;
+                    a[j] = idx[j] != UINT_MAX ? pass.alpha[idx[j]] : 0.0f;
 #pragma unroll
-                for (int k = 0; k < NC; ++k)
-                    col[k][j] = idx[j] != UINT_MAX ? pass.col[k][idx[j]] : 0.0f;
+                    for (int k = 0; k < NC; ++k)
+                        col[k][j] = idx[j] != UINT_MAX ? pass.col[k][idx[j]] : 0.0f;
+                }
             }
         }
         // Read by the next step only, which follows a full one.

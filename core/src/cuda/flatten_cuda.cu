@@ -5,6 +5,7 @@
 #include "cuda/band_pvt.cuh"
 #include "cuda/composite_pvt.cuh"
 #include "cuda/cuda_check_pvt.cuh"
+#include "cuda/deep_block_pvt.cuh"
 #include "cuda/deep_pass_pvt.cuh"
 #include "cuda/device.h"
 #include "cuda/flatten_cuda.h"
@@ -430,6 +431,30 @@ void launch_deep_pass(int ncol, int sms, cudaStream_t s, const BandView& b, cons
     }
 }
 
+/// deep_block_kernel over a chunk, a block per pixel, at most as many as the device holds at once.
+template <int NC>
+void launch_deep_block(int sms, cudaStream_t s, const BandView& b, const PassView& pv,
+                       const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t max_len)
+{
+    const unsigned blocks = std::min(
+        unsigned(b.npix), unsigned(resident_blocks(deep_block_kernel<NC>, kDeepPassThreads) * sms));
+    deep_block_kernel<NC>
+        <<<std::max(1u, blocks), kDeepPassThreads, 0, s>>>(b, pv, fv, st, lists, max_len);
+    FPC_CUDA_CHECK_LAUNCH(deep_block_kernel);
+}
+
+void launch_deep_block(int ncol, int sms, cudaStream_t s, const BandView& b, const PassView& pv,
+                       const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t max_len)
+{
+    switch (ncol) {
+    case 0: launch_deep_block<0>(sms, s, b, pv, fv, st, lists, max_len); break;
+    case 1: launch_deep_block<1>(sms, s, b, pv, fv, st, lists, max_len); break;
+    case 2: launch_deep_block<2>(sms, s, b, pv, fv, st, lists, max_len); break;
+    case 3: launch_deep_block<3>(sms, s, b, pv, fv, st, lists, max_len); break;
+    default: launch_deep_block<4>(sms, s, b, pv, fv, st, lists, max_len); break;
+    }
+}
+
 void launch_fpc(int ncol, unsigned tiles, cudaStream_t s, const BandView& b, const PassView& pv,
                 const FpcPartials& part)
 {
@@ -480,7 +505,9 @@ std::ostream& operator<<(std::ostream& os, const GpuSchedulePolicy& policy)
               << ", deep_one_pass=" << policy.deep_one_pass
               << ", deep_rest_max_pixels=" << policy.deep_rest_max_pixels
               << ", deep_sort_max_mean=" << policy.deep_sort_max_mean
-              << ", deep_pass_min_mean=" << policy.deep_pass_min_mean << "}";
+              << ", deep_pass_min_mean=" << policy.deep_pass_min_mean
+              << ", deep_block_min_mean=" << policy.deep_block_min_mean
+              << ", deep_block_max_depth_share=" << policy.deep_block_max_depth_share << "}";
 }
 
 std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
@@ -775,10 +802,13 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
     const bool one_pass = m.nsamp > 0 &&
                           double(m.nsamp) <= policy.one_pass_max_mean * double(m.npix) &&
                           one_front_pass && options.schedule != Schedule::Fragment;
-    const bool deep_pass = m.nsamp > 0 && !one_pass && one_front_pass &&
-                           options.schedule != Schedule::Fragment &&
-                           policy.deep_pass(uint64_t(m.npix), double(m.nsamp) / double(m.npix));
-    if (!one_pass && !classify_pixels && !deep_pass)
+    const bool deep_pass_conditions =
+        m.nsamp > 0 && !one_pass && one_front_pass && options.schedule != Schedule::Fragment;
+    const double chunk_mean = double(m.nsamp) / double(m.npix);
+    const bool deep_pass = deep_pass_conditions && policy.deep_pass(uint64_t(m.npix), chunk_mean);
+    const bool deep_block =
+        deep_pass_conditions && !deep_pass && policy.deep_block(uint64_t(m.npix), chunk_mean);
+    if (!one_pass && !classify_pixels && !deep_pass && !deep_block)
         FPC_CUDA_CHECK(cudaMemsetAsync(m.buf.flags, 0, size_t(m.npix) * sizeof(uint32_t), s));
     bool fused_front = false; // the PPC pass (or the one pass) also wrote Z, ids and empty pixels
     uint64_t general_pixels = 0;
@@ -810,6 +840,10 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             launch_deep_pass(passes[0].ncol, m.sms, s, b, passes[0], fv, m.buf.stats, m.buf.lists,
                              policy.deep_pass_max_depth(uint64_t(m.nsamp)),
                              double(m.nsamp) <= policy.deep_sort_max_mean * double(m.npix));
+            m.read_stats();
+        } else if (deep_block) {
+            launch_deep_block(passes[0].ncol, m.sms, s, b, passes[0], fv, m.buf.stats, m.buf.lists,
+                              policy.deep_block_max_depth(uint64_t(m.nsamp)));
             m.read_stats();
         } else {
             if (classify_pixels) {
@@ -885,7 +919,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
 
         // Simple pixels: the paper's two schedules.
         if (rest_pixels == 0) {
-            fused_front = one_pass || deep_pass; // the one pass finished every pixel
+            fused_front = one_pass || deep_pass || deep_block; // the one pass finished them all
         } else if (schedule == Schedule::Pixel && one_front_pass) {
             launch_ppc<true>(form, passes[0].ncol, s, b, passes[0], fv);
             fused_front = true;

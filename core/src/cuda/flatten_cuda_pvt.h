@@ -125,6 +125,18 @@ struct GpuSchedulePolicy {
     /// (39.9, below warp_pixel_min_mean) 23.8 / 15.2; unsorted 26 8.9 / 9.1, 28 9.6 / 8.7, 32
     /// 10.3 / 8.2, 36 11.2 / 7.9. From 16 it lost (16: 13.2 against 20.7; unsorted 6.0 / 8.9).
     double deep_pass_min_mean = 27.0;
+    /// Chunks of fewer pixels than warp_pixel_min_pixels and of mean depth at least
+    /// deep_block_min_mean (empty pixels counted) take the deep one pass with a block per pixel
+    /// (deep_block_pvt.cuh), under the deep pass's conditions; it finishes the sorted pixels of
+    /// at most deep_block_max_depth_share of the chunk's samples. H100, 1M, Auto, G/s, against
+    /// pick()'s FPC: sorted mean 2048 (529 pixels) 16.0 -> 27.0, 4096 (256) 16.3 -> 27.1;
+    /// unsorted, which it leaves to the band sorts, 6.5 -> 6.4 at 4096. For the 1,024 pixels of
+    /// mean 1024 it gave what the warp per pixel gives (27.0). With one pixel of 20,000 samples
+    /// among them (`fig4 --tail 20000`, H200) it finishes that one too: sorted 2048 and 4096
+    /// 18.3 and 18.9 against FPC's 15.8 and 15.6; unsorted 4.0 against 4.1 (its warps classify
+    /// a part each; warp 0 alone, 3.1 and 2.8).
+    double deep_block_min_mean = 1024.0;
+    double deep_block_max_depth_share = 1.0 / 32.0;
 
     /// Whether a chunk of this many pixels holding this many samples each on average (empty
     /// ones counted) takes the deep one pass.
@@ -132,6 +144,20 @@ struct GpuSchedulePolicy {
     {
         return deep_one_pass && mean_depth >= deep_pass_min_mean &&
                pixels >= warp_pixel_min_pixels && pixels < warp_pixel_max_pixels;
+    }
+
+    /// Whether a chunk of this many pixels holding this many samples each on average (empty
+    /// ones counted) takes the deep one pass with a block per pixel.
+    bool deep_block(uint64_t pixels, double mean_depth) const
+    {
+        return deep_one_pass && mean_depth >= deep_block_min_mean && pixels < warp_pixel_min_pixels;
+    }
+
+    /// The deepest pixel the deep one pass with a block per pixel takes in a chunk of this many
+    /// samples.
+    uint32_t deep_block_max_depth(uint64_t samples) const
+    {
+        return uint32_t(std::min(deep_block_max_depth_share * double(samples), 4294967295.0));
     }
 
     /// The deepest pixel the deep one pass takes in a chunk of this many samples: the one that
@@ -180,6 +206,8 @@ struct GpuSchedulePolicy {
                a.deep_rest_max_pixels == b.deep_rest_max_pixels &&
                a.deep_sort_max_mean == b.deep_sort_max_mean &&
                a.deep_pass_min_mean == b.deep_pass_min_mean &&
+               a.deep_block_min_mean == b.deep_block_min_mean &&
+               a.deep_block_max_depth_share == b.deep_block_max_depth_share &&
                a.pixel_max_depth == b.pixel_max_depth && a.pixel_min_pixels == b.pixel_min_pixels &&
                a.one_pass_max_mean == b.one_pass_max_mean &&
                a.classify_max_mean == b.classify_max_mean;

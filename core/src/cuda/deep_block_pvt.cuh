@@ -1,0 +1,90 @@
+// The deep one pass over chunks of few, very deep pixels (GpuSchedulePolicy::deep_block): a block
+// per pixel, its warps walking one part each as the deep pass's warps walk a pixel, the parts'
+// composites joined in depth order. A warp per pixel would leave the device mostly idle there
+// (1M fragments of mean 4096 are 256 pixels) and FPC pays its passes over the chunk. Pixels it
+// leaves (out of order, volumes, coincident depths, too long) it classifies as the deep pass
+// does; it sorts none. Included by flatten_cuda.cu.
+#pragma once
+
+#include "cuda/deep_pass_pvt.cuh"
+
+FPC_NAMESPACE_BEGIN
+namespace cuda {
+namespace detail {
+
+constexpr uint32_t kDeepBlockWarps = kDeepPassThreads / 32;
+
+/// Blocks grid-stride over the pixels, one pixel each, under the deep pass's conditions. Warp w
+/// walks part w of kDeepBlockWarps equal parts of the pixel (walk_deep in stored order, no sort)
+/// and checks that the part's first sample lies behind the part before's last; thread 0 joins
+/// the parts front to back, skipping those behind opacity (whose colours may be anything:
+/// 0 * Inf), and finishes the pixel. When a part failed or the pixel is longer than max_len,
+/// each warp classifies its part instead and thread 0 the pixel. Every pixel's count goes into
+/// the chunk's statistics.
+template <int NC>
+__global__ void __launch_bounds__(kDeepPassThreads)
+    deep_block_kernel(BandView b, PassView pass, FinishView fv, DevStats* st, BinLists lists,
+                      uint32_t max_len)
+{
+    constexpr int kC = NC > 0 ? NC : 1;
+    __shared__ double s_t[kDeepBlockWarps], s_c[kDeepBlockWarps][kC];
+    __shared__ uint32_t s_found[kDeepBlockWarps], s_bits[kDeepBlockWarps];
+    Tally tally;
+    const uint32_t lane = threadIdx.x & 31u, warp = threadIdx.x / 32u;
+    for (uint32_t p = blockIdx.x; p < uint32_t(b.npix); p += gridDim.x) {
+        const uint32_t s = b.off[p], e = b.off[p + 1], n = e - s;
+        const uint32_t part = (n + kDeepBlockWarps - 1) / kDeepBlockWarps;
+        const uint32_t ps = min(s + warp * part, e), pe = min(ps + part, e);
+        FrontToBack<NC> sum;
+        bool ok = n <= max_len, sorted_here = false;
+        if (ok && ps < pe) {
+            ok = walk_deep<NC, false, false>(b, pass, lane, ps, pe, nullptr, sum, sorted_here) ==
+                 DeepWalk::Composited;
+            ok = ok && (ps == s || b.z[ps - 1] < b.z[ps]); // NaN never rises
+        }
+        if (lane == 0) {
+            s_t[warp] = sum.t;
+#pragma unroll
+            for (int k = 0; k < NC; ++k)
+                s_c[warp][k] = sum.c[k];
+            s_found[warp] = sum.found;
+        }
+        const bool finished = __syncthreads_and(ok);
+        if (!finished) { // each warp classifies its part
+            const uint32_t bits = part_bits_by_warp(b, lane, ps, pe, e);
+            if (lane == 0)
+                s_bits[warp] = bits;
+            __syncthreads();
+        }
+        if (threadIdx.x == 0) {
+            tally.pixel(n);
+            if (finished) {
+                FrontToBack<NC> all;
+                for (uint32_t w = 0; w < kDeepBlockWarps && all.t != 0.0; ++w) {
+                    if (all.found == UINT_MAX)
+                        all.found = s_found[w];
+#pragma unroll
+                    for (int k = 0; k < NC; ++k)
+                        all.c[k] += all.t * s_c[w][k];
+                    all.t *= s_t[w];
+                }
+                b.flags[p] = kDone;
+                tally.done(n, false);
+                all.store(b, pass, fv, p);
+            } else {
+                uint32_t bits = 0;
+                for (uint32_t w = 0; w < kDeepBlockWarps; ++w)
+                    bits |= s_bits[w];
+                const uint32_t f = stored_order_flags(bits);
+                b.flags[p] = f;
+                tally.classified(st, lists, p, n, f, 0);
+            }
+        }
+        __syncthreads(); // the parts' shared results are read before the next pixel's
+    }
+    tally.flush<kDeepPassThreads>(st);
+}
+
+} // namespace detail
+} // namespace cuda
+FPC_NAMESPACE_END
