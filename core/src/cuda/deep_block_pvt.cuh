@@ -18,9 +18,10 @@ constexpr uint32_t kDeepBlockWarps = kDeepPassThreads / 32;
 /// walks part w of kDeepBlockWarps equal parts of the pixel (walk_deep in stored order, no sort)
 /// and checks that the part's first sample lies behind the part before's last; thread 0 joins
 /// the parts front to back, skipping those behind opacity (whose colours may be anything:
-/// 0 * Inf), and finishes the pixel. When a part failed or the pixel is longer than max_len,
-/// each warp classifies its part instead and thread 0 the pixel. Every pixel's count goes into
-/// the chunk's statistics.
+/// 0 * Inf), and finishes the pixel: in double, as the warp form, but joined in another order, so
+/// its last bits may differ from a warp's serial fold. When a part failed or the pixel is longer
+/// than max_len, each warp classifies its part instead and thread 0 the pixel. Every pixel's count
+/// goes into the chunk's statistics.
 template <int NC>
 __global__ void __launch_bounds__(kDeepPassThreads)
     deep_block_kernel(BandView b, PassView pass, FinishView fv, DevStats* st, BinLists lists,

@@ -132,11 +132,12 @@ enum class DeepWalk { Composited, NotPoints, OutOfOrder, Tied };
 /// The warp walks pixel [s, e) kDeepPassStep samples a step, in stored order or (kSorted) in the
 /// order of sort_pixel_by_depth's keys, and composites it in sum, the same on every lane
 /// (fold_walk_step, the PPC walk's arithmetic), while it checks that the samples are points
-/// (ZBack not beyond Z) at strictly rising depths, none NaN (else Tied). It loads each sample's
+/// (ZBack not beyond Z; a NaN depth is not) at strictly rising depths. It loads each sample's
 /// alpha and colours with its depth; past opacity it reads the depths only. A pixel of one step
-/// found out of order in stored order is sorted by depth in registers (sort_step_by_depth) and
-/// its samples read again in that order, from the cache lines just read (unless !kSortsStep: a
-/// part of a pixel); a longer one is OutOfOrder (was_unsorted: it was sorted here).
+/// found out of order in stored order is sorted by depth in registers (sort_step_by_depth;
+/// was_unsorted says so) and its samples read again in that order, from the cache lines just
+/// read (unless !kSortsStep: a part of a pixel); a longer one is OutOfOrder. Depths that do not
+/// rise once sorted are Tied.
 template <int NC, bool kSorted, bool kSortsStep = true>
 __device__ __forceinline__ DeepWalk walk_deep(const BandView& b, const PassView& pass,
                                               uint32_t lane, uint32_t s, uint32_t e,
@@ -210,10 +211,10 @@ __device__ __forceinline__ DeepWalk walk_deep(const BandView& b, const PassView&
     return DeepWalk::Composited;
 }
 
-/// Whether pixel [s, e) holds point samples at distinct depths, none NaN, in order, of one step
-/// or (kSortLong) of at most kDeepPassSortMax samples, and if so its composite in sum
-/// (was_unsorted: it was sorted here). A pixel past one step found out of order is sorted in
-/// the warp's keys and walked again in that order.
+/// Whether pixel [s, e) holds point samples at distinct depths, none NaN, either in order or,
+/// out of order, of one step or (kSortLong) of at most kDeepPassSortMax samples, and if so its
+/// composite in sum (was_unsorted: it was sorted here). A pixel past one step found out of order
+/// is sorted in the warp's keys and walked again in that order.
 template <int NC, bool kSortLong>
 __device__ __forceinline__ bool
 composite_deep(const BandView& b, const PassView& pass, uint32_t lane, uint32_t s, uint32_t e,
@@ -240,8 +241,9 @@ composite_deep(const BandView& b, const PassView& pass, uint32_t lane, uint32_t 
 /// kSortLong (GpuSchedulePolicy::deep_sort_max_mean) gives each warp kDeepPassSortMax keys of
 /// the block's shared memory (kDeepPassSortBytes) to sort pixels past one step in. It is a
 /// separate kernel because the second walk costs the first registers: at 3 colours the kernel
-/// without it spills nothing, with it 40 bytes, and on 64M sorted chunks of mean 1024 (pixels
-/// too long for it) it ran 5 % slower (H100: 123.3 G/s against 130.4).
+/// without it spills nothing, with it 40 bytes (at 4 colours 32 and 24 either way), and on 64M
+/// sorted chunks of mean 1024 (pixels too long for it) it ran 5 % slower (H100: 123.3 G/s
+/// against 130.4).
 ///
 /// Four blocks a multiprocessor: left to itself the kernel takes up to 78 registers and 3
 /// blocks, which cost 64M sorted chunks 10 % (H100, mean 1024: 116.8 G/s against 130.8, with the
