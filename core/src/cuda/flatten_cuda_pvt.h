@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <iosfwd>
 #include <memory>
+#include <tuple>
 
 FPC_NAMESPACE_BEGIN
 namespace cuda {
@@ -142,8 +143,7 @@ struct GpuSchedulePolicy {
     /// ones counted) takes the deep one pass.
     bool deep_pass(uint64_t pixels, double mean_depth) const
     {
-        return deep_one_pass && mean_depth >= deep_pass_min_mean &&
-               pixels >= warp_pixel_min_pixels && pixels < warp_pixel_max_pixels;
+        return deep_one_pass && mean_depth >= deep_pass_min_mean && warp_pixel_window(pixels);
     }
 
     /// Whether a chunk of this many pixels holding this many samples each on average (empty
@@ -157,21 +157,26 @@ struct GpuSchedulePolicy {
     /// samples.
     uint32_t deep_block_max_depth(uint64_t samples) const
     {
-        return uint32_t(std::min(deep_block_max_depth_share * double(samples), 4294967295.0));
+        return share_of(deep_block_max_depth_share, samples);
     }
 
     /// The deepest pixel the deep one pass takes in a chunk of this many samples: the one that
     /// pick() would still give a warp (warp_pixel_max_depth_share).
     uint32_t deep_pass_max_depth(uint64_t samples) const
     {
-        return uint32_t(std::min(warp_pixel_max_depth_share * double(samples), 4294967295.0));
+        return share_of(warp_pixel_max_depth_share, samples);
     }
 
     /// Whether PPC gives each of a chunk's pixels a warp.
     bool warp_per_pixel(uint64_t pixels, double mean_depth, bool mostly_unsorted) const
     {
-        return !mostly_unsorted && mean_depth >= warp_pixel_min_mean &&
-               pixels >= warp_pixel_min_pixels && pixels < warp_pixel_max_pixels;
+        return !mostly_unsorted && mean_depth >= warp_pixel_min_mean && warp_pixel_window(pixels);
+    }
+
+    /// Whether a chunk of this many pixels is of the size that gets a warp per pixel.
+    bool warp_pixel_window(uint64_t pixels) const
+    {
+        return pixels >= warp_pixel_min_pixels && pixels < warp_pixel_max_pixels;
     }
 
     /// The schedule for a chunk with these statistics.
@@ -192,25 +197,28 @@ struct GpuSchedulePolicy {
                    : Schedule::Fragment;
     }
 
+private:
+    /// Every threshold, in declaration order: what == compares.
+    auto fields() const
+    {
+        return std::tie(pixel_max_mean, unsorted_pixel_max_mean, unsorted_walk_min_mean,
+                        unsorted_walk_max_mean, pixel_max_depth, pixel_min_pixels,
+                        one_pass_max_mean, classify_max_mean, warp_pixel_min_mean,
+                        warp_pixel_min_pixels, warp_pixel_max_pixels, warp_pixel_max_depth_share,
+                        deep_one_pass, deep_rest_max_pixels, deep_sort_max_mean, deep_pass_min_mean,
+                        deep_block_min_mean, deep_block_max_depth_share);
+    }
+
+    /// `share` of this many samples, as a count of them (at most 2^32 - 1).
+    static uint32_t share_of(double share, uint64_t samples)
+    {
+        return uint32_t(std::min(share * double(samples), 4294967295.0));
+    }
+
+public:
     friend bool operator==(const GpuSchedulePolicy& a, const GpuSchedulePolicy& b)
     {
-        return a.pixel_max_mean == b.pixel_max_mean &&
-               a.unsorted_pixel_max_mean == b.unsorted_pixel_max_mean &&
-               a.unsorted_walk_min_mean == b.unsorted_walk_min_mean &&
-               a.unsorted_walk_max_mean == b.unsorted_walk_max_mean &&
-               a.warp_pixel_min_mean == b.warp_pixel_min_mean &&
-               a.warp_pixel_min_pixels == b.warp_pixel_min_pixels &&
-               a.warp_pixel_max_pixels == b.warp_pixel_max_pixels &&
-               a.warp_pixel_max_depth_share == b.warp_pixel_max_depth_share &&
-               a.deep_one_pass == b.deep_one_pass &&
-               a.deep_rest_max_pixels == b.deep_rest_max_pixels &&
-               a.deep_sort_max_mean == b.deep_sort_max_mean &&
-               a.deep_pass_min_mean == b.deep_pass_min_mean &&
-               a.deep_block_min_mean == b.deep_block_min_mean &&
-               a.deep_block_max_depth_share == b.deep_block_max_depth_share &&
-               a.pixel_max_depth == b.pixel_max_depth && a.pixel_min_pixels == b.pixel_min_pixels &&
-               a.one_pass_max_mean == b.one_pass_max_mean &&
-               a.classify_max_mean == b.classify_max_mean;
+        return a.fields() == b.fields();
     }
     friend bool operator!=(const GpuSchedulePolicy& a, const GpuSchedulePolicy& b)
     {
