@@ -372,16 +372,16 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
 
 /// Pixel-parallel chunks deep enough for the warp walk (composite_pvt.cuh) and the deep one pass
 /// (deep_pass_pvt.cuh). Under the default policy a chunk of these few pixels takes the deep one
-/// pass, which finishes every pixel but the long one, the one with two samples at one depth
-/// (left to FPC and the general path) and unsorted ones of more than kDeepPassSortMax samples
-/// (left to the band sorts; it sorts the others itself); without it, a warp per pixel in PPC
-/// when sorted; under a
-/// policy without either, and unsorted, a warp per 32 pixels (from a mean of 56 a warp
-/// composites its pixels one after another with every lane, from 24 where it has an unsorted
-/// pixel). Pixels of 56-135 samples, and of 24-71 (a mean of 48: the unsorted ones walked, the
-/// sorted ones staged), some empty, one of 2500 whose transmittance underflows to 0 long before
-/// its end (alpha up to 1, so the walk stops at opacity), sorted or not, with the default
-/// options (the kernels finish their pixels) and with 1/Z (they do not: no one pass).
+/// pass, which finishes every pixel but the one with two samples at one depth (left to the
+/// general path) and unsorted ones of more than kDeepPassSortMax samples (left to the band
+/// sorts; it sorts the others itself), the long one through its block form when sorted; without it,
+/// a warp per pixel in PPC when sorted; under a policy without either, and unsorted, a warp per 32
+/// pixels (from a mean of 56 a warp composites its pixels one after another with every lane, from
+/// 24 where it has an unsorted pixel). Pixels of 56-135 samples, and of 24-71 (a mean of 48: the
+/// unsorted ones walked, the sorted ones staged), some empty, one of 2500 whose transmittance
+/// underflows to 0 long before its end (alpha up to 1, so the walk stops at opacity), sorted or
+/// not, with the default options (the kernels finish their pixels) and with 1/Z (they do not: no
+/// one pass).
 TEST(CudaFlatten, DeepWarpsWalkedTogetherEqualReference)
 {
     FPC_REQUIRE_CUDA();
@@ -402,13 +402,13 @@ TEST(CudaFlatten, DeepWarpsWalkedTogetherEqualReference)
         for (size_t p = 0; p < counts.size(); ++p)
             counts[p] = p % 97 == 5 ? 0u : shallowest + uint32_t(p * 7919 % (shallowest + 24));
         counts[long_pixel] = 2500;
-        // The pixels the deep pass finishes: all but the long and the tied one, and when
-        // unsorted those of at most kDeepPassSortMax samples.
+        // The pixels the deep pass finishes: all but the tied one, and when unsorted those of
+        // at most kDeepPassSortMax samples but the long one (its block form sorts none).
         auto deep_pass_pixels = [&](bool unsorted) {
             int64_t n = 0;
             for (size_t p = 0; p < counts.size(); ++p)
-                n += counts[p] > 0 && p != long_pixel && p != tied_pixel &&
-                     (!unsorted || counts[p] <= cuda::kDeepPassSortMax);
+                n += counts[p] > 0 && p != tied_pixel &&
+                     (!unsorted || (p != long_pixel && counts[p] <= cuda::kDeepPassSortMax));
             return n;
         };
         for (bool unsorted : {false, true}) {
@@ -825,10 +825,11 @@ TEST(CudaFlatten, OnePassFinishesEverySimpleShallowPixel)
 namespace {
 
 /// Whether the deep one pass (deep_pass_pvt.cuh) finishes pixel p of `deep` (ZBack as channel
-/// 5): point samples at distinct depths, at most max_len of them, and in order or at most
-/// sort_max; *sorted_here says it had to sort it.
+/// 5): point samples at distinct depths, at most max_len of them in order or at most sort_max,
+/// or more, up to block_max, in order (its block form, deep_block_pvt.cuh, which sorts none);
+/// *sorted_here says it had to sort it.
 bool deep_pass_finishes(const DeepImage& deep, int64_t p, uint32_t max_len, uint32_t sort_max,
-                        bool* sorted_here)
+                        uint32_t block_max, bool* sorted_here)
 {
     const uint32_t n = deep.samples_in_pixel(p);
     const float* z = deep.floats(4) + deep.offsets()[p];
@@ -842,7 +843,9 @@ bool deep_pass_finishes(const DeepImage& deep, int64_t p, uint32_t max_len, uint
     std::sort(depths.begin(), depths.end());
     const bool distinct = std::adjacent_find(depths.begin(), depths.end()) == depths.end();
     *sorted_here = !in_order;
-    return n > 0 && n <= max_len && points && distinct && (in_order || n <= sort_max);
+    const bool by_warp = n <= max_len && (in_order || n <= sort_max);
+    const bool by_block = n > max_len && n <= block_max && in_order;
+    return n > 0 && points && distinct && (by_warp || by_block);
 }
 
 } // namespace
@@ -852,7 +855,8 @@ bool deep_pass_finishes(const DeepImage& deep, int64_t p, uint32_t max_len, uint
 /// 3/4), a warp's (31/32) and a step's (127/128, 255/256), and reversed (100 and
 /// kDeepPassSortMax samples); out of order one sample past kDeepPassSortMax and further; two
 /// samples at one depth inside a lane, at a lane's edge and at a step's; a volume; an opaque
-/// first sample before a break far behind it; one pixel past the pass's length bound. The pixels it
+/// first sample before a break far behind it; two pixels past the pass's length bound, listed
+/// for its block form, which finishes the one in order and classifies the other. The pixels it
 /// finishes are the ones deep_pass_finishes predicts (the others go to the band sorts, FPC or the
 /// general path), and the result equals the reference under Auto and Pixel, with the sort of
 /// pixels past one step and without it (deep_sort_max_mean).
@@ -863,17 +867,19 @@ TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
     std::vector<uint32_t> counts(size_t(width * height), 64);
     constexpr uint32_t kSorts = cuda::kDeepPassSortMax;
     const uint32_t special[] = {1,   127, 128, 129, 257, 385,  64, 64,     300,        300, 100,
-                                300, 64,  64,  64,  200, 1100, 0,  kSorts, kSorts + 1, 700};
+                                300, 64,  64,  64,  200, 1100, 0,  kSorts, kSorts + 1, 700, 1100};
     for (size_t k = 0; k < std::size(special); ++k)
         counts[100 + 37 * k] = special[k];
     DeepImage deep = points_image(width, height, counts, 501, false, 0.3f);
     const cuda::GpuSchedulePolicy policy;
     const uint32_t max_len = policy.deep_pass_max_depth(deep.sample_count());
+    const uint32_t block_max = policy.deep_block_max_depth(deep.sample_count());
     ASSERT_TRUE(policy.deep_pass(uint64_t(width * height),
                                  double(deep.sample_count()) / double(width * height)));
     ASSERT_GT(max_len, 700u);
     ASSERT_LT(kSorts + 1, 700u);
     ASSERT_LT(max_len, 1100u);
+    ASSERT_GE(block_max, 1100u);
     auto z_of = [&](size_t k) { return deep.floats(4) + deep.offsets()[100 + 37 * k]; };
     std::swap(z_of(6)[3], z_of(6)[4]);     // 64: a lane's edge
     std::swap(z_of(7)[31], z_of(7)[32]);   // 64: a warp's
@@ -888,6 +894,7 @@ TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
     std::reverse(z_of(18), z_of(18) + kSorts);
     std::swap(z_of(19)[300], z_of(19)[301]); // one past what the pass sorts
     std::swap(z_of(20)[5], z_of(20)[6]);     // 700
+    std::swap(z_of(21)[600], z_of(21)[601]); // 1100, past the bound
     deep = with_point_zback(deep);
     deep.floats(5)[deep.offsets()[100 + 37 * 14] + 40] += 0.0005f; // 64: a volume
     // What the pass finishes and sorts, sorting pixels of up to sort_max.
@@ -895,7 +902,7 @@ TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
         finished = sorted_here = 0;
         for (int64_t p = 0; p < deep.pixel_count(); ++p) {
             bool sorted = false;
-            if (deep_pass_finishes(deep, p, max_len, sort_max, &sorted)) {
+            if (deep_pass_finishes(deep, p, max_len, sort_max, block_max, &sorted)) {
                 ++finished;
                 sorted_here += sorted;
             }
@@ -968,7 +975,7 @@ TEST(CudaFlatten, DeepBlockPassFinishesFewDeepPixels)
     int64_t finished = 0;
     for (int64_t p = 0; p < deep.pixel_count(); ++p) {
         bool sorted = false;
-        finished += deep_pass_finishes(deep, p, max_len, 0, &sorted);
+        finished += deep_pass_finishes(deep, p, 0, 0, max_len, &sorted);
     }
     ASSERT_EQ(finished, width * height - 7); // all but the empty pixel and six specials
     const FlatImage ref = fpc_test::reference_of(deep);

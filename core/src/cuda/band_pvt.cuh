@@ -99,7 +99,12 @@ struct DevStats {
     unsigned long long done_unsorted;        ///< of those, pixels it sorted itself
     unsigned long long bin_count[kSortBins]; ///< larger unsorted pixels, per bin
     unsigned long long big_samples;          ///< samples of the last bin's pixels
+    unsigned long long deep_long; ///< pixels the deep pass found past its bound (BinLists)
 };
+
+/// Pixels past the deep pass's length bound it lists for its block form, at most; past that it
+/// classifies them itself.
+constexpr uint32_t kDeepLongMax = 1024;
 
 /// The samples every pixel of bin k has more of: 32, 48, 64, 96, ...
 __host__ __device__ constexpr uint32_t bin_floor(int bin)

@@ -139,6 +139,7 @@ __global__ void __launch_bounds__(kTileThreads) classify_kernel(BandView b, int 
 
 struct BinLists {
     uint32_t* list[kSortBins] = {};
+    uint32_t* deep_long = nullptr; ///< [kDeepLongMax] pixels the deep pass leaves to its block form
 };
 
 __device__ __forceinline__ unsigned long long warp_sum(unsigned long long v)

@@ -14,7 +14,8 @@ namespace detail {
 
 constexpr uint32_t kDeepBlockWarps = kDeepPassThreads / 32;
 
-/// Blocks grid-stride over the pixels, one pixel each, under the deep pass's conditions. Warp w
+/// Blocks grid-stride over the pixels (the count listed in `list`, or all without one), one pixel
+/// each, under the deep pass's conditions. Warp w
 /// walks part w of kDeepBlockWarps equal parts of the pixel (walk_deep in stored order, no sort)
 /// and checks that the part's first sample lies behind the part before's last; thread 0 joins
 /// the parts front to back, skipping those behind opacity (whose colours may be anything:
@@ -25,14 +26,15 @@ constexpr uint32_t kDeepBlockWarps = kDeepPassThreads / 32;
 template <int NC>
 __global__ void __launch_bounds__(kDeepPassThreads)
     deep_block_kernel(BandView b, PassView pass, FinishView fv, DevStats* st, BinLists lists,
-                      uint32_t max_len)
+                      uint32_t max_len, const uint32_t* list, uint32_t count)
 {
     constexpr int kC = NC > 0 ? NC : 1;
     __shared__ double s_t[kDeepBlockWarps], s_c[kDeepBlockWarps][kC];
     __shared__ uint32_t s_found[kDeepBlockWarps], s_bits[kDeepBlockWarps];
     Tally tally;
     const uint32_t lane = threadIdx.x & 31u, warp = threadIdx.x / 32u;
-    for (uint32_t p = blockIdx.x; p < uint32_t(b.npix); p += gridDim.x) {
+    for (uint32_t i = blockIdx.x; i < count; i += gridDim.x) {
+        const uint32_t p = list ? list[i] : i;
         const uint32_t s = b.off[p], e = b.off[p + 1], n = e - s;
         const uint32_t part = (n + kDeepBlockWarps - 1) / kDeepBlockWarps;
         const uint32_t ps = min(s + warp * part, e), pe = min(ps + part, e);

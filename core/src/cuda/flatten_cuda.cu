@@ -280,6 +280,7 @@ InputBuffers input_layout(Layout& layout, const std::vector<Channel>& channels, 
     b.stats = layout.take<DevStats>(1);
     for (int bin = 0; bin < kSortBins; ++bin)
         b.lists.list[bin] = layout.take<uint32_t>(nsamp / (bin_floor(bin) + 1) + 1);
+    b.lists.deep_long = layout.take<uint32_t>(kDeepLongMax);
     b.alpha_ptrs = layout.take<const float*>(alphas + 1);
     return b;
 }
@@ -431,27 +432,30 @@ void launch_deep_pass(int ncol, int sms, cudaStream_t s, const BandView& b, cons
     }
 }
 
-/// deep_block_kernel over a chunk, a block per pixel, at most as many as the device holds at once.
+/// deep_block_kernel over a chunk's pixels, or over the `count` listed in `list`: a block per
+/// pixel, at most as many as the device holds at once.
 template <int NC>
 void launch_deep_block(int sms, cudaStream_t s, const BandView& b, const PassView& pv,
-                       const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t max_len)
+                       const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t max_len,
+                       const uint32_t* list, uint32_t count)
 {
-    const unsigned blocks = std::min(
-        unsigned(b.npix), unsigned(resident_blocks(deep_block_kernel<NC>, kDeepPassThreads) * sms));
-    deep_block_kernel<NC>
-        <<<std::max(1u, blocks), kDeepPassThreads, 0, s>>>(b, pv, fv, st, lists, max_len);
+    const unsigned blocks =
+        std::min(count, unsigned(resident_blocks(deep_block_kernel<NC>, kDeepPassThreads) * sms));
+    deep_block_kernel<NC><<<std::max(1u, blocks), kDeepPassThreads, 0, s>>>(b, pv, fv, st, lists,
+                                                                            max_len, list, count);
     FPC_CUDA_CHECK_LAUNCH(deep_block_kernel);
 }
 
 void launch_deep_block(int ncol, int sms, cudaStream_t s, const BandView& b, const PassView& pv,
-                       const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t max_len)
+                       const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t max_len,
+                       const uint32_t* list, uint32_t count)
 {
     switch (ncol) {
-    case 0: launch_deep_block<0>(sms, s, b, pv, fv, st, lists, max_len); break;
-    case 1: launch_deep_block<1>(sms, s, b, pv, fv, st, lists, max_len); break;
-    case 2: launch_deep_block<2>(sms, s, b, pv, fv, st, lists, max_len); break;
-    case 3: launch_deep_block<3>(sms, s, b, pv, fv, st, lists, max_len); break;
-    default: launch_deep_block<4>(sms, s, b, pv, fv, st, lists, max_len); break;
+    case 0: launch_deep_block<0>(sms, s, b, pv, fv, st, lists, max_len, list, count); break;
+    case 1: launch_deep_block<1>(sms, s, b, pv, fv, st, lists, max_len, list, count); break;
+    case 2: launch_deep_block<2>(sms, s, b, pv, fv, st, lists, max_len, list, count); break;
+    case 3: launch_deep_block<3>(sms, s, b, pv, fv, st, lists, max_len, list, count); break;
+    default: launch_deep_block<4>(sms, s, b, pv, fv, st, lists, max_len, list, count); break;
     }
 }
 
@@ -841,9 +845,18 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
                              policy.deep_pass_max_depth(uint64_t(m.nsamp)),
                              double(m.nsamp) <= policy.deep_sort_max_mean * double(m.npix));
             m.read_stats();
+            // The pixels past its bound it listed: a block each.
+            const uint64_t listed = std::min<uint64_t>(m.h_stats->deep_long, kDeepLongMax);
+            if (listed > 0) {
+                launch_deep_block(passes[0].ncol, m.sms, s, b, passes[0], fv, m.buf.stats,
+                                  m.buf.lists, policy.deep_block_max_depth(uint64_t(m.nsamp)),
+                                  m.buf.lists.deep_long, uint32_t(listed));
+                m.read_stats();
+            }
         } else if (deep_block) {
             launch_deep_block(passes[0].ncol, m.sms, s, b, passes[0], fv, m.buf.stats, m.buf.lists,
-                              policy.deep_block_max_depth(uint64_t(m.nsamp)));
+                              policy.deep_block_max_depth(uint64_t(m.nsamp)), nullptr,
+                              uint32_t(m.npix));
             m.read_stats();
         } else {
             if (classify_pixels) {
