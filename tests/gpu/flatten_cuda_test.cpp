@@ -939,59 +939,69 @@ TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
 
 /// A chunk of few, very deep pixels takes the deep one pass with a block per pixel
 /// (deep_block_pvt.cuh), whose warps walk a part of a pixel each (kDeepBlockWarps, 8): pixels of
-/// 1, 9 and 0 samples (parts empty); out of order at a part's edge and inside a part, and
+/// 1, 5, 9 and 0 samples (parts empty); out of order at a part's edge and inside a part, and
 /// reversed; two samples at one depth at a part's edge; a volume; an opaque sample with an
 /// infinite colour far behind it, in another part (0 * Inf must not reach the sum); one pixel
 /// past the pass's length bound. The pixels it finishes are the ones deep_pass_finishes
-/// predicts with no sorting, and the result equals the reference under Auto and Pixel.
+/// predicts with no sorting, and the result equals the reference under Auto and Pixel, on 256
+/// pixels and on 1,000 (more than the device's blocks at once).
 TEST(CudaFlatten, DeepBlockPassFinishesFewDeepPixels)
 {
     FPC_REQUIRE_CUDA();
-    const int width = 16, height = 16;
-    std::vector<uint32_t> counts(size_t(width * height));
-    for (size_t p = 0; p < counts.size(); ++p)
-        counts[p] = 1500 + uint32_t(p * 7919 % 300);
-    const uint32_t special[] = {0, 1600, 1600, 1600, 1600, 1600, 1, 9, 14000, 1600};
-    for (size_t k = 0; k < std::size(special); ++k)
-        counts[3 + 11 * k] = special[k];
-    DeepImage deep = points_image(width, height, counts, 733, false, 0.3f);
-    const cuda::GpuSchedulePolicy policy;
-    const double mean = double(deep.sample_count()) / double(width * height);
-    ASSERT_FALSE(policy.deep_pass(uint64_t(width * height), mean));
-    ASSERT_TRUE(policy.deep_block(uint64_t(width * height), mean));
-    const uint32_t max_len = policy.deep_block_max_depth(deep.sample_count());
-    ASSERT_GT(max_len, 1800u);
-    ASSERT_LT(max_len, 14000u);
-    auto at = [&](size_t k) { return deep.offsets()[3 + 11 * k]; };
-    auto z_of = [&](size_t k) { return deep.floats(4) + at(k); };
-    std::swap(z_of(1)[199], z_of(1)[200]);   // 1600 in parts of 200: the first part's edge
-    std::swap(z_of(2)[500], z_of(2)[501]);   // inside the third part
-    z_of(3)[400] = z_of(3)[399];             // a tie at the third part's edge
-    deep.floats(3)[at(5) + 10] = 1.0f;       // opaque, then
-    deep.floats(0)[at(5) + 1200] = INFINITY; // an infinite red in the seventh part
-    std::reverse(z_of(9), z_of(9) + special[9]);
-    deep = with_point_zback(deep);
-    deep.floats(5)[at(4) + 1000] += 0.0005f; // a volume
-    int64_t finished = 0;
-    for (int64_t p = 0; p < deep.pixel_count(); ++p) {
-        bool sorted = false;
-        finished += deep_pass_finishes(deep, p, 0, 0, max_len, &sorted);
-    }
-    ASSERT_EQ(finished, width * height - 7); // all but the empty pixel and six specials
-    const FlatImage ref = fpc_test::reference_of(deep);
-    cuda::Flattener& f = cuda::thread_flattener();
-    f.upload(deep, 0, height - 1);
-    for (Schedule schedule : {Schedule::Pixel, Schedule::Auto}) {
-        FlattenOptions options;
-        options.schedule = schedule;
-        f.run(options, policy);
-        FlatImage flat = poisoned_flat(deep);
-        f.download(flat);
-        EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule);
-        const cuda::GpuRunStats& st = f.stats();
-        EXPECT_EQ(st.one_pass_pixels, finished) << st;
-        EXPECT_EQ(st.one_pass_sorted, 0) << st;
-        EXPECT_GE(st.general_pixels, 2) << st; // the tie and the volume
+    struct Case {
+        int width, height;
+        uint32_t long_len; // past the bound
+    };
+    // 256 pixels, a block each at once; 1,000, more than the device holds at once (an H100 holds
+    // 528 blocks of the kernel at 3 colours), so that its blocks take several pixels each.
+    for (const Case& c : {Case{16, 16, 14000}, Case{40, 25, 60000}}) {
+        const int width = c.width, height = c.height;
+        std::vector<uint32_t> counts(size_t(width * height));
+        for (size_t p = 0; p < counts.size(); ++p)
+            counts[p] = (width * height > 256 ? 1100 : 1500) + uint32_t(p * 7919 % 300);
+        const uint32_t special[] = {0, 1600, 1600, 1600, 1600, 1600, 1, 9, c.long_len, 1600, 5};
+        for (size_t k = 0; k < std::size(special); ++k)
+            counts[3 + 11 * k] = special[k];
+        DeepImage deep = points_image(width, height, counts, 733, false, 0.3f);
+        const cuda::GpuSchedulePolicy policy;
+        const double mean = double(deep.sample_count()) / double(width * height);
+        ASSERT_FALSE(policy.deep_pass(uint64_t(width * height), mean));
+        ASSERT_TRUE(policy.deep_block(uint64_t(width * height), mean));
+        const uint32_t max_len = policy.deep_block_max_depth(deep.sample_count());
+        ASSERT_GT(max_len, 1800u);
+        ASSERT_LT(max_len, c.long_len);
+        auto at = [&](size_t k) { return deep.offsets()[3 + 11 * k]; };
+        auto z_of = [&](size_t k) { return deep.floats(4) + at(k); };
+        std::swap(z_of(1)[199], z_of(1)[200]);   // 1600 in parts of 200: the first part's edge
+        std::swap(z_of(2)[500], z_of(2)[501]);   // inside the third part
+        z_of(3)[400] = z_of(3)[399];             // a tie at the third part's edge
+        deep.floats(3)[at(5) + 10] = 1.0f;       // opaque, then
+        deep.floats(0)[at(5) + 1200] = INFINITY; // an infinite red in the seventh part
+        std::reverse(z_of(9), z_of(9) + special[9]);
+        deep = with_point_zback(deep);
+        deep.floats(5)[at(4) + 1000] += 0.0005f; // a volume
+        int64_t finished = 0;
+        for (int64_t p = 0; p < deep.pixel_count(); ++p) {
+            bool sorted = false;
+            finished += deep_pass_finishes(deep, p, 0, 0, max_len, &sorted);
+        }
+        ASSERT_EQ(finished, width * height - 7); // all but the empty pixel and six specials
+        const FlatImage ref = fpc_test::reference_of(deep);
+        cuda::Flattener& f = cuda::thread_flattener();
+        f.upload(deep, 0, height - 1);
+        for (Schedule schedule : {Schedule::Pixel, Schedule::Auto}) {
+            FlattenOptions options;
+            options.schedule = schedule;
+            f.run(options, policy);
+            FlatImage flat = poisoned_flat(deep);
+            f.download(flat);
+            EXPECT_TRUE(near_reference(flat, ref, deep))
+                << width << "x" << height << ", " << to_string(schedule);
+            const cuda::GpuRunStats& st = f.stats();
+            EXPECT_EQ(st.one_pass_pixels, finished) << st;
+            EXPECT_EQ(st.one_pass_sorted, 0) << st;
+            EXPECT_GE(st.general_pixels, 2) << st; // the tie and the volume
+        }
     }
 }
 

@@ -511,7 +511,8 @@ std::ostream& operator<<(std::ostream& os, const GpuSchedulePolicy& policy)
               << ", deep_sort_max_mean=" << policy.deep_sort_max_mean
               << ", deep_pass_min_mean=" << policy.deep_pass_min_mean
               << ", deep_block_min_mean=" << policy.deep_block_min_mean
-              << ", deep_block_max_depth_share=" << policy.deep_block_max_depth_share << "}";
+              << ", deep_block_max_depth_share=" << policy.deep_block_max_depth_share
+              << ", deep_block_min_pixels=" << policy.deep_block_min_pixels << "}";
 }
 
 std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)

@@ -138,6 +138,9 @@ struct GpuSchedulePolicy {
     /// a part each; warp 0 alone, 3.1 and 2.8).
     double deep_block_min_mean = 1024.0;
     double deep_block_max_depth_share = 1.0 / 32.0;
+    /// Fewer pixels than this, of like depths, would each hold more than that share: the block
+    /// form would finish none of them.
+    uint64_t deep_block_min_pixels = 64;
 
     /// Whether a chunk of this many pixels holding this many samples each on average (empty
     /// ones counted) takes the deep one pass.
@@ -150,7 +153,8 @@ struct GpuSchedulePolicy {
     /// ones counted) takes the deep one pass with a block per pixel.
     bool deep_block(uint64_t pixels, double mean_depth) const
     {
-        return deep_one_pass && mean_depth >= deep_block_min_mean && pixels < warp_pixel_min_pixels;
+        return deep_one_pass && mean_depth >= deep_block_min_mean &&
+               pixels >= deep_block_min_pixels && pixels < warp_pixel_min_pixels;
     }
 
     /// The deepest pixel the deep one pass with a block per pixel takes in a chunk of this many
@@ -206,7 +210,7 @@ private:
                         one_pass_max_mean, classify_max_mean, warp_pixel_min_mean,
                         warp_pixel_min_pixels, warp_pixel_max_pixels, warp_pixel_max_depth_share,
                         deep_one_pass, deep_rest_max_pixels, deep_sort_max_mean, deep_pass_min_mean,
-                        deep_block_min_mean, deep_block_max_depth_share);
+                        deep_block_min_mean, deep_block_max_depth_share, deep_block_min_pixels);
     }
 
     /// `share` of this many samples, as a count of them (at most 2^32 - 1).
