@@ -374,11 +374,11 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
 /// (deep_pass_pvt.cuh). Under the default policy a chunk of these few pixels takes the deep one
 /// pass, which finishes every pixel but the one with two samples at one depth (left to the
 /// general path) and unsorted ones of more than kDeepPassSortMax samples (left to the band
-/// sorts; it sorts the others itself), the long one through its block form when sorted; without it,
-/// a warp per pixel in PPC when sorted; under a policy without either, and unsorted, a warp per 32
-/// pixels (from a mean of 56 a warp composites its pixels one after another with every lane, from
-/// 24 where it has an unsorted pixel). Pixels of 56-135 samples, and of 24-71 (a mean of 48: the
-/// unsorted ones walked, the sorted ones staged), some empty, one of 2500 whose transmittance
+/// sorts; it sorts the others itself), the long one through deep_long_kernel when sorted; without
+/// it, a warp per pixel in PPC when sorted; under a policy without either, and unsorted, a warp per
+/// 32 pixels (from a mean of 56 a warp composites its pixels one after another with every lane,
+/// from 24 where it has an unsorted pixel). Pixels of 56-135 samples, and of 24-71 (a mean of 48:
+/// the unsorted ones walked, the sorted ones staged), some empty, one of 2500 whose transmittance
 /// underflows to 0 long before its end (alpha up to 1, so the walk stops at opacity), sorted or
 /// not, with the default options (the kernels finish their pixels) and with 1/Z (they do not: no
 /// one pass).
@@ -403,7 +403,7 @@ TEST(CudaFlatten, DeepWarpsWalkedTogetherEqualReference)
             counts[p] = p % 97 == 5 ? 0u : shallowest + uint32_t(p * 7919 % (shallowest + 24));
         counts[long_pixel] = 2500;
         // The pixels the deep pass finishes: all but the tied one, and when unsorted those of
-        // at most kDeepPassSortMax samples but the long one (its block form sorts none).
+        // at most kDeepPassSortMax samples but the long one (deep_long_kernel sorts none).
         auto deep_pass_pixels = [&](bool unsorted) {
             int64_t n = 0;
             for (size_t p = 0; p < counts.size(); ++p)
@@ -826,10 +826,10 @@ namespace {
 
 /// Whether the deep one pass (deep_pass_pvt.cuh) finishes pixel p of `deep` (ZBack as channel
 /// 5): point samples at distinct depths, at most max_len of them in order or at most sort_max,
-/// or more, up to block_max, in order (its block form, deep_block_pvt.cuh, which sorts none);
-/// *sorted_here says it had to sort it.
+/// or more in order (listed for deep_long_kernel, which sorts none); *sorted_here says it had to
+/// sort it.
 bool deep_pass_finishes(const DeepImage& deep, int64_t p, uint32_t max_len, uint32_t sort_max,
-                        uint32_t block_max, bool* sorted_here)
+                        bool* sorted_here)
 {
     const uint32_t n = deep.samples_in_pixel(p);
     const float* z = deep.floats(4) + deep.offsets()[p];
@@ -844,8 +844,8 @@ bool deep_pass_finishes(const DeepImage& deep, int64_t p, uint32_t max_len, uint
     const bool distinct = std::adjacent_find(depths.begin(), depths.end()) == depths.end();
     *sorted_here = !in_order;
     const bool by_warp = n <= max_len && (in_order || n <= sort_max);
-    const bool by_block = n > max_len && n <= block_max && in_order;
-    return n > 0 && points && distinct && (by_warp || by_block);
+    const bool listed = n > max_len && in_order;
+    return n > 0 && points && distinct && (by_warp || listed);
 }
 
 } // namespace
@@ -855,31 +855,36 @@ bool deep_pass_finishes(const DeepImage& deep, int64_t p, uint32_t max_len, uint
 /// 3/4), a warp's (31/32) and a step's (127/128, 255/256), and reversed (100 and
 /// kDeepPassSortMax samples); out of order one sample past kDeepPassSortMax and further; two
 /// samples at one depth inside a lane, at a lane's edge and at a step's; a volume; an opaque
-/// first sample before a break far behind it; two pixels past the pass's length bound, listed
-/// for its block form, which finishes the one in order and classifies the other. The pixels it
-/// finishes are the ones deep_pass_finishes predicts (the others go to the band sorts, FPC or the
-/// general path), and the result equals the reference under Auto and Pixel, with the sort of
-/// pixels past one step and without it (deep_sort_max_mean).
+/// first sample before a break far behind it; pixels past the pass's length bound, listed for
+/// deep_long_kernel (parts of kDeepLongPart samples), which finishes the ones in order and
+/// classifies the others: 1100 samples in order and out of order, 4096 in order (four whole
+/// parts), 5000 out of order at a part's edge, 3000 inside the second part, two samples at one
+/// depth at a part's edge, a volume in the last part, an opaque sample with an infinite colour
+/// two parts behind it (0 * Inf must not reach the sum). The pixels it finishes are the ones
+/// deep_pass_finishes predicts (the others go to the band sorts, FPC or the general path), and
+/// the result equals the reference under Auto and Pixel, with the sort of pixels past one step
+/// and without it (deep_sort_max_mean), and with every pixel past the bound (more than the list
+/// holds: the pass classifies the rest).
 TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
 {
     FPC_REQUIRE_CUDA();
     const int width = 128, height = 64;
     std::vector<uint32_t> counts(size_t(width * height), 64);
     constexpr uint32_t kSorts = cuda::kDeepPassSortMax;
-    const uint32_t special[] = {1,   127, 128, 129, 257, 385,  64, 64,     300,        300, 100,
-                                300, 64,  64,  64,  200, 1100, 0,  kSorts, kSorts + 1, 700, 1100};
+    constexpr uint32_t kPart = cuda::kDeepLongPart;
+    const uint32_t special[] = {1,   127,  128,  129,  257,  385,  64,   64,  300,    300,
+                                100, 300,  64,   64,   64,   200,  1100, 0,   kSorts, kSorts + 1,
+                                700, 1100, 5000, 3000, 2500, 4096, 2100, 3000};
     for (size_t k = 0; k < std::size(special); ++k)
         counts[100 + 37 * k] = special[k];
     DeepImage deep = points_image(width, height, counts, 501, false, 0.3f);
     const cuda::GpuSchedulePolicy policy;
     const uint32_t max_len = policy.deep_pass_max_depth(deep.sample_count());
-    const uint32_t block_max = policy.deep_block_max_depth(deep.sample_count());
     ASSERT_TRUE(policy.deep_pass(uint64_t(width * height),
                                  double(deep.sample_count()) / double(width * height)));
     ASSERT_GT(max_len, 700u);
     ASSERT_LT(kSorts + 1, 700u);
     ASSERT_LT(max_len, 1100u);
-    ASSERT_GE(block_max, 1100u);
     auto z_of = [&](size_t k) { return deep.floats(4) + deep.offsets()[100 + 37 * k]; };
     std::swap(z_of(6)[3], z_of(6)[4]);     // 64: a lane's edge
     std::swap(z_of(7)[31], z_of(7)[32]);   // 64: a warp's
@@ -892,17 +897,23 @@ TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
     deep.floats(3)[deep.offsets()[100 + 37 * 15]] = 1.0f; // 200: opaque, then
     std::swap(z_of(15)[150], z_of(15)[151]);              // out of order behind it
     std::reverse(z_of(18), z_of(18) + kSorts);
-    std::swap(z_of(19)[300], z_of(19)[301]); // one past what the pass sorts
-    std::swap(z_of(20)[5], z_of(20)[6]);     // 700
-    std::swap(z_of(21)[600], z_of(21)[601]); // 1100, past the bound
+    std::swap(z_of(19)[300], z_of(19)[301]);                         // one past what the pass sorts
+    std::swap(z_of(20)[5], z_of(20)[6]);                             // 700
+    std::swap(z_of(21)[600], z_of(21)[601]);                         // 1100, past the bound
+    std::swap(z_of(22)[kPart - 1], z_of(22)[kPart]);                 // 5000: the first part's edge
+    z_of(23)[2 * kPart] = z_of(23)[2 * kPart - 1];                   // 3000: a tie at the second's
+    deep.floats(3)[deep.offsets()[100 + 37 * 24] + 10] = 1.0f;       // 2500: opaque, then
+    deep.floats(0)[deep.offsets()[100 + 37 * 24] + 2100] = INFINITY; // an infinite red
+    std::swap(z_of(27)[1500], z_of(27)[1501]);                       // 3000: inside the second part
     deep = with_point_zback(deep);
-    deep.floats(5)[deep.offsets()[100 + 37 * 14] + 40] += 0.0005f; // 64: a volume
+    deep.floats(5)[deep.offsets()[100 + 37 * 14] + 40] += 0.0005f;   // 64: a volume
+    deep.floats(5)[deep.offsets()[100 + 37 * 26] + 2090] += 0.0005f; // 2100: in its last part
     // What the pass finishes and sorts, sorting pixels of up to sort_max.
     auto predict = [&](uint32_t sort_max, int64_t& finished, int64_t& sorted_here) {
         finished = sorted_here = 0;
         for (int64_t p = 0; p < deep.pixel_count(); ++p) {
             bool sorted = false;
-            if (deep_pass_finishes(deep, p, max_len, sort_max, block_max, &sorted)) {
+            if (deep_pass_finishes(deep, p, max_len, sort_max, &sorted)) {
                 ++finished;
                 sorted_here += sorted;
             }
@@ -932,8 +943,23 @@ TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
             const cuda::GpuRunStats& st = f.stats();
             EXPECT_EQ(st.one_pass_pixels, long_sorts ? finished : one_step_finished) << st;
             EXPECT_EQ(st.one_pass_sorted, long_sorts ? sorted_here : one_step_sorted) << st;
-            EXPECT_GE(st.general_pixels, 4) << st; // the three ties and the volume
+            EXPECT_GE(st.general_pixels, 6) << st; // the four ties and the two volumes
         }
+    }
+    cuda::GpuSchedulePolicy all_listed = policy;
+    all_listed.warp_pixel_max_depth_share = 0.0;
+    ASSERT_EQ(all_listed.deep_pass_max_depth(deep.sample_count()), 0u);
+    for (Schedule schedule : {Schedule::Pixel, Schedule::Auto}) {
+        FlattenOptions options;
+        options.schedule = schedule;
+        f.run(options, all_listed);
+        FlatImage flat = poisoned_flat(deep);
+        f.download(flat);
+        EXPECT_TRUE(near_reference(flat, ref, deep))
+            << to_string(schedule) << ", every pixel listed";
+        const cuda::GpuRunStats& st = f.stats();
+        EXPECT_GT(st.one_pass_pixels, 0) << st;
+        EXPECT_LE(st.one_pass_pixels, int64_t(cuda::kDeepLongMax)) << st;
     }
 }
 
@@ -941,10 +967,11 @@ TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
 /// (deep_block_pvt.cuh), whose warps walk a part of a pixel each (kDeepBlockWarps, 8): pixels of
 /// 1, 5, 9 and 0 samples (parts empty); out of order at a part's edge and inside a part, and
 /// reversed; two samples at one depth at a part's edge; a volume; an opaque sample with an
-/// infinite colour far behind it, in another part (0 * Inf must not reach the sum); one pixel
-/// past the pass's length bound. The pixels it finishes are the ones deep_pass_finishes
-/// predicts with no sorting, and the result equals the reference under Auto and Pixel, on 256
-/// pixels and on 1,000 (more than the device's blocks at once).
+/// infinite colour far behind it, in another part (0 * Inf must not reach the sum); two pixels
+/// past the pass's length bound, listed for deep_long_kernel, one in order, one out of order at
+/// the edge of its parts (kDeepLongPart). The pixels it finishes are the ones
+/// deep_pass_finishes predicts with no sorting, and the result equals the reference under Auto
+/// and Pixel, on 256 pixels and on 1,000 (more than the device's blocks at once).
 TEST(CudaFlatten, DeepBlockPassFinishesFewDeepPixels)
 {
     FPC_REQUIRE_CUDA();
@@ -959,7 +986,8 @@ TEST(CudaFlatten, DeepBlockPassFinishesFewDeepPixels)
         std::vector<uint32_t> counts(size_t(width * height));
         for (size_t p = 0; p < counts.size(); ++p)
             counts[p] = (width * height > 256 ? 1100 : 1500) + uint32_t(p * 7919 % 300);
-        const uint32_t special[] = {0, 1600, 1600, 1600, 1600, 1600, 1, 9, c.long_len, 1600, 5};
+        const uint32_t special[] = {0, 1600, 1600,       1600, 1600, 1600,
+                                    1, 9,    c.long_len, 1600, 5,    c.long_len};
         for (size_t k = 0; k < std::size(special); ++k)
             counts[3 + 11 * k] = special[k];
         DeepImage deep = points_image(width, height, counts, 733, false, 0.3f);
@@ -978,12 +1006,13 @@ TEST(CudaFlatten, DeepBlockPassFinishesFewDeepPixels)
         deep.floats(3)[at(5) + 10] = 1.0f;       // opaque, then
         deep.floats(0)[at(5) + 1200] = INFINITY; // an infinite red in the seventh part
         std::reverse(z_of(9), z_of(9) + special[9]);
+        std::swap(z_of(11)[cuda::kDeepLongPart - 1], z_of(11)[cuda::kDeepLongPart]);
         deep = with_point_zback(deep);
         deep.floats(5)[at(4) + 1000] += 0.0005f; // a volume
         int64_t finished = 0;
         for (int64_t p = 0; p < deep.pixel_count(); ++p) {
             bool sorted = false;
-            finished += deep_pass_finishes(deep, p, 0, 0, max_len, &sorted);
+            finished += deep_pass_finishes(deep, p, max_len, 0, &sorted);
         }
         ASSERT_EQ(finished, width * height - 7); // all but the empty pixel and six specials
         const FlatImage ref = fpc_test::reference_of(deep);

@@ -2,6 +2,8 @@
 // CUDA-only header: include from .cu files.
 #pragma once
 
+#include "cuda/flatten_cuda_pvt.h"
+
 #include <fpc/config.h>
 
 #include <cuda_runtime.h>
@@ -99,12 +101,15 @@ struct DevStats {
     unsigned long long done_unsorted;        ///< of those, pixels it sorted itself
     unsigned long long bin_count[kSortBins]; ///< larger unsorted pixels, per bin
     unsigned long long big_samples;          ///< samples of the last bin's pixels
-    unsigned long long deep_long; ///< pixels the deep pass found past its bound (BinLists)
+    unsigned long long deep_long;            ///< pixels past the deep pass's bound (DeepLongList)
+    unsigned long long deep_long_parts; ///< the parts of those listed, deep_long_kernel's blocks
 };
 
-/// Pixels past the deep pass's length bound it lists for its block form, at most; past that it
-/// classifies them itself.
-constexpr uint32_t kDeepLongMax = 1024;
+/// The parts a chunk of this many samples can list (each pixel's last part may be short).
+__host__ __device__ constexpr uint64_t deep_long_parts_max(uint64_t samples)
+{
+    return samples / kDeepLongPart + kDeepLongMax;
+}
 
 /// The samples every pixel of bin k has more of: 32, 48, 64, 96, ...
 __host__ __device__ constexpr uint32_t bin_floor(int bin)

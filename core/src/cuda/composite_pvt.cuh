@@ -137,10 +137,46 @@ __global__ void __launch_bounds__(kTileThreads) classify_kernel(BandView b, int 
     mark(b, p, bits);
 }
 
+/// The pixels past the deep one pass's length bound (or its block form's) that it leaves to
+/// deep_long_kernel, which composites each kDeepLongPart samples of them in a block of its own
+/// and joins the parts in the block that finishes last. Parts are numbered in the order the
+/// pixels were listed; `owner` maps a part back to its pixel's place in the list.
+struct DeepLongList {
+    uint32_t* pixel = nullptr;  ///< [kDeepLongMax] the listed pixels
+    uint32_t* first = nullptr;  ///< [kDeepLongMax] each one's first part
+    uint32_t* joined = nullptr; ///< [kDeepLongMax] its parts composited so far
+    uint32_t* owner = nullptr;  ///< [deep_long_parts_max] each part's place in the list
+    double* t = nullptr;        ///< [parts] each part's transmittance,
+    double* c = nullptr;        ///< [parts * kPassColours] colours,
+    uint32_t* found = nullptr;  ///< [parts] first sample of non-zero alpha (FrontToBack::found)
+    uint32_t* state = nullptr;  ///< [parts] 0, or kPartLeft | the class bits of its samples
+};
+
+/// A part's state: it did not composite as the deep pass would (out of order, volumes, ties).
+constexpr uint32_t kPartLeft = 1u << 31;
+
 struct BinLists {
     uint32_t* list[kSortBins] = {};
-    uint32_t* deep_long = nullptr; ///< [kDeepLongMax] pixels the deep pass leaves to its block form
+    DeepLongList deep_long;
 };
+
+/// Lists pixel p of n samples, past the deep pass's length bound, for deep_long_kernel, with its
+/// parts; false when the list is full. One thread calls it.
+__device__ __forceinline__ bool list_long_pixel(DevStats* st, const DeepLongList& l, uint32_t p,
+                                                uint32_t n)
+{
+    const unsigned long long place = atomicAdd(&st->deep_long, 1ull);
+    if (place >= kDeepLongMax)
+        return false;
+    const uint32_t parts = (n + kDeepLongPart - 1) / kDeepLongPart;
+    const uint32_t first = uint32_t(atomicAdd(&st->deep_long_parts, (unsigned long long)parts));
+    l.pixel[place] = p;
+    l.first[place] = first;
+    l.joined[place] = 0;
+    for (uint32_t k = 0; k < parts; ++k)
+        l.owner[first + k] = uint32_t(place);
+    return true;
+}
 
 __device__ __forceinline__ unsigned long long warp_sum(unsigned long long v)
 {

@@ -14,28 +14,30 @@ namespace detail {
 
 constexpr uint32_t kDeepBlockWarps = kDeepPassThreads / 32;
 
-/// Blocks grid-stride over the pixels (the count listed in `list`, or all without one), one pixel
-/// each, under the deep pass's conditions. Warp w
+/// Blocks grid-stride over the pixels, one pixel each, under the deep pass's conditions. Warp w
 /// walks part w of kDeepBlockWarps equal parts of the pixel (walk_deep in stored order, no sort)
 /// and checks that the part's first sample lies behind the part before's last; thread 0 joins
 /// the parts front to back, skipping those behind opacity (whose colours may be anything:
 /// 0 * Inf), and finishes the pixel: in double, as the warp form, but joined in another order, so
-/// its last bits may differ from a warp's serial fold. When a part failed or the pixel is longer
-/// than max_len, each warp classifies its part instead and thread 0 the pixel. Every pixel's count
-/// goes into the chunk's statistics.
+/// its last bits may differ from a warp's serial fold. When a part failed, each warp classifies
+/// its part instead and thread 0 the pixel. A pixel longer than max_len is listed for
+/// deep_long_kernel, or classified when the list is full. Every pixel's count but the listed
+/// ones' goes into the chunk's statistics.
 template <int NC>
 __global__ void __launch_bounds__(kDeepPassThreads)
     deep_block_kernel(BandView b, PassView pass, FinishView fv, DevStats* st, BinLists lists,
-                      uint32_t max_len, const uint32_t* list, uint32_t count)
+                      uint32_t max_len)
 {
     constexpr int kC = NC > 0 ? NC : 1;
     __shared__ double s_t[kDeepBlockWarps], s_c[kDeepBlockWarps][kC];
     __shared__ uint32_t s_found[kDeepBlockWarps], s_bits[kDeepBlockWarps];
     Tally tally;
     const uint32_t lane = threadIdx.x & 31u, warp = threadIdx.x / 32u;
-    for (uint32_t i = blockIdx.x; i < count; i += gridDim.x) {
-        const uint32_t p = list ? list[i] : i;
+    for (uint32_t p = blockIdx.x; p < uint32_t(b.npix); p += gridDim.x) {
         const uint32_t s = b.off[p], e = b.off[p + 1], n = e - s;
+        if (n > max_len &&
+            __syncthreads_or(threadIdx.x == 0 && list_long_pixel(st, lists.deep_long, p, n)))
+            continue; // deep_long_kernel counts it
         const uint32_t part = (n + kDeepBlockWarps - 1) / kDeepBlockWarps;
         const uint32_t ps = min(s + warp * part, e), pe = min(ps + part, e);
         FrontToBack<NC> sum;

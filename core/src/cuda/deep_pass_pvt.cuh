@@ -232,25 +232,20 @@ composite_deep(const BandView& b, const PassView& pass, uint32_t lane, uint32_t 
     return walk == DeepWalk::Composited;
 }
 
-/// Lists pixel p, past the deep pass's length bound, for its block form: whether it found room
-/// (kDeepLongMax), the same on every lane. One warp walking such a pixel alone to classify it
-/// cost Auto most of a 1M run (one pixel of 20,000 samples: 0.37 of FPC).
+/// Lists pixel p of n samples, past the deep pass's length bound, for deep_long_kernel: whether
+/// it found room, the same on every lane. One warp walking such a pixel alone cost Auto most of a
+/// 1M run (one pixel of 20,000 samples: 0.37 of FPC; a block of 8 warps, 0.8).
 __device__ __forceinline__ bool list_long(DevStats* st, const BinLists& lists, uint32_t lane,
-                                          uint32_t p)
+                                          uint32_t p, uint32_t n)
 {
-    unsigned long long slot = 0;
-    if (lane == 0) {
-        slot = atomicAdd(&st->deep_long, 1ull);
-        if (slot < kDeepLongMax)
-            lists.deep_long[slot] = p;
-    }
-    return __shfl_sync(0xffffffffu, slot, 0) < kDeepLongMax;
+    const bool listed = lane == 0 && list_long_pixel(st, lists.deep_long, p, n);
+    return __shfl_sync(0xffffffffu, int(listed), 0) != 0;
 }
 
 /// The one pass over a deep chunk under the default options with one compositing pass (the
 /// fused PPC's conditions): warps grid-stride over the pixels, one pixel each. A pixel of at most
 /// max_len samples that composite_deep takes gets its outputs, front Z and ids (finish_kernel's
-/// work) and kDone; a longer one is listed for deep_block_kernel (list_long); any other gets the
+/// work) and kDone; a longer one is listed for deep_long_kernel (list_long); any other gets the
 /// class bits and statistics stats_kernel<true> gives it, its sort class among them. Every
 /// pixel's count but the listed ones' goes into the chunk's statistics.
 ///
@@ -276,8 +271,8 @@ __global__ void __launch_bounds__(kDeepPassThreads, 4)
     const uint32_t warps = gridDim.x * (blockDim.x / 32u);
     for (uint32_t p = global_thread() / 32u; p < uint32_t(b.npix); p += warps) {
         const uint32_t s = b.off[p], e = b.off[p + 1], n = e - s;
-        if (n > max_len && list_long(st, lists, lane, p))
-            continue; // deep_block_kernel counts it
+        if (n > max_len && list_long(st, lists, lane, p, n))
+            continue; // deep_long_kernel counts it
         FrontToBack<NC> sum;
         bool was_unsorted = false;
         const bool finished = n <= max_len && composite_deep<NC, kSortLong>(

@@ -6,6 +6,7 @@
 #include "cuda/composite_pvt.cuh"
 #include "cuda/cuda_check_pvt.cuh"
 #include "cuda/deep_block_pvt.cuh"
+#include "cuda/deep_long_pvt.cuh"
 #include "cuda/deep_pass_pvt.cuh"
 #include "cuda/device.h"
 #include "cuda/flatten_cuda.h"
@@ -280,7 +281,16 @@ InputBuffers input_layout(Layout& layout, const std::vector<Channel>& channels, 
     b.stats = layout.take<DevStats>(1);
     for (int bin = 0; bin < kSortBins; ++bin)
         b.lists.list[bin] = layout.take<uint32_t>(nsamp / (bin_floor(bin) + 1) + 1);
-    b.lists.deep_long = layout.take<uint32_t>(kDeepLongMax);
+    DeepLongList& l = b.lists.deep_long;
+    l.pixel = layout.take<uint32_t>(kDeepLongMax);
+    l.first = layout.take<uint32_t>(kDeepLongMax);
+    l.joined = layout.take<uint32_t>(kDeepLongMax);
+    const size_t parts = deep_long_parts_max(nsamp);
+    l.owner = layout.take<uint32_t>(parts);
+    l.t = layout.take<double>(parts);
+    l.c = layout.take<double>(parts * kPassColours);
+    l.found = layout.take<uint32_t>(parts);
+    l.state = layout.take<uint32_t>(parts);
     b.alpha_ptrs = layout.take<const float*>(alphas + 1);
     return b;
 }
@@ -432,30 +442,49 @@ void launch_deep_pass(int ncol, int sms, cudaStream_t s, const BandView& b, cons
     }
 }
 
-/// deep_block_kernel over a chunk's pixels, or over the `count` listed in `list`: a block per
-/// pixel, at most as many as the device holds at once.
+/// deep_block_kernel over a chunk, a block per pixel, at most as many as the device holds at once.
 template <int NC>
 void launch_deep_block(int sms, cudaStream_t s, const BandView& b, const PassView& pv,
-                       const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t max_len,
-                       const uint32_t* list, uint32_t count)
+                       const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t max_len)
 {
-    const unsigned blocks =
-        std::min(count, unsigned(resident_blocks(deep_block_kernel<NC>, kDeepPassThreads) * sms));
-    deep_block_kernel<NC><<<std::max(1u, blocks), kDeepPassThreads, 0, s>>>(b, pv, fv, st, lists,
-                                                                            max_len, list, count);
+    const unsigned blocks = std::min(
+        unsigned(b.npix), unsigned(resident_blocks(deep_block_kernel<NC>, kDeepPassThreads) * sms));
+    deep_block_kernel<NC>
+        <<<std::max(1u, blocks), kDeepPassThreads, 0, s>>>(b, pv, fv, st, lists, max_len);
     FPC_CUDA_CHECK_LAUNCH(deep_block_kernel);
 }
 
 void launch_deep_block(int ncol, int sms, cudaStream_t s, const BandView& b, const PassView& pv,
-                       const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t max_len,
-                       const uint32_t* list, uint32_t count)
+                       const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t max_len)
 {
     switch (ncol) {
-    case 0: launch_deep_block<0>(sms, s, b, pv, fv, st, lists, max_len, list, count); break;
-    case 1: launch_deep_block<1>(sms, s, b, pv, fv, st, lists, max_len, list, count); break;
-    case 2: launch_deep_block<2>(sms, s, b, pv, fv, st, lists, max_len, list, count); break;
-    case 3: launch_deep_block<3>(sms, s, b, pv, fv, st, lists, max_len, list, count); break;
-    default: launch_deep_block<4>(sms, s, b, pv, fv, st, lists, max_len, list, count); break;
+    case 0: launch_deep_block<0>(sms, s, b, pv, fv, st, lists, max_len); break;
+    case 1: launch_deep_block<1>(sms, s, b, pv, fv, st, lists, max_len); break;
+    case 2: launch_deep_block<2>(sms, s, b, pv, fv, st, lists, max_len); break;
+    case 3: launch_deep_block<3>(sms, s, b, pv, fv, st, lists, max_len); break;
+    default: launch_deep_block<4>(sms, s, b, pv, fv, st, lists, max_len); break;
+    }
+}
+
+/// deep_long_kernel over the parts of the pixels the deep pass or its block form listed, a block
+/// each.
+template <int NC>
+void launch_deep_long(cudaStream_t s, const BandView& b, const PassView& pv, const FinishView& fv,
+                      DevStats* st, const BinLists& lists, uint32_t parts)
+{
+    deep_long_kernel<NC><<<parts, kDeepPassThreads, 0, s>>>(b, pv, fv, st, lists);
+    FPC_CUDA_CHECK_LAUNCH(deep_long_kernel);
+}
+
+void launch_deep_long(int ncol, cudaStream_t s, const BandView& b, const PassView& pv,
+                      const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t parts)
+{
+    switch (ncol) {
+    case 0: launch_deep_long<0>(s, b, pv, fv, st, lists, parts); break;
+    case 1: launch_deep_long<1>(s, b, pv, fv, st, lists, parts); break;
+    case 2: launch_deep_long<2>(s, b, pv, fv, st, lists, parts); break;
+    case 3: launch_deep_long<3>(s, b, pv, fv, st, lists, parts); break;
+    default: launch_deep_long<4>(s, b, pv, fv, st, lists, parts); break;
     }
 }
 
@@ -511,8 +540,7 @@ std::ostream& operator<<(std::ostream& os, const GpuSchedulePolicy& policy)
               << ", deep_sort_max_mean=" << policy.deep_sort_max_mean
               << ", deep_pass_min_mean=" << policy.deep_pass_min_mean
               << ", deep_block_min_mean=" << policy.deep_block_min_mean
-              << ", deep_block_max_depth_share=" << policy.deep_block_max_depth_share
-              << ", deep_block_min_pixels=" << policy.deep_block_min_pixels << "}";
+              << ", deep_block_max_depth_share=" << policy.deep_block_max_depth_share << "}";
 }
 
 std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
@@ -846,18 +874,9 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
                              policy.deep_pass_max_depth(uint64_t(m.nsamp)),
                              double(m.nsamp) <= policy.deep_sort_max_mean * double(m.npix));
             m.read_stats();
-            // The pixels past its bound it listed: a block each.
-            const uint64_t listed = std::min<uint64_t>(m.h_stats->deep_long, kDeepLongMax);
-            if (listed > 0) {
-                launch_deep_block(passes[0].ncol, m.sms, s, b, passes[0], fv, m.buf.stats,
-                                  m.buf.lists, policy.deep_block_max_depth(uint64_t(m.nsamp)),
-                                  m.buf.lists.deep_long, uint32_t(listed));
-                m.read_stats();
-            }
         } else if (deep_block) {
             launch_deep_block(passes[0].ncol, m.sms, s, b, passes[0], fv, m.buf.stats, m.buf.lists,
-                              policy.deep_block_max_depth(uint64_t(m.nsamp)), nullptr,
-                              uint32_t(m.npix));
+                              policy.deep_block_max_depth(uint64_t(m.nsamp)));
             m.read_stats();
         } else {
             if (classify_pixels) {
@@ -871,6 +890,11 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
                     <<<stats_grid, kStatsThreads, 0, s>>>(b, m.buf.stats, m.buf.lists, 0);
             }
             FPC_CUDA_CHECK_LAUNCH(stats_kernel);
+            m.read_stats();
+        }
+        if (m.h_stats->deep_long_parts > 0) { // the pixels the deep passes listed
+            launch_deep_long(passes[0].ncol, s, b, passes[0], fv, m.buf.stats, m.buf.lists,
+                             uint32_t(m.h_stats->deep_long_parts));
             m.read_stats();
         }
         DevStats h = *m.h_stats;

@@ -22,6 +22,11 @@ namespace cuda {
 /// lets it; longer ones still it leaves to the band sorts.
 constexpr uint32_t kDeepPassSortMax = 512;
 constexpr uint32_t kDeepPassStepSortMax = 128;
+/// Pixels past the deep pass's length bound it lists for deep_long_kernel, at most (no more than
+/// 511 can hold more than 1/512 of a chunk's samples each); past that it classifies them itself.
+constexpr uint32_t kDeepLongMax = 1024;
+/// Samples of a listed pixel per deep_long_kernel block: one step of each of its 8 warps.
+constexpr uint32_t kDeepLongPart = 1024;
 
 /// When Schedule::Auto composites a chunk pixel-parallel on the GPU: when PPC would give each
 /// of its pixels a warp (warp_per_pixel) and its deepest pixel holds at most
@@ -129,8 +134,9 @@ struct GpuSchedulePolicy {
     /// Chunks of fewer pixels than warp_pixel_min_pixels and of mean depth at least
     /// deep_block_min_mean (empty pixels counted) take the deep one pass with a block per pixel
     /// (deep_block_pvt.cuh), under the deep pass's conditions; it finishes the sorted pixels of
-    /// at most deep_block_max_depth_share of the chunk's samples. H100, 1M, Auto, G/s, against
-    /// pick()'s FPC: sorted mean 2048 (529 pixels) 16.0 -> 27.0, 4096 (256) 16.3 -> 27.1;
+    /// at most deep_block_max_depth_share of the chunk's samples and, as the deep pass does, lists
+    /// longer ones for deep_long_kernel (a block per 1,024 of their samples). H100, 1M, Auto, G/s,
+    /// against pick()'s FPC: sorted mean 2048 (529 pixels) 16.0 -> 27.0, 4096 (256) 16.3 -> 27.1;
     /// unsorted, which it leaves to the band sorts, 6.5 -> 6.4 at 4096. For the 1,024 pixels of
     /// mean 1024 it gave what the warp per pixel gives (27.0). With one pixel of 20,000 samples
     /// among them (`fig4 --tail 20000`, H200) it finishes that one too: sorted 2048 and 4096
@@ -138,9 +144,6 @@ struct GpuSchedulePolicy {
     /// a part each; warp 0 alone, 3.1 and 2.8).
     double deep_block_min_mean = 1024.0;
     double deep_block_max_depth_share = 1.0 / 32.0;
-    /// Fewer pixels than this, of like depths, would each hold more than that share: the block
-    /// form would finish none of them.
-    uint64_t deep_block_min_pixels = 64;
 
     /// Whether a chunk of this many pixels holding this many samples each on average (empty
     /// ones counted) takes the deep one pass.
@@ -153,8 +156,7 @@ struct GpuSchedulePolicy {
     /// ones counted) takes the deep one pass with a block per pixel.
     bool deep_block(uint64_t pixels, double mean_depth) const
     {
-        return deep_one_pass && mean_depth >= deep_block_min_mean &&
-               pixels >= deep_block_min_pixels && pixels < warp_pixel_min_pixels;
+        return deep_one_pass && mean_depth >= deep_block_min_mean && pixels < warp_pixel_min_pixels;
     }
 
     /// The deepest pixel the deep one pass with a block per pixel takes in a chunk of this many
@@ -210,7 +212,7 @@ private:
                         one_pass_max_mean, classify_max_mean, warp_pixel_min_mean,
                         warp_pixel_min_pixels, warp_pixel_max_pixels, warp_pixel_max_depth_share,
                         deep_one_pass, deep_rest_max_pixels, deep_sort_max_mean, deep_pass_min_mean,
-                        deep_block_min_mean, deep_block_max_depth_share, deep_block_min_pixels);
+                        deep_block_min_mean, deep_block_max_depth_share);
     }
 
     /// `share` of this many samples, as a count of them (at most 2^32 - 1).

@@ -325,18 +325,35 @@ __global__ void big_count_kernel(BandView b, const uint32_t* list, uint32_t coun
         sizes[k] = 0;
 }
 
-/// One block per listed pixel: its samples' keys at their place `to + j` in the copy, that
-/// place as the value, and the pixel's index in the list.
-__global__ void big_fill_kernel(BandView b, const uint32_t* list, const uint32_t* boff,
-                                uint64_t* keys, uint32_t* places, uint32_t* owners)
+/// The listed pixel whose samples hold place k of the copy: the last o with boff[o] <= k.
+__device__ __forceinline__ uint32_t big_owner(const uint32_t* boff, uint32_t count, uint32_t k)
 {
-    const int p = int(list[blockIdx.x]);
-    const uint32_t base = b.off[p], n = b.off[p + 1] - base, to = boff[blockIdx.x];
-    for (uint32_t j = threadIdx.x; j < n; j += blockDim.x) {
-        keys[to + j] = sample_key(b, base + j);
-        places[to + j] = to + j;
-        owners[to + j] = blockIdx.x;
+    uint32_t lo = 0, hi = count; // boff[lo] <= k < boff[hi]
+    while (hi - lo > 1) {
+        const uint32_t mid = (lo + hi) / 2;
+        if (boff[mid] <= k)
+            lo = mid;
+        else
+            hi = mid;
     }
+    return lo;
+}
+
+/// A thread per place k of the copy, of the listed pixel o that holds it: the key of the
+/// pixel's sample there, k as the value, and o. A block per pixel was bound by one
+/// multiprocessor's loads (H100: 36 us for one pixel of 20,000 samples, where the whole 1M
+/// chunk's other kernels took 20 us).
+__global__ void big_fill_kernel(BandView b, const uint32_t* list, const uint32_t* boff,
+                                uint32_t count, uint32_t n, uint64_t* keys, uint32_t* places,
+                                uint32_t* owners)
+{
+    const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k >= n)
+        return;
+    const uint32_t o = big_owner(boff, count, k);
+    keys[k] = sample_key(b, b.off[list[o]] + (k - boff[o]));
+    places[k] = k;
+    owners[k] = o;
 }
 
 /// The list index of each sample in depth order: the second sort's keys.
@@ -348,15 +365,17 @@ __global__ void big_owner_keys_kernel(const uint32_t* places, const uint32_t* ow
         owner_keys[k] = owners[places[k]];
 }
 
-/// One block per listed pixel: its samples, now at [from, from + n) in depth order, into the
-/// band's order as stored indices (a place from + j of the copy is stored index base + j).
+/// A thread per place k of the copy, now in depth order within each listed pixel o's range
+/// [boff[o], boff[o + 1]): the pixel's order there as stored indices (a place boff[o] + j of the
+/// copy is stored index off + j).
 __global__ void big_scatter_kernel(BandView b, const uint32_t* list, const uint32_t* boff,
-                                   const uint32_t* places)
+                                   uint32_t count, uint32_t n, const uint32_t* places)
 {
-    const int p = int(list[blockIdx.x]);
-    const uint32_t base = b.off[p], n = b.off[p + 1] - base, from = boff[blockIdx.x];
-    for (uint32_t j = threadIdx.x; j < n; j += blockDim.x)
-        b.order[base + j] = base + (places[from + j] - from);
+    const uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k >= n)
+        return;
+    const uint32_t o = big_owner(boff, count, k), base = b.off[list[o]];
+    b.order[base + (k - boff[o])] = base + (places[k] - boff[o]);
 }
 
 /// Bits of the list indices below count (at least 1): the second sort's key width.
@@ -428,8 +447,9 @@ void sort_big_pixels(const BandView& b, const SortPlan& plan, const SortBuffers&
     size_t bytes = buf.temp_bytes;
     FPC_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(buf.temp, bytes, buf.sizes, buf.boff,
                                                  int64_t(nbig + 1), stream));
-    big_fill_kernel<<<unsigned(nbig), 256, 0, stream>>>(b, list, buf.boff, buf.keys_in,
-                                                        buf.places_in, buf.owners);
+    const unsigned blocks = unsigned((n + 255) / 256);
+    big_fill_kernel<<<blocks, 256, 0, stream>>>(b, list, buf.boff, uint32_t(nbig), uint32_t(n),
+                                                buf.keys_in, buf.places_in, buf.owners);
     FPC_CUDA_CHECK_LAUNCH(big_fill_kernel);
     bytes = buf.temp_bytes;
     // Without ZBack a key's low half repeats its high half (depth_key(z, z)): the high one sorts.
@@ -437,14 +457,15 @@ void sort_big_pixels(const BandView& b, const SortPlan& plan, const SortBuffers&
     FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(buf.temp, bytes, buf.keys_in, buf.keys_out,
                                                    buf.places_in, buf.places_out, int64_t(n),
                                                    depth_begin_bit, 64, stream));
-    big_owner_keys_kernel<<<unsigned((n + 255) / 256), 256, 0, stream>>>(
-        buf.places_out, buf.owners, uint32_t(n), buf.owner_keys_in);
+    big_owner_keys_kernel<<<blocks, 256, 0, stream>>>(buf.places_out, buf.owners, uint32_t(n),
+                                                      buf.owner_keys_in);
     FPC_CUDA_CHECK_LAUNCH(big_owner_keys_kernel);
     bytes = buf.temp_bytes;
     FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(
         buf.temp, bytes, buf.owner_keys_in, buf.owner_keys_out, buf.places_out, buf.places_in,
         int64_t(n), 0, index_bits(nbig), stream));
-    big_scatter_kernel<<<unsigned(nbig), 256, 0, stream>>>(b, list, buf.boff, buf.places_in);
+    big_scatter_kernel<<<blocks, 256, 0, stream>>>(b, list, buf.boff, uint32_t(nbig), uint32_t(n),
+                                                   buf.places_in);
     FPC_CUDA_CHECK_LAUNCH(big_scatter_kernel);
 }
 
