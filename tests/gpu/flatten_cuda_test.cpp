@@ -864,7 +864,7 @@ bool deep_pass_finishes(const DeepImage& deep, int64_t p, uint32_t max_len, uint
 /// deep_pass_finishes predicts (the others go to the band sorts, FPC or the general path), and
 /// the result equals the reference under Auto and Pixel, with the sort of pixels past one step
 /// and without it (deep_sort_max_mean), and with every pixel past the bound (more than the list
-/// holds: the pass classifies the rest).
+/// holds: the pass classifies the rest); and under Fragment.
 TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
 {
     FPC_REQUIRE_CUDA();
@@ -961,6 +961,12 @@ TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
         EXPECT_GT(st.one_pass_pixels, 0) << st;
         EXPECT_LE(st.one_pass_pixels, int64_t(cuda::kDeepLongMax)) << st;
     }
+    FlattenOptions fragment; // FPC's scan over the opaque sample and the infinite red too
+    fragment.schedule = Schedule::Fragment;
+    f.run(fragment, policy);
+    FlatImage flat = poisoned_flat(deep);
+    f.download(flat);
+    EXPECT_TRUE(near_reference(flat, ref, deep)) << "fragment";
 }
 
 /// A chunk of few, very deep pixels takes the deep one pass with a block per pixel

@@ -682,8 +682,8 @@ template <int NC> struct OverOp {
         r.p = b.p;
         r.t = a.t * b.t;
 #pragma unroll
-        for (int k = 0; k < NC; ++k)
-            r.c[k] = a.c[k] + a.t * b.c[k];
+        for (int k = 0; k < NC; ++k) // behind opacity colours may be anything: no 0 * Inf
+            r.c[k] = a.t == 0.0 ? a.c[k] : a.c[k] + a.t * b.c[k];
         return r;
     }
 };
@@ -837,7 +837,7 @@ __global__ void fpc_fixup_kernel(BandView b, PassView pass, FpcPartials part, ui
 #pragma unroll
     for (int m = 0; m < NC; ++m)
         c[m] = part.tail_c[t * kPassColours + m];
-    for (uint32_t u = t + 1;; ++u) {
+    for (uint32_t u = t + 1; tr != 0.0; ++u) { // past opacity the parts behind add nothing
 #pragma unroll
         for (int m = 0; m < NC; ++m)
             c[m] += tr * part.head_c[u * kPassColours + m];
