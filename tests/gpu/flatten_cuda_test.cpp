@@ -969,6 +969,59 @@ TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
     EXPECT_TRUE(near_reference(flat, ref, deep)) << "fragment";
 }
 
+/// An unsorted chunk that takes the deep one pass (which sorts its pixels of 64 samples), with
+/// pixels past the pass's length bound, listed for deep_long_kernel: 3000 and 5000 samples
+/// shuffled, 2500 in order (finished there), 2100 shuffled with two samples at one depth, 4000
+/// shuffled with an opaque front sample and an infinite red at the back. The shuffled ones are
+/// left to the band sorts, then composited by deep_long_sorted_kernel, so that Auto stays
+/// pixel-parallel (FPC would read the whole chunk for them); the tied one goes to the general
+/// path. The result equals the reference under Auto and Pixel.
+TEST(CudaFlatten, DeepLongPixelsCompositedAfterTheBandSorts)
+{
+    FPC_REQUIRE_CUDA();
+    const int width = 128, height = 64;
+    std::vector<uint32_t> counts(size_t(width * height), 64);
+    const uint32_t special[] = {3000, 5000, 2500, 2100, 4000};
+    for (size_t k = 0; k < std::size(special); ++k)
+        counts[200 + 53 * k] = special[k];
+    DeepImage deep = points_image(width, height, counts, 907, true, 0.3f);
+    auto at = [&](size_t k) { return deep.offsets()[200 + 53 * k]; };
+    auto z_of = [&](size_t k) { return deep.floats(4) + at(k); };
+    std::sort(z_of(2), z_of(2) + special[2]);
+    z_of(3)[10] = z_of(3)[20];
+    const float* z4 = z_of(4);
+    deep.floats(3)[at(4) + uint64_t(std::min_element(z4, z4 + special[4]) - z4)] = 1.0f;
+    deep.floats(0)[at(4) + uint64_t(std::max_element(z4, z4 + special[4]) - z4)] = INFINITY;
+    deep = with_point_zback(deep);
+    const cuda::GpuSchedulePolicy policy;
+    const uint32_t max_len = policy.deep_pass_max_depth(deep.sample_count());
+    ASSERT_TRUE(policy.deep_pass(uint64_t(width * height),
+                                 double(deep.sample_count()) / double(width * height)));
+    ASSERT_GT(max_len, 64u);
+    ASSERT_LT(max_len, 2100u);
+    int64_t finished = 0;
+    for (int64_t p = 0; p < deep.pixel_count(); ++p) {
+        bool sorted = false;
+        finished += deep_pass_finishes(deep, p, max_len, cuda::kDeepPassSortMax, &sorted);
+    }
+    ASSERT_EQ(finished, width * height - 4); // all but the four shuffled long ones
+    const FlatImage ref = fpc_test::reference_of(deep);
+    cuda::Flattener& f = cuda::thread_flattener();
+    f.upload(deep, 0, height - 1);
+    for (Schedule schedule : {Schedule::Pixel, Schedule::Auto}) {
+        FlattenOptions options;
+        options.schedule = schedule;
+        f.run(options, policy);
+        FlatImage flat = poisoned_flat(deep);
+        f.download(flat);
+        EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule);
+        const cuda::GpuRunStats& st = f.stats();
+        EXPECT_EQ(st.one_pass_pixels, finished) << st;
+        EXPECT_EQ(st.schedule, Schedule::Pixel) << st;
+        EXPECT_EQ(st.general_pixels, 1) << st; // the tie
+    }
+}
+
 /// A chunk of few, very deep pixels takes the deep one pass with a block per pixel
 /// (deep_block_pvt.cuh), whose warps walk a part of a pixel each (kDeepBlockWarps, 8): pixels of
 /// 1, 5, 9 and 0 samples (parts empty); out of order at a part's edge and inside a part, and

@@ -103,6 +103,7 @@ struct DevStats {
     unsigned long long big_samples;          ///< samples of the last bin's pixels
     unsigned long long deep_long;            ///< pixels past the deep pass's bound (DeepLongList)
     unsigned long long deep_long_parts; ///< the parts of those listed, deep_long_kernel's blocks
+    unsigned long long deep_long_left;  ///< of those listed, the ones deep_long_kernel left
 };
 
 /// The parts a chunk of this many samples can list (each pixel's last part may be short).

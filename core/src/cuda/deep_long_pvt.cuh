@@ -62,14 +62,55 @@ __device__ __forceinline__ uint32_t join_long_parts(const DeepLongList& l, uint3
     return state;
 }
 
-/// Block k of the listed pixels' parts (DeepLongList::owner) composites part k of its pixel:
-/// warp w walks samples w * kDeepPassStep on of it in stored order (walk_deep, no sort) and
-/// checks that its first lies behind the sample before, in this part or the one before; thread 0
-/// joins the warps front to back into the part's transmittance and colours. A part that fails
-/// also gets the class bits of its samples and of the sample before it (whose block may have
-/// found nothing wrong: the order breaks across the edge). The last block of a pixel to finish
-/// joins the parts and finishes the pixel, or classifies it by the parts' bits, and counts it
-/// in the chunk's statistics.
+/// Where block `part` of the listed pixels' parts (DeepLongList::owner) lies: its pixel p of
+/// samples [s, e) in `parts` parts, the part's samples [bs, be) and warp's [ps, pe) of them, one
+/// step.
+struct LongPart {
+    uint32_t place, first, p, s, e, parts, bs, be, ps, pe;
+
+    __device__ __forceinline__ LongPart(const BandView& b, const DeepLongList& l, uint32_t part,
+                                        uint32_t warp)
+        : place(l.owner[part]), first(l.first[place]), p(l.pixel[place]), s(b.off[p]),
+          e(b.off[p + 1]), parts((e - s + kDeepLongPart - 1) / kDeepLongPart),
+          bs(s + (part - first) * kDeepLongPart), be(min(bs + kDeepLongPart, e)),
+          ps(min(bs + warp * kDeepPassStep, be)), pe(min(ps + kDeepPassStep, be))
+    {
+    }
+};
+
+/// Thread 0: the warps' composites (s_t, s_c, s_found, front to back) joined into the part's,
+/// written to the list with its state; whether the part is the last of its pixel to finish, the
+/// pixel's parts counting to `of` (DeepLongList::joined counts the parts of both kernels).
+template <int NC, uint32_t kWarps>
+__device__ __forceinline__ bool publish_part(const DeepLongList& l, uint32_t part, uint32_t place,
+                                             uint32_t of, const double (&s_t)[kWarps],
+                                             const double (&s_c)[kWarps][NC > 0 ? NC : 1],
+                                             const uint32_t (&s_found)[kWarps], uint32_t state)
+{
+    FrontToBack<NC> all;
+    for (uint32_t w = 0; w < kWarps; ++w) {
+        if (all.found == UINT_MAX)
+            all.found = s_found[w];
+        over_behind<NC>(all.t, all.c, s_t[w], s_c[w]);
+    }
+    l.t[part] = all.t;
+#pragma unroll
+    for (int k = 0; k < NC; ++k)
+        l.c[size_t(part) * kPassColours + k] = all.c[k];
+    l.found[part] = all.found;
+    l.state[part] = state;
+    __threadfence(); // the part's results before its count
+    return atomicAdd(&l.joined[place], 1u) == of - 1;
+}
+
+/// Block k of the listed pixels' parts composites part k of its pixel: warp w walks samples
+/// w * kDeepPassStep on of it in stored order (walk_deep, no sort) and checks that its first
+/// lies behind the sample before, in this part or the one before; thread 0 joins the warps front
+/// to back into the part's transmittance and colours. A part that fails also gets the class
+/// bits of its samples and of the sample before it (whose block may have found nothing wrong:
+/// the order breaks across the edge). The last block of a pixel to finish joins the parts and
+/// finishes the pixel, or classifies it by the parts' bits (DevStats::deep_long_left counts
+/// those), and counts it in the chunk's statistics.
 template <int NC>
 __global__ void __launch_bounds__(kDeepPassThreads)
     deep_long_kernel(BandView b, PassView pass, FinishView fv, DevStats* st, BinLists lists)
@@ -80,17 +121,14 @@ __global__ void __launch_bounds__(kDeepPassThreads)
     __shared__ uint32_t s_found[kWarps], s_bits[kWarps];
     __shared__ bool s_last;
     const DeepLongList& l = lists.deep_long;
-    const uint32_t lane = threadIdx.x & 31u, warp = threadIdx.x / 32u, part = blockIdx.x;
-    const uint32_t place = l.owner[part], first = l.first[place], p = l.pixel[place];
-    const uint32_t s = b.off[p], e = b.off[p + 1], n = e - s;
-    const uint32_t bs = s + (part - first) * kDeepLongPart, be = min(bs + kDeepLongPart, e);
-    const uint32_t ps = min(bs + warp * kDeepPassStep, be), pe = min(ps + kDeepPassStep, be);
+    const uint32_t lane = threadIdx.x & 31u, warp = threadIdx.x / 32u;
+    const LongPart lp(b, l, blockIdx.x, warp);
     FrontToBack<NC> sum;
     bool ok = true, sorted_here = false;
-    if (ps < pe) {
-        ok = walk_deep<NC, false, false>(b, pass, lane, ps, pe, nullptr, sum, sorted_here) ==
+    if (lp.ps < lp.pe) {
+        ok = walk_deep<NC, false, false>(b, pass, lane, lp.ps, lp.pe, nullptr, sum, sorted_here) ==
              DeepWalk::Composited;
-        ok = ok && (ps == s || b.z[ps - 1] < b.z[ps]); // NaN never rises
+        ok = ok && (lp.ps == lp.s || b.z[lp.ps - 1] < b.z[lp.ps]); // NaN never rises
     }
     if (lane == 0) {
         s_t[warp] = sum.t;
@@ -101,30 +139,18 @@ __global__ void __launch_bounds__(kDeepPassThreads)
     }
     const bool clean = __syncthreads_and(ok);
     if (!clean) {
-        const uint32_t from = warp == 0 && bs > s ? bs - 1 : ps;
-        const uint32_t bits = part_bits_by_warp(b, lane, from, pe, e);
+        const uint32_t from = warp == 0 && lp.bs > lp.s ? lp.bs - 1 : lp.ps;
+        const uint32_t bits = part_bits_by_warp(b, lane, from, lp.pe, lp.e);
         if (lane == 0)
             s_bits[warp] = bits;
         __syncthreads();
     }
     if (threadIdx.x == 0) {
-        FrontToBack<NC> all;
         uint32_t bits = 0;
-        for (uint32_t w = 0; w < kWarps; ++w) {
-            if (all.found == UINT_MAX)
-                all.found = s_found[w];
-            over_behind<NC>(all.t, all.c, s_t[w], s_c[w]);
-            bits |= clean ? 0u : s_bits[w];
-        }
-        l.t[part] = all.t;
-#pragma unroll
-        for (int k = 0; k < NC; ++k)
-            l.c[size_t(part) * kPassColours + k] = all.c[k];
-        l.found[part] = all.found;
-        l.state[part] = clean ? 0u : kPartLeft | bits;
-        __threadfence(); // the part's results before its count
-        const uint32_t parts = (n + kDeepLongPart - 1) / kDeepLongPart;
-        s_last = atomicAdd(&l.joined[place], 1u) == parts - 1;
+        for (uint32_t w = 0; w < kWarps && !clean; ++w)
+            bits |= s_bits[w];
+        s_last = publish_part<NC, kWarps>(l, blockIdx.x, lp.place, lp.parts, s_t, s_c, s_found,
+                                          clean ? 0u : kPartLeft | bits);
     }
     __syncthreads();
     if (!s_last)
@@ -133,22 +159,100 @@ __global__ void __launch_bounds__(kDeepPassThreads)
     Tally tally;
     if (warp == 0) {
         FrontToBack<NC> all;
-        const uint32_t parts = (n + kDeepLongPart - 1) / kDeepLongPart;
-        const uint32_t state = join_long_parts<NC>(l, lane, first, first + parts, all);
+        const uint32_t state = join_long_parts<NC>(l, lane, lp.first, lp.first + lp.parts, all);
         if (lane == 0) {
+            const uint32_t n = lp.e - lp.s;
             tally.pixel(n);
             if (state == 0) {
-                b.flags[p] = kDone;
+                b.flags[lp.p] = kDone;
                 tally.done(n, false);
-                all.store(b, pass, fv, p);
+                all.store(b, pass, fv, lp.p);
             } else {
                 const uint32_t f = stored_order_flags(state & ~kPartLeft);
-                b.flags[p] = f;
-                tally.classified(st, lists, p, n, f, 0);
+                b.flags[lp.p] = f;
+                tally.classified(st, lists, lp.p, n, f, 0);
+                atomicAdd(&st->deep_long_left, 1ull);
             }
         }
     }
     tally.flush<kDeepPassThreads>(st);
+}
+
+/// The warp composites samples [from, to) of a pixel with flags f into sum, in depth order (the
+/// band's order when f has kUnsorted, else as stored), with no checks: PPC's walk, 128 samples a
+/// step, stopping at opacity.
+template <int NC>
+__device__ __forceinline__ void walk_ordered(const BandView& b, const PassView& pass, uint32_t lane,
+                                             uint32_t from, uint32_t to, uint32_t f,
+                                             FrontToBack<NC>& sum)
+{
+    constexpr int kC = NC > 0 ? NC : 1;
+    for (uint32_t i0 = from; i0 < to && sum.t != 0.0; i0 += kDeepPassStep) {
+        float a[kWalkItems], col[kC][kWalkItems];
+        uint32_t idx[kWalkItems];
+#pragma unroll
+        for (int j = 0; j < kWalkItems; ++j) {
+            const uint32_t i = i0 + lane * kWalkItems + uint32_t(j);
+            idx[j] = i >= to ? UINT_MAX : (f & kUnsorted) ? b.order[i] : i;
+            const bool load = idx[j] != UINT_MAX;
+            a[j] = load ? pass.alpha[idx[j]] : 0.0f;
+#pragma unroll
+            for (int k = 0; k < NC; ++k)
+                col[k][j] = load ? pass.col[k][idx[j]] : 0.0f;
+        }
+        double rt, rc[kC];
+        uint32_t first;
+        fold_walk_step<NC, true>(lane, a, col, idx, sum.found == UINT_MAX, rt, rc, first);
+        if (sum.found == UINT_MAX)
+            sum.found = first;
+        over_behind<NC>(sum.t, sum.c, rt, rc);
+    }
+}
+
+/// After the band sorts, the listed pixels deep_long_kernel left that are simple (sorted now, or
+/// with a NaN depth) composited as deep_long_kernel composites them, through the band's order,
+/// with no checks, and finished; the general ones are the general path's. Under the policy's
+/// conditions these are all the chunk's pixels left: one pixel of 20,000 samples would otherwise
+/// send the whole chunk to FPC.
+template <int NC>
+__global__ void __launch_bounds__(kDeepPassThreads)
+    deep_long_sorted_kernel(BandView b, PassView pass, FinishView fv, BinLists lists)
+{
+    constexpr int kC = NC > 0 ? NC : 1;
+    constexpr uint32_t kWarps = kDeepPassThreads / 32;
+    __shared__ double s_t[kWarps], s_c[kWarps][kC];
+    __shared__ uint32_t s_found[kWarps];
+    __shared__ bool s_last;
+    const DeepLongList& l = lists.deep_long;
+    const uint32_t lane = threadIdx.x & 31u, warp = threadIdx.x / 32u;
+    const LongPart lp(b, l, blockIdx.x, warp);
+    const uint32_t f = b.flags[lp.p];
+    if (!is_simple_pending(f))
+        return; // finished, or the general path's: the same for every block of the pixel
+    FrontToBack<NC> sum;
+    if (lp.ps < lp.pe)
+        walk_ordered<NC>(b, pass, lane, lp.ps, lp.pe, f, sum);
+    if (lane == 0) {
+        s_t[warp] = sum.t;
+#pragma unroll
+        for (int k = 0; k < NC; ++k)
+            s_c[warp][k] = sum.c[k];
+        s_found[warp] = sum.found;
+    }
+    __syncthreads();
+    if (threadIdx.x == 0) // deep_long_kernel counted the pixel's parts once already
+        s_last =
+            publish_part<NC, kWarps>(l, blockIdx.x, lp.place, 2 * lp.parts, s_t, s_c, s_found, 0u);
+    __syncthreads();
+    if (!s_last)
+        return;
+    __threadfence();
+    if (warp == 0) {
+        FrontToBack<NC> all;
+        join_long_parts<NC>(l, lane, lp.first, lp.first + lp.parts, all);
+        if (lane == 0)
+            all.store(b, pass, fv, lp.p);
+    }
 }
 
 } // namespace detail

@@ -488,6 +488,27 @@ void launch_deep_long(int ncol, cudaStream_t s, const BandView& b, const PassVie
     }
 }
 
+/// deep_long_sorted_kernel over the same parts, after the band sorts.
+template <int NC>
+void launch_deep_long_sorted(cudaStream_t s, const BandView& b, const PassView& pv,
+                             const FinishView& fv, const BinLists& lists, uint32_t parts)
+{
+    deep_long_sorted_kernel<NC><<<parts, kDeepPassThreads, 0, s>>>(b, pv, fv, lists);
+    FPC_CUDA_CHECK_LAUNCH(deep_long_sorted_kernel);
+}
+
+void launch_deep_long_sorted(int ncol, cudaStream_t s, const BandView& b, const PassView& pv,
+                             const FinishView& fv, const BinLists& lists, uint32_t parts)
+{
+    switch (ncol) {
+    case 0: launch_deep_long_sorted<0>(s, b, pv, fv, lists, parts); break;
+    case 1: launch_deep_long_sorted<1>(s, b, pv, fv, lists, parts); break;
+    case 2: launch_deep_long_sorted<2>(s, b, pv, fv, lists, parts); break;
+    case 3: launch_deep_long_sorted<3>(s, b, pv, fv, lists, parts); break;
+    default: launch_deep_long_sorted<4>(s, b, pv, fv, lists, parts); break;
+    }
+}
+
 void launch_fpc(int ncol, unsigned tiles, cudaStream_t s, const BandView& b, const PassView& pv,
                 const FpcPartials& part)
 {
@@ -939,9 +960,14 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         // When the deep pass leaves few pixels, each gets a warp (reading it through its order)
         // unless one is past the pass's length bound (FPC's): FPC would read the whole chunk.
         const bool few_left = deep_pass && rest_pixels <= policy.deep_rest_max_pixels;
+        // When the pixels left are all ones that deep_long_kernel left (unsorted ones now sorted,
+        // general ones the general path's), its blocks composite them again, through the order.
+        const bool long_left = h.deep_long_left > 0 && rest_pixels == h.deep_long_left;
         Schedule schedule = options.schedule;
         if (schedule == Schedule::Auto && rest_pixels == 0) {
             schedule = Schedule::Pixel; // the one pass was pixel-parallel
+        } else if (schedule == Schedule::Auto && long_left) {
+            schedule = Schedule::Pixel;
         } else if (schedule == Schedule::Auto && few_left) {
             schedule = h.max_depth <= policy.deep_pass_max_depth(uint64_t(m.nsamp))
                            ? Schedule::Pixel
@@ -958,6 +984,10 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         // Simple pixels: the paper's two schedules.
         if (rest_pixels == 0) {
             fused_front = one_pass || deep_pass || deep_block; // the one pass finished them all
+        } else if (schedule == Schedule::Pixel && long_left) {
+            launch_deep_long_sorted(passes[0].ncol, s, b, passes[0], fv, m.buf.lists,
+                                    uint32_t(h.deep_long_parts));
+            fused_front = true;
         } else if (schedule == Schedule::Pixel && one_front_pass) {
             launch_ppc<true>(form, passes[0].ncol, s, b, passes[0], fv);
             fused_front = true;
