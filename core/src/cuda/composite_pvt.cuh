@@ -682,11 +682,22 @@ template <int NC> struct OverOp {
         r.p = b.p;
         r.t = a.t * b.t;
 #pragma unroll
-        for (int k = 0; k < NC; ++k) // behind opacity colours may be anything: no 0 * Inf
-            r.c[k] = a.t == 0.0 ? a.c[k] : a.c[k] + a.t * b.c[k];
+        for (int k = 0; k < NC; ++k) // no 0 * Inf behind opacity: scan_colour
+            r.c[k] = a.c[k] + a.t * b.c[k];
         return r;
     }
 };
+
+/// A sample's colour as FPC's scan takes it: +-Inf as +-2^990, so that behind opacity (a
+/// transmittance of 0) it adds 0 and not 0 * Inf = NaN, as the other schedules, which stop
+/// there. In front its contribution still overflows the float output to +-Inf down to a
+/// transmittance of about 1e-260, and no sum of a chunk's (at most 2^27) such contributions
+/// overflows a double. A guard in OverOp instead made fpc_kernel spill (H100, 64M sorted: FPC
+/// 12 % slower).
+__device__ __forceinline__ double scan_colour(float c)
+{
+    return isinf(c) ? copysign(0x1p990, double(c)) : double(c);
+}
 
 /// The run of kTileItems samples from i0 (i0 a multiple of 4), two float4 loads.
 __device__ __forceinline__ void load_run(const float* src, uint32_t i0, float (&out)[kTileItems])
@@ -776,7 +787,7 @@ __global__ void __launch_bounds__(kTileThreads, 2)
         e.t = on ? 1.0 - double(a[k]) : 1.0;
 #pragma unroll
         for (int m = 0; m < NC; ++m)
-            e.c[m] = on ? double(c[m][k]) : 0.0;
+            e.c[m] = on ? scan_colour(c[m][k]) : 0.0;
         return e;
     };
     const OverOp<NC> op;
