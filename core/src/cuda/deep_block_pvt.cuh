@@ -14,6 +14,35 @@ namespace detail {
 
 constexpr uint32_t kDeepBlockWarps = kDeepPassThreads / 32;
 
+/// Whether the warp composites samples [ps, pe) of a pixel that begins at s into sum as the deep
+/// pass walks a pixel (stored order, no sort), and the first of them lies behind the sample
+/// before it: a part of the pixel, whose parts are joined front to back.
+template <int NC>
+__device__ __forceinline__ bool walk_part(const BandView& b, const PassView& pass, uint32_t lane,
+                                          uint32_t s, uint32_t ps, uint32_t pe,
+                                          FrontToBack<NC>& sum)
+{
+    bool sorted_here = false;
+    return walk_deep<NC, false, false>(b, pass, lane, ps, pe, nullptr, sum, sorted_here) ==
+               DeepWalk::Composited &&
+           (ps == s || b.z[ps - 1] < b.z[ps]); // NaN never rises
+}
+
+/// Warp w's composite of its part into the block's shared arrays (lane 0), for thread 0 to join.
+template <int NC, uint32_t kWarps>
+__device__ __forceinline__ void
+share_part(uint32_t lane, uint32_t w, const FrontToBack<NC>& sum, double (&s_t)[kWarps],
+           double (&s_c)[kWarps][NC > 0 ? NC : 1], uint32_t (&s_found)[kWarps])
+{
+    if (lane != 0)
+        return;
+    s_t[w] = sum.t;
+#pragma unroll
+    for (int k = 0; k < NC; ++k)
+        s_c[w][k] = sum.c[k];
+    s_found[w] = sum.found;
+}
+
 /// Blocks grid-stride over the pixels, one pixel each, under the deep pass's conditions. Warp w
 /// walks part w of kDeepBlockWarps equal parts of the pixel (walk_deep in stored order, no sort)
 /// and checks that the part's first sample lies behind the part before's last; thread 0 joins
@@ -41,19 +70,8 @@ __global__ void __launch_bounds__(kDeepPassThreads)
         const uint32_t part = (n + kDeepBlockWarps - 1) / kDeepBlockWarps;
         const uint32_t ps = min(s + warp * part, e), pe = min(ps + part, e);
         FrontToBack<NC> sum;
-        bool ok = n <= max_len, sorted_here = false;
-        if (ok && ps < pe) {
-            ok = walk_deep<NC, false, false>(b, pass, lane, ps, pe, nullptr, sum, sorted_here) ==
-                 DeepWalk::Composited;
-            ok = ok && (ps == s || b.z[ps - 1] < b.z[ps]); // NaN never rises
-        }
-        if (lane == 0) {
-            s_t[warp] = sum.t;
-#pragma unroll
-            for (int k = 0; k < NC; ++k)
-                s_c[warp][k] = sum.c[k];
-            s_found[warp] = sum.found;
-        }
+        const bool ok = n <= max_len && (ps == pe || walk_part<NC>(b, pass, lane, s, ps, pe, sum));
+        share_part<NC, kDeepBlockWarps>(lane, warp, sum, s_t, s_c, s_found);
         const bool finished = __syncthreads_and(ok);
         if (!finished) { // each warp classifies its part
             const uint32_t bits = part_bits_by_warp(b, lane, ps, pe, e);

@@ -7,7 +7,7 @@
 // or classifies the pixel. Included by flatten_cuda.cu.
 #pragma once
 
-#include "cuda/deep_pass_pvt.cuh"
+#include "cuda/deep_block_pvt.cuh"
 
 FPC_NAMESPACE_BEGIN
 namespace cuda {
@@ -124,19 +124,8 @@ __global__ void __launch_bounds__(kDeepPassThreads)
     const uint32_t lane = threadIdx.x & 31u, warp = threadIdx.x / 32u;
     const LongPart lp(b, l, blockIdx.x, warp);
     FrontToBack<NC> sum;
-    bool ok = true, sorted_here = false;
-    if (lp.ps < lp.pe) {
-        ok = walk_deep<NC, false, false>(b, pass, lane, lp.ps, lp.pe, nullptr, sum, sorted_here) ==
-             DeepWalk::Composited;
-        ok = ok && (lp.ps == lp.s || b.z[lp.ps - 1] < b.z[lp.ps]); // NaN never rises
-    }
-    if (lane == 0) {
-        s_t[warp] = sum.t;
-#pragma unroll
-        for (int k = 0; k < NC; ++k)
-            s_c[warp][k] = sum.c[k];
-        s_found[warp] = sum.found;
-    }
+    const bool ok = lp.ps == lp.pe || walk_part<NC>(b, pass, lane, lp.s, lp.ps, lp.pe, sum);
+    share_part<NC, kWarps>(lane, warp, sum, s_t, s_c, s_found);
     const bool clean = __syncthreads_and(ok);
     if (!clean) {
         const uint32_t from = warp == 0 && lp.bs > lp.s ? lp.bs - 1 : lp.ps;
@@ -200,12 +189,7 @@ __device__ __forceinline__ void walk_ordered(const BandView& b, const PassView& 
             for (int k = 0; k < NC; ++k)
                 col[k][j] = load ? pass.col[k][idx[j]] : 0.0f;
         }
-        double rt, rc[kC];
-        uint32_t first;
-        fold_walk_step<NC, true>(lane, a, col, idx, sum.found == UINT_MAX, rt, rc, first);
-        if (sum.found == UINT_MAX)
-            sum.found = first;
-        over_behind<NC>(sum.t, sum.c, rt, rc);
+        fold_step_into<NC>(lane, a, col, idx, sum);
     }
 }
 
@@ -232,13 +216,7 @@ __global__ void __launch_bounds__(kDeepPassThreads)
     FrontToBack<NC> sum;
     if (lp.ps < lp.pe)
         walk_ordered<NC>(b, pass, lane, lp.ps, lp.pe, f, sum);
-    if (lane == 0) {
-        s_t[warp] = sum.t;
-#pragma unroll
-        for (int k = 0; k < NC; ++k)
-            s_c[warp][k] = sum.c[k];
-        s_found[warp] = sum.found;
-    }
+    share_part<NC, kWarps>(lane, warp, sum, s_t, s_c, s_found);
     __syncthreads();
     if (threadIdx.x == 0) // deep_long_kernel counted the pixel's parts once already
         s_last =

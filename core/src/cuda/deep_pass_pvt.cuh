@@ -126,6 +126,23 @@ __device__ __forceinline__ void sort_pixel_by_depth(const BandView& b, uint32_t 
     }
 }
 
+/// One step of the warp's walk (fold_walk_step) behind sum, on every lane: its first sample of
+/// non-zero alpha when sum has none yet.
+template <int NC>
+__device__ __forceinline__ void fold_step_into(uint32_t lane, const float (&a)[kWalkItems],
+                                               const float (&col)[NC > 0 ? NC : 1][kWalkItems],
+                                               const uint32_t (&idx)[kWalkItems],
+                                               FrontToBack<NC>& sum)
+{
+    constexpr int kC = NC > 0 ? NC : 1;
+    double rt, rc[kC];
+    uint32_t first;
+    fold_walk_step<NC, true>(lane, a, col, idx, sum.found == UINT_MAX, rt, rc, first);
+    if (sum.found == UINT_MAX)
+        sum.found = first;
+    over_behind<NC>(sum.t, sum.c, rt, rc);
+}
+
 /// How a warp's walk of a pixel ended.
 enum class DeepWalk { Composited, NotPoints, OutOfOrder, Tied };
 
@@ -199,14 +216,8 @@ __device__ __forceinline__ DeepWalk walk_deep(const BandView& b, const PassView&
         }
         // Read by the next step only, which follows a full one.
         step_last = __shfl_sync(0xffffffffu, z[kWalkItems - 1], 31);
-        if (colours) {
-            double rt, rc[kC];
-            uint32_t first;
-            fold_walk_step<NC, true>(lane, a, col, idx, sum.found == UINT_MAX, rt, rc, first);
-            if (sum.found == UINT_MAX)
-                sum.found = first;
-            over_behind<NC>(sum.t, sum.c, rt, rc);
-        }
+        if (colours)
+            fold_step_into<NC>(lane, a, col, idx, sum);
     }
     return DeepWalk::Composited;
 }
