@@ -14,6 +14,7 @@ namespace fpc_bench {
 namespace {
 
 using namespace fpc::cuda::detail;
+using fpc::cuda::kTile;
 
 template <class F> double median_ms(int reps, cudaStream_t s, F&& work)
 {

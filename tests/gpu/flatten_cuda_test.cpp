@@ -897,14 +897,17 @@ TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
     deep.floats(3)[deep.offsets()[100 + 37 * 15]] = 1.0f; // 200: opaque, then
     std::swap(z_of(15)[150], z_of(15)[151]);              // out of order behind it
     std::reverse(z_of(18), z_of(18) + kSorts);
-    std::swap(z_of(19)[300], z_of(19)[301]);                         // one past what the pass sorts
-    std::swap(z_of(20)[5], z_of(20)[6]);                             // 700
-    std::swap(z_of(21)[600], z_of(21)[601]);                         // 1100, past the bound
-    std::swap(z_of(22)[kPart - 1], z_of(22)[kPart]);                 // 5000: the first part's edge
-    z_of(23)[2 * kPart] = z_of(23)[2 * kPart - 1];                   // 3000: a tie at the second's
-    deep.floats(3)[deep.offsets()[100 + 37 * 24] + 10] = 1.0f;       // 2500: opaque, then
-    deep.floats(0)[deep.offsets()[100 + 37 * 24] + 2100] = INFINITY; // an infinite red
-    std::swap(z_of(27)[1500], z_of(27)[1501]);                       // 3000: inside the second part
+    std::swap(z_of(19)[300], z_of(19)[301]);         // one past what the pass sorts
+    std::swap(z_of(20)[5], z_of(20)[6]);             // 700
+    std::swap(z_of(21)[600], z_of(21)[601]);         // 1100, past the bound
+    std::swap(z_of(22)[kPart - 1], z_of(22)[kPart]); // 5000: the first part's edge
+    z_of(23)[2 * kPart] = z_of(23)[2 * kPart - 1];   // 3000: a tie at the second's
+    const uint64_t opaque = deep.offsets()[100 + 37 * 24] + 10;
+    deep.floats(3)[opaque] = 1.0f;            // 2500: opaque, then
+    deep.floats(0)[opaque + 2090] = INFINITY; // an infinite red two parts behind
+    deep.floats(1)[opaque + 1] = INFINITY;    // and an infinite green in its FPC tile
+    ASSERT_EQ(opaque / cuda::kTile, (opaque + 1) / cuda::kTile);
+    std::swap(z_of(27)[1500], z_of(27)[1501]); // 3000: inside the second part
     deep = with_point_zback(deep);
     deep.floats(5)[deep.offsets()[100 + 37 * 14] + 40] += 0.0005f;   // 64: a volume
     deep.floats(5)[deep.offsets()[100 + 37 * 26] + 2090] += 0.0005f; // 2100: in its last part
@@ -943,7 +946,7 @@ TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
             const cuda::GpuRunStats& st = f.stats();
             EXPECT_EQ(st.one_pass_pixels, long_sorts ? finished : one_step_finished) << st;
             EXPECT_EQ(st.one_pass_sorted, long_sorts ? sorted_here : one_step_sorted) << st;
-            EXPECT_GE(st.general_pixels, 6) << st; // the four ties and the two volumes
+            EXPECT_EQ(st.general_pixels, 6) << st; // the four ties and the two volumes
         }
     }
     cuda::GpuSchedulePolicy all_listed = policy;

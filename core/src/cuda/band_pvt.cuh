@@ -56,9 +56,6 @@ constexpr uint32_t kBlockSortMax = 8192;
 /// per octave sorted pixels of 4097 samples (Poisson depth 4096: half the band) in 8192.
 constexpr int kSortBins = 17;
 
-/// Samples per tile of the tile map (BandView::tile_first), the unit of the tiled kernels.
-constexpr uint32_t kTile = 2048;
-
 /// A band on the device: offsets rebased to the band (npix + 1 values), planar channels.
 struct BandView {
     int npix = 0;

@@ -22,6 +22,9 @@ namespace cuda {
 /// lets it; longer ones still it leaves to the band sorts.
 constexpr uint32_t kDeepPassSortMax = 512;
 constexpr uint32_t kDeepPassStepSortMax = 128;
+/// Samples per tile of the tile map (BandView::tile_first), the unit of the tiled kernels (FPC's
+/// scan among them).
+constexpr uint32_t kTile = 2048;
 /// Pixels past the deep pass's length bound it lists for deep_long_kernel, at most (no more than
 /// 511 can hold more than 1/512 of a chunk's samples each); past that it classifies them itself.
 constexpr uint32_t kDeepLongMax = 1024;
