@@ -590,9 +590,10 @@ DeepImage with_stored_positions_as_ids(const DeepImage& image)
 }
 
 /// Unsorted pixels in every sort class, mostly of 33 to 128 samples (the warp sorts' four bins,
-/// 33-48 up to 97-128), at every bin edge too, with repeated depths (stable ties, the front one
-/// among them, which the ids of stored positions tell apart) in some pixels; without and with a
-/// ZBack channel (32- and 64-bit keys).
+/// 33-48 up to 97-128), at every bin edge too and two past the block sorts (sorted together),
+/// with repeated depths (stable ties, the front one among them, which the ids of stored
+/// positions tell apart) in some pixels and both of those; without and with a ZBack channel
+/// (32- and 64-bit keys; the two large pixels' keys without it hold their place in the list).
 void check_every_sort_class(bool zback)
 {
     const int width = 64, height = 16;
@@ -601,7 +602,7 @@ void check_every_sort_class(bool zback)
     const uint32_t edges[] = {0,    1,    2,    32,   33,   48,   49,   64,   65,   96,
                               97,   112,  113,  128,  129,  192,  193,  256,  257,  384,
                               385,  512,  513,  768,  769,  1024, 1025, 1536, 1537, 2048,
-                              2049, 3072, 3073, 4096, 4097, 6144, 6145, 8192, 8193};
+                              2049, 3072, 3073, 4096, 4097, 6144, 6145, 8192, 8193, 12000};
     const size_t nedges = sizeof(edges) / sizeof(edges[0]);
     for (size_t p = 0; p < counts.size(); ++p)
         counts[p] = p < nedges    ? edges[p]
@@ -610,9 +611,10 @@ void check_every_sort_class(bool zback)
                     : p % 61 == 0 ? uint32_t(1025 + rng() % 3000)
                                   : uint32_t(33 + rng() % 96);
     DeepImage deep = points_image(width, height, counts, 406, true, 0.05f);
-    for (int64_t p = 0; p < deep.pixel_count(); p += 13) // ties: equal Z, stored order decides
-        for (uint64_t i = deep.offsets()[p] + 1; i < deep.offsets()[p + 1]; i += 2)
-            deep.floats(4)[i] = deep.floats(4)[i - 1];
+    for (int64_t p = 0; p < deep.pixel_count(); ++p) // ties: equal Z, stored order decides
+        if (p % 13 == 0 || counts[size_t(p)] > 8192) // past kBlockSortMax: sorted together
+            for (uint64_t i = deep.offsets()[p] + 1; i < deep.offsets()[p + 1]; i += 2)
+                deep.floats(4)[i] = deep.floats(4)[i - 1];
     if (zback)
         deep = with_point_zback(deep);
     deep = with_stored_positions_as_ids(deep);

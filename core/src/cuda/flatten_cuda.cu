@@ -940,6 +940,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
                 sp.bin_list[bin] = m.buf.lists.list[bin];
             }
             sp.big_samples = h.big_samples;
+            sp.zback = b.zback != nullptr;
             void* ws = m.work.reserve(sort_workspace_bytes(sp), s);
             map_tiles();
             run_sort(b, sp, ws, s);

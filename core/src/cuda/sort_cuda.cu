@@ -308,13 +308,31 @@ void run_pixel_sorts(const BandView& b, const SortPlan& plan, cudaStream_t strea
     sort_bin_pixels<15, Key, 512, 16>(b, plan, stream);
 }
 
-// ---- large pixels: two device-wide radix sorts of a compacted copy -------------------------
+// ---- large pixels: device-wide radix sorts of a compacted copy ----------------------------
 //
 // CUB's segmented sort gives each segment one block, so a band whose one unsorted pixel held
 // 100,000 samples sorted it on one multiprocessor (about 1.7 ms on an H200). Instead the large
-// pixels' samples are copied out together, radix-sorted by depth key, then stably by the
-// pixel's place in the list: both sorts use the whole device, and since both are stable a
-// pixel's samples end in (Z, ZBack, stored position) order, as the other sorts leave them.
+// pixels' samples are copied out together and radix-sorted across the whole device, stably, so
+// that a pixel's samples end in (Z, ZBack, stored position) order, as the other sorts leave
+// them. Without ZBack the key is (pixel's place in the list, Z) and one sort does it; with ZBack
+// the depth key fills 64 bits, and a second stable sort, by the pixel's place, follows when there
+// is more than one pixel. At 20,000 samples a CUB sort is latency (H100: its onesweep passes of
+// 4 blocks take 9-10 us each), so every sort and pass left out counts.
+
+/// Whether the large pixels need the second sort, by their place in the list.
+bool sorts_by_owner(const SortPlan& plan)
+{
+    return plan.zback && plan.bin_count[kSortBins - 1] > 1;
+}
+
+/// Bits of the list indices below count: the pixel's share of a key.
+int index_bits(uint64_t count)
+{
+    int bits = 0;
+    while (bits < 32 && (uint64_t(1) << bits) < count)
+        ++bits;
+    return bits;
+}
 
 __global__ void big_count_kernel(BandView b, const uint32_t* list, uint32_t count, uint32_t* sizes)
 {
@@ -339,10 +357,11 @@ __device__ __forceinline__ uint32_t big_owner(const uint32_t* boff, uint32_t cou
     return lo;
 }
 
-/// A thread per place k of the copy, of the listed pixel o that holds it: the key of the
-/// pixel's sample there, k as the value, and o. A block per pixel was bound by one
-/// multiprocessor's loads (H100: 36 us for one pixel of 20,000 samples, where the whole 1M
-/// chunk's other kernels took 20 us).
+/// A thread per place k of the copy, of the listed pixel o that holds it: the sort key of the
+/// pixel's sample there and k as the value; with ZBack the key is the sample's depth key and o
+/// goes to owners (when there is more than one pixel), without it the key is (o, Z). A block per
+/// pixel was bound by one multiprocessor's loads (H100: 36 us for one pixel of 20,000 samples,
+/// where the whole 1M chunk's other kernels took 20 us).
 __global__ void big_fill_kernel(BandView b, const uint32_t* list, const uint32_t* boff,
                                 uint32_t count, uint32_t n, uint64_t* keys, uint32_t* places,
                                 uint32_t* owners)
@@ -351,9 +370,12 @@ __global__ void big_fill_kernel(BandView b, const uint32_t* list, const uint32_t
     if (k >= n)
         return;
     const uint32_t o = big_owner(boff, count, k);
-    keys[k] = sample_key(b, b.off[list[o]] + (k - boff[o]));
+    const uint64_t key = sample_key(b, b.off[list[o]] + (k - boff[o]));
+    // Without ZBack a key's low half repeats its high half (depth_key(z, z)).
+    keys[k] = b.zback ? key : (uint64_t(o) << 32) | (key >> 32);
     places[k] = k;
-    owners[k] = o;
+    if (owners)
+        owners[k] = o;
 }
 
 /// The list index of each sample in depth order: the second sort's keys.
@@ -378,15 +400,6 @@ __global__ void big_scatter_kernel(BandView b, const uint32_t* list, const uint3
     b.order[base + (k - boff[o])] = base + (places[k] - boff[o]);
 }
 
-/// Bits of the list indices below count (at least 1): the second sort's key width.
-int index_bits(uint64_t count)
-{
-    int bits = 1;
-    while (bits < 32 && (uint64_t(1) << bits) < count)
-        ++bits;
-    return bits;
-}
-
 /// Buffers of the large-pixel sort. The one routine both sizes and carves the workspace.
 struct SortBuffers {
     uint32_t* sizes = nullptr;
@@ -395,9 +408,9 @@ struct SortBuffers {
     uint64_t* keys_out = nullptr;
     uint32_t* places_in = nullptr;
     uint32_t* places_out = nullptr;
-    uint32_t* owners = nullptr;
-    uint32_t* owner_keys_in = nullptr;
-    uint32_t* owner_keys_out = nullptr;
+    uint32_t* owners = nullptr;         ///< only when sorts_by_owner
+    uint32_t* owner_keys_in = nullptr;  ///< only when sorts_by_owner
+    uint32_t* owner_keys_out = nullptr; ///< only when sorts_by_owner
     void* temp = nullptr;
     size_t temp_bytes = 0;
 };
@@ -415,18 +428,20 @@ SortBuffers sort_layout(const SortPlan& plan, void* base, size_t* total)
         buf.keys_out = layout.take<uint64_t>(n);
         buf.places_in = layout.take<uint32_t>(n);
         buf.places_out = layout.take<uint32_t>(n);
-        buf.owners = layout.take<uint32_t>(n);
-        buf.owner_keys_in = layout.take<uint32_t>(n);
-        buf.owner_keys_out = layout.take<uint32_t>(n);
         size_t scan_bytes = 0, depth_bytes = 0, owner_bytes = 0;
         FPC_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(nullptr, scan_bytes, buf.sizes, buf.boff,
                                                      int64_t(nbig + 1)));
         FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, depth_bytes, buf.keys_in,
                                                        buf.keys_out, buf.places_in, buf.places_out,
                                                        int64_t(n)));
-        FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(
-            nullptr, owner_bytes, buf.owner_keys_in, buf.owner_keys_out, buf.places_out,
-            buf.places_in, int64_t(n), 0, index_bits(nbig)));
+        if (sorts_by_owner(plan)) {
+            buf.owners = layout.take<uint32_t>(n);
+            buf.owner_keys_in = layout.take<uint32_t>(n);
+            buf.owner_keys_out = layout.take<uint32_t>(n);
+            FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(
+                nullptr, owner_bytes, buf.owner_keys_in, buf.owner_keys_out, buf.places_out,
+                buf.places_in, int64_t(n), 0, index_bits(nbig)));
+        }
         buf.temp_bytes = std::max(scan_bytes, std::max(depth_bytes, owner_bytes));
         buf.temp = layout.take_bytes(buf.temp_bytes);
     }
@@ -434,7 +449,8 @@ SortBuffers sort_layout(const SortPlan& plan, void* base, size_t* total)
     return buf;
 }
 
-/// The large pixels' sort (the last bin): copy, sort by depth, sort by pixel, write the order.
+/// The large pixels' sort (the last bin): copy, sort by (pixel, depth) or by depth and then by
+/// pixel, write the order.
 void sort_big_pixels(const BandView& b, const SortPlan& plan, const SortBuffers& buf,
                      cudaStream_t stream)
 {
@@ -452,20 +468,23 @@ void sort_big_pixels(const BandView& b, const SortPlan& plan, const SortBuffers&
                                                 buf.keys_in, buf.places_in, buf.owners);
     FPC_CUDA_CHECK_LAUNCH(big_fill_kernel);
     bytes = buf.temp_bytes;
-    // Without ZBack a key's low half repeats its high half (depth_key(z, z)): the high one sorts.
-    const int depth_begin_bit = b.zback ? 0 : 32;
+    const int end_bit = b.zback ? 64 : 32 + index_bits(nbig);
     FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(buf.temp, bytes, buf.keys_in, buf.keys_out,
-                                                   buf.places_in, buf.places_out, int64_t(n),
-                                                   depth_begin_bit, 64, stream));
-    big_owner_keys_kernel<<<blocks, 256, 0, stream>>>(buf.places_out, buf.owners, uint32_t(n),
-                                                      buf.owner_keys_in);
-    FPC_CUDA_CHECK_LAUNCH(big_owner_keys_kernel);
-    bytes = buf.temp_bytes;
-    FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(
-        buf.temp, bytes, buf.owner_keys_in, buf.owner_keys_out, buf.places_out, buf.places_in,
-        int64_t(n), 0, index_bits(nbig), stream));
+                                                   buf.places_in, buf.places_out, int64_t(n), 0,
+                                                   end_bit, stream));
+    const uint32_t* sorted = buf.places_out;
+    if (sorts_by_owner(plan)) {
+        big_owner_keys_kernel<<<blocks, 256, 0, stream>>>(buf.places_out, buf.owners, uint32_t(n),
+                                                          buf.owner_keys_in);
+        FPC_CUDA_CHECK_LAUNCH(big_owner_keys_kernel);
+        bytes = buf.temp_bytes;
+        FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(
+            buf.temp, bytes, buf.owner_keys_in, buf.owner_keys_out, buf.places_out, buf.places_in,
+            int64_t(n), 0, index_bits(nbig), stream));
+        sorted = buf.places_in;
+    }
     big_scatter_kernel<<<blocks, 256, 0, stream>>>(b, list, buf.boff, uint32_t(nbig), uint32_t(n),
-                                                   buf.places_in);
+                                                   sorted);
     FPC_CUDA_CHECK_LAUNCH(big_scatter_kernel);
 }
 

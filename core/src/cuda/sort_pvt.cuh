@@ -17,6 +17,7 @@ struct SortPlan {
     uint64_t rank_pixels = 0;           ///< unsorted pixels of 2..kRankSort samples
     uint64_t bin_count[kSortBins] = {}; ///< larger unsorted pixels per bin
     uint64_t big_samples = 0;           ///< samples of the last bin's pixels
+    bool zback = false;                 ///< the band has ZBack: depth keys fill 64 bits
     const uint32_t* bin_list[kSortBins] = {};
 };
 
@@ -26,8 +27,9 @@ size_t sort_workspace_bytes(const SortPlan& plan);
 /// Writes, for every pixel with kUnsorted (the band's tile map written), order[off[p] + k] = stored
 /// index of its k-th sample in (Z, ZBack) order, ties in stored order. The shallowest pixels are
 /// ranked in shared memory; the listed ones sorted one warp (bitonic) or one block (radix) per
-/// pixel, the largest (past kBlockSortMax samples) together: a device-wide radix sort of their
-/// samples by depth, then a stable one by pixel.
+/// pixel, the largest (past kBlockSortMax samples) together: one device-wide radix sort of their
+/// samples by (pixel, depth), or with ZBack and more than one such pixel, by depth and then stably
+/// by pixel.
 void run_sort(const BandView& band, const SortPlan& plan, void* workspace, cudaStream_t stream);
 
 } // namespace detail
