@@ -319,6 +319,47 @@ void run_pixel_sorts(const BandView& b, const SortPlan& plan, cudaStream_t strea
 // is more than one pixel. At 20,000 samples a CUB sort is latency (H100: its onesweep passes of
 // 4 blocks take 9-10 us each), so every sort and pass left out counts.
 
+/// CUB's SM90 radix-sort tuning with onesweep tiles of 256 threads and 8 nominal items (4 of a
+/// 64-bit key) in place of 384 and 30: a pass over 20,000 keys then takes 20 blocks, not 4. At
+/// that size a pass is the time a block takes over its tile (H100: 9-10 us with CUB's tiles).
+/// CUB's tuning takes a policy hub as DispatchRadixSort's last parameter; this one reuses CUB's
+/// own SM90 policies (cub::detail, so tied to the CCCL of the CUDA toolkit it builds with) and
+/// changes the onesweep tile alone.
+template <class Key, class Value, class Offset> struct SmallTileSortPolicies {
+    using Tuned = cub::detail::radix::policy_hub<Key, Value, Offset>;
+    struct Policy900
+        : cub::ChainedPolicy<900, Policy900, Policy900>,
+          Tuned::template OnesweepSmallKeyTunedPolicy<cub::detail::radix::sm90_small_key_tuning<
+              sizeof(Key), sizeof(Value), sizeof(Offset)>> {
+        using OnesweepPolicy = cub::AgentRadixSortOnesweepPolicy<
+            256, 8, Key, 1, cub::RADIX_RANK_MATCH_EARLY_COUNTS_ANY, cub::BLOCK_SCAN_RAKING_MEMOIZE,
+            cub::RADIX_SORT_STORE_DIRECT, 8>;
+    };
+    using MaxPolicy = Policy900;
+};
+
+/// Keys past which the large pixels' sorts take CUB's own tiles.
+constexpr uint64_t kSmallTileSortMax = uint64_t(1) << 20;
+
+/// cub::DeviceRadixSort::SortPairs over n items, with small tiles up to kSmallTileSortMax.
+template <class Key>
+cudaError_t sort_pairs(void* temp, size_t& bytes, Key* keys_in, Key* keys_out, uint32_t* values_in,
+                       uint32_t* values_out, uint64_t n, int begin_bit, int end_bit,
+                       cudaStream_t stream = nullptr)
+{
+    if (n > kSmallTileSortMax)
+        return cub::DeviceRadixSort::SortPairs(temp, bytes, keys_in, keys_out, values_in,
+                                               values_out, int64_t(n), begin_bit, end_bit, stream);
+    using Offset = uint32_t;
+    cub::DoubleBuffer<Key> keys(keys_in, keys_out);
+    cub::DoubleBuffer<uint32_t> values(values_in, values_out);
+    return cub::DispatchRadixSort<
+        cub::SortOrder::Ascending, Key, uint32_t, Offset, cub::detail::identity_decomposer_t,
+        SmallTileSortPolicies<Key, uint32_t, Offset>>::Dispatch(temp, bytes, keys, values,
+                                                                Offset(n), begin_bit, end_bit,
+                                                                false, stream);
+}
+
 /// Whether the large pixels need the second sort, by their place in the list.
 bool sorts_by_owner(const SortPlan& plan)
 {
@@ -431,16 +472,14 @@ SortBuffers sort_layout(const SortPlan& plan, void* base, size_t* total)
         size_t scan_bytes = 0, depth_bytes = 0, owner_bytes = 0;
         FPC_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(nullptr, scan_bytes, buf.sizes, buf.boff,
                                                      int64_t(nbig + 1)));
-        FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, depth_bytes, buf.keys_in,
-                                                       buf.keys_out, buf.places_in, buf.places_out,
-                                                       int64_t(n)));
+        FPC_CUDA_CHECK(sort_pairs(nullptr, depth_bytes, buf.keys_in, buf.keys_out, buf.places_in,
+                                  buf.places_out, n, 0, 64));
         if (sorts_by_owner(plan)) {
             buf.owners = layout.take<uint32_t>(n);
             buf.owner_keys_in = layout.take<uint32_t>(n);
             buf.owner_keys_out = layout.take<uint32_t>(n);
-            FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(
-                nullptr, owner_bytes, buf.owner_keys_in, buf.owner_keys_out, buf.places_out,
-                buf.places_in, int64_t(n), 0, index_bits(nbig)));
+            FPC_CUDA_CHECK(sort_pairs(nullptr, owner_bytes, buf.owner_keys_in, buf.owner_keys_out,
+                                      buf.places_out, buf.places_in, n, 0, index_bits(nbig)));
         }
         buf.temp_bytes = std::max(scan_bytes, std::max(depth_bytes, owner_bytes));
         buf.temp = layout.take_bytes(buf.temp_bytes);
@@ -469,18 +508,16 @@ void sort_big_pixels(const BandView& b, const SortPlan& plan, const SortBuffers&
     FPC_CUDA_CHECK_LAUNCH(big_fill_kernel);
     bytes = buf.temp_bytes;
     const int end_bit = b.zback ? 64 : 32 + index_bits(nbig);
-    FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(buf.temp, bytes, buf.keys_in, buf.keys_out,
-                                                   buf.places_in, buf.places_out, int64_t(n), 0,
-                                                   end_bit, stream));
+    FPC_CUDA_CHECK(sort_pairs(buf.temp, bytes, buf.keys_in, buf.keys_out, buf.places_in,
+                              buf.places_out, n, 0, end_bit, stream));
     const uint32_t* sorted = buf.places_out;
     if (sorts_by_owner(plan)) {
         big_owner_keys_kernel<<<blocks, 256, 0, stream>>>(buf.places_out, buf.owners, uint32_t(n),
                                                           buf.owner_keys_in);
         FPC_CUDA_CHECK_LAUNCH(big_owner_keys_kernel);
         bytes = buf.temp_bytes;
-        FPC_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(
-            buf.temp, bytes, buf.owner_keys_in, buf.owner_keys_out, buf.places_out, buf.places_in,
-            int64_t(n), 0, index_bits(nbig), stream));
+        FPC_CUDA_CHECK(sort_pairs(buf.temp, bytes, buf.owner_keys_in, buf.owner_keys_out,
+                                  buf.places_out, buf.places_in, n, 0, index_bits(nbig), stream));
         sorted = buf.places_in;
     }
     big_scatter_kernel<<<blocks, 256, 0, stream>>>(b, list, buf.boff, uint32_t(nbig), uint32_t(n),
