@@ -34,16 +34,15 @@ __device__ __forceinline__ bool depth_before(float za, uint32_t pa, float zb, ui
     return za < zb || (za == zb && pa < pb);
 }
 
-/// Sorts one step's samples by depth, stably, across the warp: a bitonic network over (depth,
-/// position) pairs, element lane * kWalkItems + j in lane's register j, partners within a lane
-/// swapped in registers and across lanes by shuffles. Padding has depth +Inf and positions past
-/// the pixel's, so it ends up last.
-__device__ __forceinline__ void sort_step_by_depth(uint32_t lane, float (&z)[kWalkItems],
-                                                   uint32_t (&pos)[kWalkItems])
+/// Sorts the step's first kSize elements by depth, stably, across the warp: a bitonic network
+/// over (depth, position) pairs, element lane * kWalkItems + j in lane's register j, partners
+/// within a lane swapped in registers and across lanes by shuffles.
+template <uint32_t kSize>
+__device__ __forceinline__ void sort_step_network(uint32_t lane, float (&z)[kWalkItems],
+                                                  uint32_t (&pos)[kWalkItems])
 {
-    constexpr uint32_t kStep = kWalkItems * 32u;
 #pragma unroll
-    for (uint32_t k = 2; k <= kStep; k <<= 1) {
+    for (uint32_t k = 2; k <= kSize; k <<= 1) {
 #pragma unroll
         for (uint32_t d = k >> 1; d > 0; d >>= 1) {
             if (d >= uint32_t(kWalkItems)) { // partner in lane ^ (d / kWalkItems), register j
@@ -75,6 +74,20 @@ __device__ __forceinline__ void sort_step_by_depth(uint32_t lane, float (&z)[kWa
             }
         }
     }
+}
+
+/// Sorts one step's first n samples by depth, stably, across the warp (sort_step_network).
+/// Padding has depth +Inf and positions past the pixel's, so it ends up last, and the network
+/// need only span the power of two at or above n: a pixel of 32 samples takes 15 of the 28
+/// stages that 128 take, 6 of their 15 through shuffles.
+__device__ __forceinline__ void sort_step_by_depth(uint32_t lane, float (&z)[kWalkItems],
+                                                   uint32_t (&pos)[kWalkItems], uint32_t n)
+{
+    static_assert(kWalkItems * 32u == 128u, "a step of 128 samples");
+    if (n <= 64) // the same on every lane
+        sort_step_network<64>(lane, z, pos);
+    else
+        sort_step_network<128>(lane, z, pos);
 }
 
 /// Whether the depths z of the warp's step, in order, rise strictly among its first n samples
@@ -200,7 +213,7 @@ __device__ __forceinline__ DeepWalk walk_deep(const BandView& b, const PassView&
 #pragma unroll
                 for (int j = 0; j < kWalkItems; ++j)
                     pos[j] = lane * kWalkItems + uint32_t(j);
-                sort_step_by_depth(lane, z, pos);
+                sort_step_by_depth(lane, z, pos, n);
                 if (!rises_strictly(lane, z, n, 0.0f, true))
                     return DeepWalk::Tied;
                 was_unsorted = true;
