@@ -26,6 +26,7 @@
 #include <cstring>
 #include <ostream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 FPC_NAMESPACE_BEGIN
@@ -332,19 +333,29 @@ unsigned grid(uint64_t n, unsigned threads = 256)
     return unsigned((n + threads - 1) / threads);
 }
 
+/// Calls f(std::integral_constant<int, NC>()) for a pass of ncol colours: every kernel that
+/// composites colours is instantiated for 0 to kPassColours of them, a PassView's most.
+template <class F> void with_colours(int ncol, F&& f)
+{
+    static_assert(kPassColours == 4, "instantiations for 0 to kPassColours colours");
+    switch (ncol) {
+    case 0: f(std::integral_constant<int, 0>()); break;
+    case 1: f(std::integral_constant<int, 1>()); break;
+    case 2: f(std::integral_constant<int, 2>()); break;
+    case 3: f(std::integral_constant<int, 3>()); break;
+    default: f(std::integral_constant<int, 4>()); break;
+    }
+}
+
 template <bool FRONT, PpcForm FORM>
 void launch_ppc(int ncol, cudaStream_t s, const BandView& b, const PassView& pv,
                 const FinishView& fv)
 {
     const uint64_t threads = uint64_t(b.npix) * (FORM == PpcForm::WarpPerPixel ? 32u : 1u);
     const unsigned blocks = grid(threads, kPpcThreads);
-    switch (ncol) {
-    case 0: ppc_kernel<0, FRONT, FORM><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
-    case 1: ppc_kernel<1, FRONT, FORM><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
-    case 2: ppc_kernel<2, FRONT, FORM><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
-    case 3: ppc_kernel<3, FRONT, FORM><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
-    default: ppc_kernel<4, FRONT, FORM><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv); break;
-    }
+    with_colours(ncol, [&](auto nc) {
+        ppc_kernel<decltype(nc)::value, FRONT, FORM><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv);
+    });
     FPC_CUDA_CHECK_LAUNCH(ppc_kernel);
 }
 
@@ -394,13 +405,9 @@ void launch_shallow(int sms, cudaStream_t s, const BandView& b, const PassView& 
 void launch_shallow(int ncol, int sms, cudaStream_t s, const BandView& b, const PassView& pv,
                     const FinishView& fv, DevStats* st, const BinLists& lists)
 {
-    switch (ncol) {
-    case 0: launch_shallow<0, false>(sms, s, b, pv, fv, st, lists); break;
-    case 1: launch_shallow<1, false>(sms, s, b, pv, fv, st, lists); break;
-    case 2: launch_shallow<2, false>(sms, s, b, pv, fv, st, lists); break;
-    case 3: launch_shallow<3, false>(sms, s, b, pv, fv, st, lists); break;
-    default: launch_shallow<4, false>(sms, s, b, pv, fv, st, lists); break;
-    }
+    with_colours(ncol, [&](auto nc) {
+        launch_shallow<decltype(nc)::value, false>(sms, s, b, pv, fv, st, lists);
+    });
 }
 
 /// deep_pass_kernel over a chunk, a grid of as many blocks as the device holds at once (or one
@@ -418,116 +425,68 @@ void launch_deep_pass(int sms, cudaStream_t s, const BandView& b, const PassView
     FPC_CUDA_CHECK_LAUNCH(deep_pass_kernel);
 }
 
-template <int NC>
-void launch_deep_pass(int sms, cudaStream_t s, const BandView& b, const PassView& pv,
-                      const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t max_len,
-                      bool sort_long)
-{
-    if (sort_long)
-        launch_deep_pass<NC, true>(sms, s, b, pv, fv, st, lists, max_len);
-    else
-        launch_deep_pass<NC, false>(sms, s, b, pv, fv, st, lists, max_len);
-}
-
 void launch_deep_pass(int ncol, int sms, cudaStream_t s, const BandView& b, const PassView& pv,
                       const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t max_len,
                       bool sort_long)
 {
-    switch (ncol) {
-    case 0: launch_deep_pass<0>(sms, s, b, pv, fv, st, lists, max_len, sort_long); break;
-    case 1: launch_deep_pass<1>(sms, s, b, pv, fv, st, lists, max_len, sort_long); break;
-    case 2: launch_deep_pass<2>(sms, s, b, pv, fv, st, lists, max_len, sort_long); break;
-    case 3: launch_deep_pass<3>(sms, s, b, pv, fv, st, lists, max_len, sort_long); break;
-    default: launch_deep_pass<4>(sms, s, b, pv, fv, st, lists, max_len, sort_long); break;
-    }
+    with_colours(ncol, [&](auto nc) {
+        constexpr int kNC = decltype(nc)::value;
+        if (sort_long)
+            launch_deep_pass<kNC, true>(sms, s, b, pv, fv, st, lists, max_len);
+        else
+            launch_deep_pass<kNC, false>(sms, s, b, pv, fv, st, lists, max_len);
+    });
 }
 
 /// deep_block_kernel over a chunk, a block per pixel, at most as many as the device holds at once.
-template <int NC>
-void launch_deep_block(int sms, cudaStream_t s, const BandView& b, const PassView& pv,
-                       const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t max_len)
-{
-    const unsigned blocks = std::min(
-        unsigned(b.npix), unsigned(resident_blocks(deep_block_kernel<NC>, kDeepPassThreads) * sms));
-    deep_block_kernel<NC>
-        <<<std::max(1u, blocks), kDeepPassThreads, 0, s>>>(b, pv, fv, st, lists, max_len);
-    FPC_CUDA_CHECK_LAUNCH(deep_block_kernel);
-}
-
 void launch_deep_block(int ncol, int sms, cudaStream_t s, const BandView& b, const PassView& pv,
                        const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t max_len)
 {
-    switch (ncol) {
-    case 0: launch_deep_block<0>(sms, s, b, pv, fv, st, lists, max_len); break;
-    case 1: launch_deep_block<1>(sms, s, b, pv, fv, st, lists, max_len); break;
-    case 2: launch_deep_block<2>(sms, s, b, pv, fv, st, lists, max_len); break;
-    case 3: launch_deep_block<3>(sms, s, b, pv, fv, st, lists, max_len); break;
-    default: launch_deep_block<4>(sms, s, b, pv, fv, st, lists, max_len); break;
-    }
+    with_colours(ncol, [&](auto nc) {
+        constexpr int kNC = decltype(nc)::value;
+        const unsigned blocks =
+            std::min(unsigned(b.npix),
+                     unsigned(resident_blocks(deep_block_kernel<kNC>, kDeepPassThreads) * sms));
+        deep_block_kernel<kNC>
+            <<<std::max(1u, blocks), kDeepPassThreads, 0, s>>>(b, pv, fv, st, lists, max_len);
+    });
+    FPC_CUDA_CHECK_LAUNCH(deep_block_kernel);
 }
 
 /// deep_long_kernel over the parts of the pixels the deep pass or its block form listed, a block
 /// each.
-template <int NC>
-void launch_deep_long(cudaStream_t s, const BandView& b, const PassView& pv, const FinishView& fv,
-                      DevStats* st, const BinLists& lists, uint32_t parts)
-{
-    deep_long_kernel<NC><<<parts, kDeepPassThreads, 0, s>>>(b, pv, fv, st, lists);
-    FPC_CUDA_CHECK_LAUNCH(deep_long_kernel);
-}
-
 void launch_deep_long(int ncol, cudaStream_t s, const BandView& b, const PassView& pv,
                       const FinishView& fv, DevStats* st, const BinLists& lists, uint32_t parts)
 {
-    switch (ncol) {
-    case 0: launch_deep_long<0>(s, b, pv, fv, st, lists, parts); break;
-    case 1: launch_deep_long<1>(s, b, pv, fv, st, lists, parts); break;
-    case 2: launch_deep_long<2>(s, b, pv, fv, st, lists, parts); break;
-    case 3: launch_deep_long<3>(s, b, pv, fv, st, lists, parts); break;
-    default: launch_deep_long<4>(s, b, pv, fv, st, lists, parts); break;
-    }
+    with_colours(ncol, [&](auto nc) {
+        deep_long_kernel<decltype(nc)::value>
+            <<<parts, kDeepPassThreads, 0, s>>>(b, pv, fv, st, lists);
+    });
+    FPC_CUDA_CHECK_LAUNCH(deep_long_kernel);
 }
 
 /// deep_long_sorted_kernel over the same parts, after the band sorts.
-template <int NC>
-void launch_deep_long_sorted(cudaStream_t s, const BandView& b, const PassView& pv,
-                             const FinishView& fv, const BinLists& lists, uint32_t parts)
-{
-    deep_long_sorted_kernel<NC><<<parts, kDeepPassThreads, 0, s>>>(b, pv, fv, lists);
-    FPC_CUDA_CHECK_LAUNCH(deep_long_sorted_kernel);
-}
-
 void launch_deep_long_sorted(int ncol, cudaStream_t s, const BandView& b, const PassView& pv,
                              const FinishView& fv, const BinLists& lists, uint32_t parts)
 {
-    switch (ncol) {
-    case 0: launch_deep_long_sorted<0>(s, b, pv, fv, lists, parts); break;
-    case 1: launch_deep_long_sorted<1>(s, b, pv, fv, lists, parts); break;
-    case 2: launch_deep_long_sorted<2>(s, b, pv, fv, lists, parts); break;
-    case 3: launch_deep_long_sorted<3>(s, b, pv, fv, lists, parts); break;
-    default: launch_deep_long_sorted<4>(s, b, pv, fv, lists, parts); break;
-    }
+    with_colours(ncol, [&](auto nc) {
+        deep_long_sorted_kernel<decltype(nc)::value>
+            <<<parts, kDeepPassThreads, 0, s>>>(b, pv, fv, lists);
+    });
+    FPC_CUDA_CHECK_LAUNCH(deep_long_sorted_kernel);
 }
 
 void launch_fpc(int ncol, unsigned tiles, cudaStream_t s, const BandView& b, const PassView& pv,
                 const FpcPartials& part)
 {
-    switch (ncol) {
-    case 0: fpc_kernel<0><<<tiles, kTileThreads, 0, s>>>(b, pv, part); break;
-    case 1: fpc_kernel<1><<<tiles, kTileThreads, 0, s>>>(b, pv, part); break;
-    case 2: fpc_kernel<2><<<tiles, kTileThreads, 0, s>>>(b, pv, part); break;
-    case 3: fpc_kernel<3><<<tiles, kTileThreads, 0, s>>>(b, pv, part); break;
-    default: fpc_kernel<4><<<tiles, kTileThreads, 0, s>>>(b, pv, part); break;
-    }
+    with_colours(ncol, [&](auto nc) {
+        fpc_kernel<decltype(nc)::value><<<tiles, kTileThreads, 0, s>>>(b, pv, part);
+    });
     FPC_CUDA_CHECK_LAUNCH(fpc_kernel);
     const unsigned blocks = grid(tiles);
-    switch (ncol) {
-    case 0: fpc_fixup_kernel<0><<<blocks, 256, 0, s>>>(b, pv, part, tiles); break;
-    case 1: fpc_fixup_kernel<1><<<blocks, 256, 0, s>>>(b, pv, part, tiles); break;
-    case 2: fpc_fixup_kernel<2><<<blocks, 256, 0, s>>>(b, pv, part, tiles); break;
-    case 3: fpc_fixup_kernel<3><<<blocks, 256, 0, s>>>(b, pv, part, tiles); break;
-    default: fpc_fixup_kernel<4><<<blocks, 256, 0, s>>>(b, pv, part, tiles); break;
-    }
+    with_colours(ncol, [&](auto nc) {
+        fpc_fixup_kernel<decltype(nc)::value><<<blocks, 256, 0, s>>>(b, pv, part, tiles);
+    });
     FPC_CUDA_CHECK_LAUNCH(fpc_fixup_kernel);
 }
 
