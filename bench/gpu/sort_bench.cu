@@ -172,7 +172,7 @@ SortTimes time_sorts(const fpc::DeepImage& image, int reps)
     b.z = d_z;
     b.flags = d_flags;
     b.order = d_order;
-    void* ws = dalloc<char>(sort_workspace_bytes(plan));
+    void* ws = dalloc<char>(sort_workspace_bytes(b, plan));
     out.binned_ms = median_ms(reps, s, [&] { run_sort(b, plan, ws, s); });
     {
         std::vector<uint32_t> order(n);

@@ -634,6 +634,52 @@ TEST(CudaFlatten, UnsortedPixelsOfEverySortClassWithZBackEqualReference)
     check_every_sort_class(true);
 }
 
+/// Unsorted pixels past the block sorts (8192 samples, kBlockSortMax), which are sorted together,
+/// in row 0 among short ones: every other one with every other stored sample tied with the one
+/// before (stable ties, the front one among them: ids of stored positions), alphas of about
+/// 2 / n so that every sample shows in the composite, with a ZBack channel or without.
+void check_large_pixels(const std::vector<uint32_t>& large, bool zback, uint64_t seed)
+{
+    const int width = 16, height = 2;
+    std::mt19937_64 rng(seed);
+    std::vector<uint32_t> counts(size_t(width * height));
+    for (uint32_t& c : counts)
+        c = uint32_t(1 + rng() % 200);
+    uint32_t longest = 0;
+    for (size_t k = 0; k < large.size(); ++k) {
+        counts[3 + 4 * k] = large[k];
+        longest = std::max(longest, large[k]);
+    }
+    DeepImage deep = points_image(width, height, counts, seed + 1, true, 4.0f / float(longest));
+    for (size_t k = 1; k < large.size(); k += 2)
+        for (uint64_t i = deep.offsets()[3 + 4 * k] + 1; i < deep.offsets()[4 + 4 * k]; i += 2)
+            deep.floats(4)[i] = deep.floats(4)[i - 1];
+    if (zback)
+        deep = with_point_zback(deep);
+    deep = with_stored_positions_as_ids(deep);
+    const FlatImage ref = fpc_test::reference_of(deep);
+    for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto})
+        EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
+}
+
+/// Without ZBack one sort by (place in the list, Z): one pixel (the place takes no bits), and
+/// two of 600,000 samples (past 2^20 in all: CUB's own tiles).
+TEST(CudaFlatten, LargeUnsortedPixelsEqualReference)
+{
+    FPC_REQUIRE_CUDA();
+    check_large_pixels({20000}, false, 409);
+    check_large_pixels({600000, 600001}, false, 411);
+}
+
+/// With ZBack one pixel takes the depth sort alone; three take it and a second sort by their
+/// place in the list (two bits).
+TEST(CudaFlatten, LargeUnsortedPixelsWithZBackEqualReference)
+{
+    FPC_REQUIRE_CUDA();
+    check_large_pixels({20000}, true, 413);
+    check_large_pixels({9000, 12000, 8193}, true, 415);
+}
+
 /// Warp-sorted pixels (33-112 samples) as every fourth pixel, between block-sorted ones of
 /// 1500-1599 samples, with ties in every other sample of every eighth pixel (ids of stored
 /// positions: the sorts must be stable).

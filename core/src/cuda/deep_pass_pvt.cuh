@@ -78,8 +78,9 @@ __device__ __forceinline__ void sort_step_network(uint32_t lane, float (&z)[kWal
 
 /// Sorts one step's first n samples by depth, stably, across the warp (sort_step_network).
 /// Padding has depth +Inf and positions past the pixel's, so it ends up last, and the network
-/// need only span the power of two at or above n: a pixel of 32 samples takes 15 of the 28
-/// stages that 128 take, 6 of their 15 through shuffles.
+/// need only span a power of two at or above n: a pixel of at most 64 samples takes 21 of the
+/// 28 stages that 128 take, 10 of their 15 through shuffles. A network of 32 as well made the
+/// kernels spill more at 1, 2 and 4 colours (docs/PERFORMANCE.md, "Sixteenth run").
 __device__ __forceinline__ void sort_step_by_depth(uint32_t lane, float (&z)[kWalkItems],
                                                    uint32_t (&pos)[kWalkItems], uint32_t n)
 {

@@ -899,8 +899,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
                 sp.bin_list[bin] = m.buf.lists.list[bin];
             }
             sp.big_samples = h.big_samples;
-            sp.zback = b.zback != nullptr;
-            void* ws = m.work.reserve(sort_workspace_bytes(sp), s);
+            void* ws = m.work.reserve(sort_workspace_bytes(b, sp), s);
             map_tiles();
             run_sort(b, sp, ws, s);
             classify_kernel<<<tiles, kTileThreads, 0, s>>>(b, 1);

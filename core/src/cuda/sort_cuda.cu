@@ -361,9 +361,9 @@ cudaError_t sort_pairs(void* temp, size_t& bytes, Key* keys_in, Key* keys_out, u
 }
 
 /// Whether the large pixels need the second sort, by their place in the list.
-bool sorts_by_owner(const SortPlan& plan)
+bool sorts_by_owner(const BandView& b, const SortPlan& plan)
 {
-    return plan.zback && plan.bin_count[kSortBins - 1] > 1;
+    return b.zback && plan.bin_count[kSortBins - 1] > 1;
 }
 
 /// Bits of the list indices below count: the pixel's share of a key.
@@ -456,7 +456,7 @@ struct SortBuffers {
     size_t temp_bytes = 0;
 };
 
-SortBuffers sort_layout(const SortPlan& plan, void* base, size_t* total)
+SortBuffers sort_layout(const BandView& b, const SortPlan& plan, void* base, size_t* total)
 {
     Layout layout(base);
     SortBuffers buf;
@@ -474,7 +474,7 @@ SortBuffers sort_layout(const SortPlan& plan, void* base, size_t* total)
                                                      int64_t(nbig + 1)));
         FPC_CUDA_CHECK(sort_pairs(nullptr, depth_bytes, buf.keys_in, buf.keys_out, buf.places_in,
                                   buf.places_out, n, 0, 64));
-        if (sorts_by_owner(plan)) {
+        if (sorts_by_owner(b, plan)) {
             buf.owners = layout.take<uint32_t>(n);
             buf.owner_keys_in = layout.take<uint32_t>(n);
             buf.owner_keys_out = layout.take<uint32_t>(n);
@@ -511,7 +511,7 @@ void sort_big_pixels(const BandView& b, const SortPlan& plan, const SortBuffers&
     FPC_CUDA_CHECK(sort_pairs(buf.temp, bytes, buf.keys_in, buf.keys_out, buf.places_in,
                               buf.places_out, n, 0, end_bit, stream));
     const uint32_t* sorted = buf.places_out;
-    if (sorts_by_owner(plan)) {
+    if (sorts_by_owner(b, plan)) {
         big_owner_keys_kernel<<<blocks, 256, 0, stream>>>(buf.places_out, buf.owners, uint32_t(n),
                                                           buf.owner_keys_in);
         FPC_CUDA_CHECK_LAUNCH(big_owner_keys_kernel);
@@ -527,10 +527,10 @@ void sort_big_pixels(const BandView& b, const SortPlan& plan, const SortBuffers&
 
 } // namespace
 
-size_t sort_workspace_bytes(const SortPlan& plan)
+size_t sort_workspace_bytes(const BandView& b, const SortPlan& plan)
 {
     size_t total = 0;
-    sort_layout(plan, nullptr, &total);
+    sort_layout(b, plan, nullptr, &total);
     return total;
 }
 
@@ -542,7 +542,7 @@ void run_sort(const BandView& b, const SortPlan& plan, void* workspace, cudaStre
         FPC_CUDA_CHECK_LAUNCH(rank_sort_kernel);
     }
     size_t total = 0;
-    const SortBuffers buf = sort_layout(plan, workspace, &total);
+    const SortBuffers buf = sort_layout(b, plan, workspace, &total);
     if (b.zback)
         run_pixel_sorts<uint64_t>(b, plan, stream);
     else

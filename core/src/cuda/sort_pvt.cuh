@@ -17,12 +17,11 @@ struct SortPlan {
     uint64_t rank_pixels = 0;           ///< unsorted pixels of 2..kRankSort samples
     uint64_t bin_count[kSortBins] = {}; ///< larger unsorted pixels per bin
     uint64_t big_samples = 0;           ///< samples of the last bin's pixels
-    bool zback = false;                 ///< the band has ZBack: depth keys fill 64 bits
     const uint32_t* bin_list[kSortBins] = {};
 };
 
-/// Device workspace run_sort needs for `plan`.
-size_t sort_workspace_bytes(const SortPlan& plan);
+/// Device workspace run_sort needs for `plan` over `band`.
+size_t sort_workspace_bytes(const BandView& band, const SortPlan& plan);
 
 /// Writes, for every pixel with kUnsorted (the band's tile map written), order[off[p] + k] = stored
 /// index of its k-th sample in (Z, ZBack) order, ties in stored order. The shallowest pixels are
