@@ -1156,7 +1156,8 @@ TEST(CudaFlattenLarge, PixelsOf1To100000SamplesSorted)
 }
 
 /// A 100,000-sample pixel with volumes, coincident samples and stored order shuffled: the
-/// general path and CUB's segmented sort on one very deep pixel.
+/// general path and the large-pixel sort (device-wide, by the 64-bit (Z, ZBack) key alone) on
+/// one very deep pixel.
 TEST(CudaFlattenLarge, GeneralPixelWith100000Samples)
 {
     FPC_REQUIRE_CUDA();
