@@ -320,8 +320,8 @@ void run_pixel_sorts(const BandView& b, const SortPlan& plan, cudaStream_t strea
 // 4 blocks take 9-10 us each), so every sort and pass left out counts.
 
 /// CUB's SM90 radix-sort tuning with onesweep tiles of 256 threads and 8 nominal items (4 of a
-/// 64-bit key) in place of 384 and 30: a pass over 20,000 keys then takes 20 blocks, not 4. At
-/// that size a pass is the time a block takes over its tile (H100: 9-10 us with CUB's tiles).
+/// 64-bit key) in place of 384 and 30: a pass over 20,000 keys then takes 20 blocks, not 4, and
+/// 7.4 us in place of 9.7 (H200; the rest of a pass is its launch and look-back).
 /// CUB's tuning takes a policy hub as DispatchRadixSort's last parameter; this one reuses CUB's
 /// own SM90 policies (cub::detail, so tied to the CCCL of the CUDA toolkit it builds with) and
 /// changes the onesweep tile alone.
