@@ -324,7 +324,10 @@ void run_pixel_sorts(const BandView& b, const SortPlan& plan, cudaStream_t strea
 /// 7.4 us in place of 9.7 (H200; the rest of a pass is its launch and look-back).
 /// CUB's tuning takes a policy hub as DispatchRadixSort's last parameter; this one reuses CUB's
 /// own SM90 policies (cub::detail, so tied to the CCCL of the CUDA toolkit it builds with) and
-/// changes the onesweep tile alone.
+/// changes the onesweep tile alone. Those types are checked against CCCL 3.0 (CUDA 13.0) only:
+/// with another CCCL the sorts take CUB's own tiles (sort_pairs) rather than risk the build.
+#if CCCL_MAJOR_VERSION == 3 && CCCL_MINOR_VERSION == 0
+#define FPC_SMALL_TILE_SORT 1
 template <class Key, class Value, class Offset> struct SmallTileSortPolicies {
     using Tuned = cub::detail::radix::policy_hub<Key, Value, Offset>;
     struct Policy900
@@ -340,6 +343,9 @@ template <class Key, class Value, class Offset> struct SmallTileSortPolicies {
 
 /// Keys past which the large pixels' sorts take CUB's own tiles.
 constexpr uint64_t kSmallTileSortMax = uint64_t(1) << 20;
+#else
+#define FPC_SMALL_TILE_SORT 0
+#endif
 
 /// cub::DeviceRadixSort::SortPairs over n items, with small tiles up to kSmallTileSortMax.
 template <class Key>
@@ -347,17 +353,20 @@ cudaError_t sort_pairs(void* temp, size_t& bytes, Key* keys_in, Key* keys_out, u
                        uint32_t* values_out, uint64_t n, int begin_bit, int end_bit,
                        cudaStream_t stream = nullptr)
 {
-    if (n > kSmallTileSortMax)
-        return cub::DeviceRadixSort::SortPairs(temp, bytes, keys_in, keys_out, values_in,
-                                               values_out, int64_t(n), begin_bit, end_bit, stream);
-    using Offset = uint32_t;
-    cub::DoubleBuffer<Key> keys(keys_in, keys_out);
-    cub::DoubleBuffer<uint32_t> values(values_in, values_out);
-    return cub::DispatchRadixSort<
-        cub::SortOrder::Ascending, Key, uint32_t, Offset, cub::detail::identity_decomposer_t,
-        SmallTileSortPolicies<Key, uint32_t, Offset>>::Dispatch(temp, bytes, keys, values,
-                                                                Offset(n), begin_bit, end_bit,
-                                                                false, stream);
+#if FPC_SMALL_TILE_SORT
+    if (n <= kSmallTileSortMax) {
+        using Offset = uint32_t;
+        cub::DoubleBuffer<Key> keys(keys_in, keys_out);
+        cub::DoubleBuffer<uint32_t> values(values_in, values_out);
+        return cub::DispatchRadixSort<
+            cub::SortOrder::Ascending, Key, uint32_t, Offset, cub::detail::identity_decomposer_t,
+            SmallTileSortPolicies<Key, uint32_t, Offset>>::Dispatch(temp, bytes, keys, values,
+                                                                    Offset(n), begin_bit, end_bit,
+                                                                    false, stream);
+    }
+#endif
+    return cub::DeviceRadixSort::SortPairs(temp, bytes, keys_in, keys_out, values_in, values_out,
+                                           int64_t(n), begin_bit, end_bit, stream);
 }
 
 /// Whether the large pixels need the second sort, by their place in the list.
