@@ -43,15 +43,30 @@ share_part(uint32_t lane, uint32_t w, const FrontToBack<NC>& sum, double (&s_t)[
     s_found[w] = sum.found;
 }
 
+/// The warps' composites in the block's shared arrays (share_part), joined front to back, the
+/// ones behind opacity skipped (their colours may be anything: 0 * Inf). Thread 0 calls it.
+template <int NC, uint32_t kWarps>
+__device__ __forceinline__ FrontToBack<NC>
+join_shared_parts(const double (&s_t)[kWarps], const double (&s_c)[kWarps][NC > 0 ? NC : 1],
+                  const uint32_t (&s_found)[kWarps])
+{
+    FrontToBack<NC> all;
+    for (uint32_t w = 0; w < kWarps && all.t != 0.0; ++w) {
+        if (all.found == UINT_MAX)
+            all.found = s_found[w];
+        over_behind<NC>(all.t, all.c, s_t[w], s_c[w]);
+    }
+    return all;
+}
+
 /// Blocks grid-stride over the pixels, one pixel each, under the deep pass's conditions. Warp w
 /// walks part w of kDeepBlockWarps equal parts of the pixel (walk_deep in stored order, no sort)
 /// and checks that the part's first sample lies behind the part before's last; thread 0 joins
-/// the parts front to back, skipping those behind opacity (whose colours may be anything:
-/// 0 * Inf), and finishes the pixel: in double, as the warp form, but joined in another order, so
-/// its last bits may differ from a warp's serial fold. When a part failed, each warp classifies
-/// its part instead and thread 0 the pixel. A pixel longer than max_len is listed for
-/// deep_long_kernel, or classified when the list is full. Every pixel's count but the listed
-/// ones' goes into the chunk's statistics.
+/// the parts front to back (join_shared_parts) and finishes the pixel: in double, as the warp form,
+/// but joined in another order, so its last bits may differ from a warp's serial fold. When a part
+/// failed, each warp classifies its part instead and thread 0 the pixel. A pixel longer than
+/// max_len is listed for deep_long_kernel, or classified when the list is full. Every pixel's count
+/// but the listed ones' goes into the chunk's statistics.
 template <int NC>
 __global__ void __launch_bounds__(kDeepPassThreads)
     deep_block_kernel(BandView b, PassView pass, FinishView fv, DevStats* st, BinLists lists,
@@ -82,15 +97,7 @@ __global__ void __launch_bounds__(kDeepPassThreads)
         if (threadIdx.x == 0) {
             tally.pixel(n);
             if (finished) {
-                FrontToBack<NC> all;
-                for (uint32_t w = 0; w < kDeepBlockWarps && all.t != 0.0; ++w) {
-                    if (all.found == UINT_MAX)
-                        all.found = s_found[w];
-#pragma unroll
-                    for (int k = 0; k < NC; ++k)
-                        all.c[k] += all.t * s_c[w][k];
-                    all.t *= s_t[w];
-                }
+                FrontToBack<NC> all = join_shared_parts<NC, kDeepBlockWarps>(s_t, s_c, s_found);
                 b.flags[p] = kDone;
                 tally.done(n, false);
                 all.store(b, pass, fv, p);

@@ -13,7 +13,7 @@ FPC_NAMESPACE_BEGIN
 namespace cuda {
 namespace detail {
 
-static_assert(kDeepLongPart == kDeepPassThreads / 32 * kDeepPassStep,
+static_assert(kDeepLongPart == kDeepBlockWarps * kDeepPassStep,
               "a listed pixel's part is one step of each of a block's warps");
 
 /// Joins parts [from, to) of DeepLongList in order behind sum (lane 0's), 32 at a time: a part a
@@ -87,12 +87,7 @@ __device__ __forceinline__ bool publish_part(const DeepLongList& l, uint32_t par
                                              const double (&s_c)[kWarps][NC > 0 ? NC : 1],
                                              const uint32_t (&s_found)[kWarps], uint32_t state)
 {
-    FrontToBack<NC> all;
-    for (uint32_t w = 0; w < kWarps; ++w) {
-        if (all.found == UINT_MAX)
-            all.found = s_found[w];
-        over_behind<NC>(all.t, all.c, s_t[w], s_c[w]);
-    }
+    const FrontToBack<NC> all = join_shared_parts<NC, kWarps>(s_t, s_c, s_found);
     l.t[part] = all.t;
 #pragma unroll
     for (int k = 0; k < NC; ++k)
@@ -116,16 +111,15 @@ __global__ void __launch_bounds__(kDeepPassThreads)
     deep_long_kernel(BandView b, PassView pass, FinishView fv, DevStats* st, BinLists lists)
 {
     constexpr int kC = NC > 0 ? NC : 1;
-    constexpr uint32_t kWarps = kDeepPassThreads / 32;
-    __shared__ double s_t[kWarps], s_c[kWarps][kC];
-    __shared__ uint32_t s_found[kWarps], s_bits[kWarps];
+    __shared__ double s_t[kDeepBlockWarps], s_c[kDeepBlockWarps][kC];
+    __shared__ uint32_t s_found[kDeepBlockWarps], s_bits[kDeepBlockWarps];
     __shared__ bool s_last;
     const DeepLongList& l = lists.deep_long;
     const uint32_t lane = threadIdx.x & 31u, warp = threadIdx.x / 32u;
     const LongPart lp(b, l, blockIdx.x, warp);
     FrontToBack<NC> sum;
     const bool ok = lp.ps == lp.pe || walk_part<NC>(b, pass, lane, lp.s, lp.ps, lp.pe, sum);
-    share_part<NC, kWarps>(lane, warp, sum, s_t, s_c, s_found);
+    share_part<NC, kDeepBlockWarps>(lane, warp, sum, s_t, s_c, s_found);
     const bool clean = __syncthreads_and(ok);
     if (!clean) {
         const uint32_t from = warp == 0 && lp.bs > lp.s ? lp.bs - 1 : lp.ps;
@@ -136,10 +130,10 @@ __global__ void __launch_bounds__(kDeepPassThreads)
     }
     if (threadIdx.x == 0) {
         uint32_t bits = 0;
-        for (uint32_t w = 0; w < kWarps && !clean; ++w)
+        for (uint32_t w = 0; w < kDeepBlockWarps && !clean; ++w)
             bits |= s_bits[w];
-        s_last = publish_part<NC, kWarps>(l, blockIdx.x, lp.place, lp.parts, s_t, s_c, s_found,
-                                          clean ? 0u : kPartLeft | bits);
+        s_last = publish_part<NC, kDeepBlockWarps>(l, blockIdx.x, lp.place, lp.parts, s_t, s_c,
+                                                   s_found, clean ? 0u : kPartLeft | bits);
     }
     __syncthreads();
     if (!s_last)
@@ -203,9 +197,8 @@ __global__ void __launch_bounds__(kDeepPassThreads)
     deep_long_sorted_kernel(BandView b, PassView pass, FinishView fv, BinLists lists)
 {
     constexpr int kC = NC > 0 ? NC : 1;
-    constexpr uint32_t kWarps = kDeepPassThreads / 32;
-    __shared__ double s_t[kWarps], s_c[kWarps][kC];
-    __shared__ uint32_t s_found[kWarps];
+    __shared__ double s_t[kDeepBlockWarps], s_c[kDeepBlockWarps][kC];
+    __shared__ uint32_t s_found[kDeepBlockWarps];
     __shared__ bool s_last;
     const DeepLongList& l = lists.deep_long;
     const uint32_t lane = threadIdx.x & 31u, warp = threadIdx.x / 32u;
@@ -216,11 +209,11 @@ __global__ void __launch_bounds__(kDeepPassThreads)
     FrontToBack<NC> sum;
     if (lp.ps < lp.pe)
         walk_ordered<NC>(b, pass, lane, lp.ps, lp.pe, f, sum);
-    share_part<NC, kWarps>(lane, warp, sum, s_t, s_c, s_found);
+    share_part<NC, kDeepBlockWarps>(lane, warp, sum, s_t, s_c, s_found);
     __syncthreads();
     if (threadIdx.x == 0) // deep_long_kernel counted the pixel's parts once already
-        s_last =
-            publish_part<NC, kWarps>(l, blockIdx.x, lp.place, 2 * lp.parts, s_t, s_c, s_found, 0u);
+        s_last = publish_part<NC, kDeepBlockWarps>(l, blockIdx.x, lp.place, 2 * lp.parts, s_t, s_c,
+                                                   s_found, 0u);
     __syncthreads();
     if (!s_last)
         return;

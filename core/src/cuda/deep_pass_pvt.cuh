@@ -277,9 +277,8 @@ __device__ __forceinline__ bool list_long(DevStats* st, const BinLists& lists, u
 /// kSortLong (GpuSchedulePolicy::deep_sort_max_mean) gives each warp kDeepPassSortMax keys of
 /// the block's shared memory (kDeepPassSortBytes) to sort pixels past one step in. It is a
 /// separate kernel because the second walk costs the first registers: at 3 colours the kernel
-/// without it spills nothing, with it 40 bytes (at 4 colours 32 and 24 either way), and on 64M
-/// sorted chunks of mean 1024 (pixels too long for it) it ran 5 % slower (H100: 123.3 G/s
-/// against 130.4).
+/// without it spills nothing, with it 8 bytes (at 4 colours 32 and 76), and on 64M sorted chunks
+/// of mean 1024 (pixels too long for it) it ran 5 % slower (H100: 123.3 G/s against 130.4).
 ///
 /// Four blocks a multiprocessor: left to itself the kernel takes up to 78 registers and 3
 /// blocks, which cost 64M sorted chunks 10 % (H100, mean 1024: 116.8 G/s against 130.8, with the

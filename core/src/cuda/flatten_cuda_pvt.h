@@ -103,13 +103,13 @@ struct GpuSchedulePolicy {
     /// deep_pass_max_depth samples, and classifies the rest, in one launch where the statistics
     /// pass, the tile map, classify_kernel and the PPC pass took four. H100, Auto, G/s, against
     /// those four: 1M sorted mean 48 16.9 -> 24.6, 64 18.4 -> 30.2, 1024 18.8 -> 29.0 (36 us); 64M
-    /// sorted 1024 112.9
-    /// -> 137.6, 4096 116.0 -> 136.4. Unsorted pixels of at most kDeepPassSortMax samples it
-    /// sorts itself (one step in registers: 1M unsorted 48 7.7 -> 13.2, 64 7.8 -> 16.5; longer
-    /// ones: deep_sort_max_mean); chunks with longer ones still take the band sorts for those. Its
-    /// window of pixels is warp_per_pixel's: past 200,000 pixels it gained on sorted chunks (64M
-    /// 96 89.5 -> 106.3, 256 99.3 -> 124.9) but cost unsorted ones the wasted read (64M 64 27.0
-    /// -> 19.0, 256 22.7 -> 21.2), and at a mean of 32 sorted ones too (64M 87.0 -> 38.5).
+    /// sorted 1024 112.9 -> 137.6, 4096 116.0 -> 136.4. Unsorted pixels of at most
+    /// kDeepPassSortMax samples it sorts itself (one step in registers: 1M unsorted 48 7.7 ->
+    /// 13.2, 64 7.8 -> 16.5; longer ones: deep_sort_max_mean); chunks with longer ones still take
+    /// the band sorts for those. Its window of pixels is warp_per_pixel's: past 200,000 pixels it
+    /// gained on sorted chunks (64M 96 89.5 -> 106.3, 256 99.3 -> 124.9) but cost unsorted ones
+    /// the wasted read (64M 64 27.0 -> 19.0, 256 22.7 -> 21.2), and at a mean of 32 sorted ones
+    /// too (64M 87.0 -> 38.5).
     bool deep_one_pass = true;
     /// Under Auto, when the deep one pass leaves at most this many pixels (unsorted ones past
     /// kDeepPassSortMax, in the main), each gets a warp in PPC, which skips the finished ones,
