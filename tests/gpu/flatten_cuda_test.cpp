@@ -105,6 +105,26 @@ FlatImage cuda_flatten(const DeepImage& src, Schedule schedule)
     return flat;
 }
 
+/// What f, with `deep`'s rows uploaded, flattens under `options` and `policy`, into a poisoned
+/// image.
+FlatImage run_uploaded(cuda::Flattener& f, const DeepImage& deep, const FlattenOptions& options,
+                       const cuda::GpuSchedulePolicy& policy = {})
+{
+    f.run(options, policy);
+    FlatImage flat = poisoned_flat(deep);
+    f.download(flat);
+    return flat;
+}
+
+/// The same under `schedule` and the default options.
+FlatImage run_uploaded(cuda::Flattener& f, const DeepImage& deep, Schedule schedule,
+                       const cuda::GpuSchedulePolicy& policy = {})
+{
+    FlattenOptions options;
+    options.schedule = schedule;
+    return run_uploaded(f, deep, options, policy);
+}
+
 /// Scales every alpha and colour by `factor` (premultiplication is kept): tiny alphas test the
 /// precision of the accumulated transmittance.
 void scale_alphas(DeepImage& image, float factor)
@@ -201,11 +221,7 @@ void expect_reference_when_classified(const DeepImage& deep, cuda::GpuSchedulePo
     cuda::Flattener& f = cuda::thread_flattener();
     f.upload(deep, deep.data_window().ymin, deep.data_window().ymax);
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto}) {
-        FlattenOptions options;
-        options.schedule = schedule;
-        f.run(options, policy);
-        FlatImage flat = poisoned_flat(deep);
-        f.download(flat);
+        const FlatImage flat = run_uploaded(f, deep, schedule, policy);
         EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule);
         EXPECT_EQ(f.stats().one_pass_pixels, 0) << f.stats();
     }
@@ -299,11 +315,8 @@ TEST(CudaFlatten, DeviceResidentRunsAgreeAndReportWhatTheyFound)
     const Box2i& w = deep.data_window();
     f.upload(deep, w.ymin, w.ymax);
     for (int repeat = 0; repeat < 3; ++repeat) { // runs on the same upload are repeatable
-        FlattenOptions options;
-        options.schedule = repeat == 1 ? Schedule::Pixel : Schedule::Fragment;
-        f.run(options);
-        FlatImage flat = poisoned_flat(deep);
-        f.download(flat);
+        const FlatImage flat =
+            run_uploaded(f, deep, repeat == 1 ? Schedule::Pixel : Schedule::Fragment);
         EXPECT_TRUE(near_reference(flat, ref, deep)) << "run " << repeat;
     }
     const cuda::GpuRunStats& st = f.stats();
@@ -360,9 +373,7 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
         const DeepImage deep = points_image(c.width, c.height, counts, 409, c.unsorted, 0.2f);
         cuda::Flattener& f = cuda::thread_flattener();
         f.upload(deep, 0, c.height - 1);
-        f.run(FlattenOptions{}, policy);
-        FlatImage flat = poisoned_flat(deep);
-        f.download(flat);
+        const FlatImage flat = run_uploaded(f, deep, FlattenOptions{}, policy);
         EXPECT_TRUE(near_reference(flat, fpc_test::reference_of(deep), deep));
         EXPECT_EQ(f.stats().schedule, c.expected)
             << c.width << "x" << c.height << " of " << c.depth
@@ -431,9 +442,7 @@ TEST(CudaFlatten, DeepWarpsWalkedTogetherEqualReference)
                     for (const cuda::GpuSchedulePolicy& policy : policies) {
                         cuda::Flattener& f = cuda::thread_flattener();
                         f.upload(deep, 0, height - 1);
-                        f.run(options, policy);
-                        FlatImage flat = poisoned_flat(deep);
-                        f.download(flat);
+                        const FlatImage flat = run_uploaded(f, deep, options, policy);
                         EXPECT_TRUE(near_reference(flat, ref, deep))
                             << "from " << shallowest << (unsorted ? ", unsorted" : ", sorted")
                             << ", alpha up to " << alpha_max << (inverse_depth ? ", 1/Z" : "")
@@ -747,11 +756,7 @@ void check_one_pass(bool unsorted, bool zback)
     cuda::GpuSchedulePolicy thread_per_pixel; // no warp per pixel for the few pixels left
     thread_per_pixel.warp_pixel_max_pixels = 0;
     for (Schedule schedule : {Schedule::Pixel, Schedule::Auto}) {
-        FlattenOptions options;
-        options.schedule = schedule;
-        f.run(options, thread_per_pixel);
-        FlatImage flat = poisoned_flat(deep);
-        f.download(flat);
+        const FlatImage flat = run_uploaded(f, deep, schedule, thread_per_pixel);
         EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule);
         const cuda::GpuRunStats& st = f.stats();
         EXPECT_GT(st.one_pass_pixels, st.nonempty_pixels * 17 / 20) << st;
@@ -852,9 +857,7 @@ void check_one_pass_finishes(uint32_t spread, double one_pass_max_mean)
         ASSERT_LE(double(deep.sample_count()), one_pass_max_mean * double(deep.pixel_count()));
         cuda::Flattener& f = cuda::thread_flattener();
         f.upload(deep, 0, height - 1);
-        f.run(FlattenOptions{}, policy);
-        FlatImage flat = poisoned_flat(deep);
-        f.download(flat);
+        const FlatImage flat = run_uploaded(f, deep, FlattenOptions{}, policy);
         EXPECT_TRUE(near_reference(flat, fpc_test::reference_of(deep), deep));
         const cuda::GpuRunStats& st = f.stats();
         EXPECT_EQ(st.one_pass_pixels, st.nonempty_pixels) << st;
@@ -985,11 +988,7 @@ TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
     for (const cuda::GpuSchedulePolicy& pol : {policy, one_step}) {
         const bool long_sorts = pol == policy;
         for (Schedule schedule : {Schedule::Pixel, Schedule::Auto}) {
-            FlattenOptions options;
-            options.schedule = schedule;
-            f.run(options, pol);
-            FlatImage flat = poisoned_flat(deep);
-            f.download(flat);
+            const FlatImage flat = run_uploaded(f, deep, schedule, pol);
             EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule) << ", " << pol;
             const cuda::GpuRunStats& st = f.stats();
             EXPECT_EQ(st.one_pass_pixels, long_sorts ? finished : one_step_finished) << st;
@@ -1001,23 +1000,16 @@ TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
     all_listed.warp_pixel_max_depth_share = 0.0;
     ASSERT_EQ(all_listed.deep_pass_max_depth(deep.sample_count()), 0u);
     for (Schedule schedule : {Schedule::Pixel, Schedule::Auto}) {
-        FlattenOptions options;
-        options.schedule = schedule;
-        f.run(options, all_listed);
-        FlatImage flat = poisoned_flat(deep);
-        f.download(flat);
+        const FlatImage flat = run_uploaded(f, deep, schedule, all_listed);
         EXPECT_TRUE(near_reference(flat, ref, deep))
             << to_string(schedule) << ", every pixel listed";
         const cuda::GpuRunStats& st = f.stats();
         EXPECT_GT(st.one_pass_pixels, 0) << st;
         EXPECT_LE(st.one_pass_pixels, int64_t(cuda::kDeepLongMax)) << st;
     }
-    FlattenOptions fragment; // FPC's scan over the opaque sample and the infinite red too
-    fragment.schedule = Schedule::Fragment;
-    f.run(fragment, policy);
-    FlatImage flat = poisoned_flat(deep);
-    f.download(flat);
-    EXPECT_TRUE(near_reference(flat, ref, deep)) << "fragment";
+    // FPC's scan over the opaque sample and the infinite colours too.
+    EXPECT_TRUE(near_reference(run_uploaded(f, deep, Schedule::Fragment, policy), ref, deep))
+        << "fragment";
 }
 
 /// An unsorted chunk that takes the deep one pass (which sorts its pixels of 64 samples), with
@@ -1060,11 +1052,7 @@ TEST(CudaFlatten, DeepLongPixelsCompositedAfterTheBandSorts)
     cuda::Flattener& f = cuda::thread_flattener();
     f.upload(deep, 0, height - 1);
     for (Schedule schedule : {Schedule::Pixel, Schedule::Auto}) {
-        FlattenOptions options;
-        options.schedule = schedule;
-        f.run(options, policy);
-        FlatImage flat = poisoned_flat(deep);
-        f.download(flat);
+        const FlatImage flat = run_uploaded(f, deep, schedule, policy);
         EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule);
         const cuda::GpuRunStats& st = f.stats();
         EXPECT_EQ(st.one_pass_pixels, finished) << st;
@@ -1129,11 +1117,7 @@ TEST(CudaFlatten, DeepBlockPassFinishesFewDeepPixels)
         cuda::Flattener& f = cuda::thread_flattener();
         f.upload(deep, 0, height - 1);
         for (Schedule schedule : {Schedule::Pixel, Schedule::Auto}) {
-            FlattenOptions options;
-            options.schedule = schedule;
-            f.run(options, policy);
-            FlatImage flat = poisoned_flat(deep);
-            f.download(flat);
+            const FlatImage flat = run_uploaded(f, deep, schedule, policy);
             EXPECT_TRUE(near_reference(flat, ref, deep))
                 << width << "x" << height << ", " << to_string(schedule);
             const cuda::GpuRunStats& st = f.stats();
