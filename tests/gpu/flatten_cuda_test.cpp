@@ -993,6 +993,7 @@ TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
             const cuda::GpuRunStats& st = f.stats();
             EXPECT_EQ(st.one_pass_pixels, long_sorts ? finished : one_step_finished) << st;
             EXPECT_EQ(st.one_pass_sorted, long_sorts ? sorted_here : one_step_sorted) << st;
+            EXPECT_EQ(st.long_walked, 8) << st;    // every pixel past the bound: in order in front
             EXPECT_EQ(st.general_pixels, 6) << st; // the four ties and the two volumes
         }
     }
@@ -1013,18 +1014,20 @@ TEST(CudaFlatten, DeepOnePassFinishesWhatItCanAndLeavesTheRest)
 }
 
 /// An unsorted chunk that takes the deep one pass (which sorts its pixels of 64 samples), with
-/// pixels past the pass's length bound, listed for deep_long_kernel: 3000 and 5000 samples
-/// shuffled, 2500 in order (finished there), 2100 shuffled with two samples at one depth, 4000
-/// shuffled with an opaque front sample and an infinite red at the back. The shuffled ones are
-/// left to the band sorts, then composited by deep_long_sorted_kernel, so that Auto stays
-/// pixel-parallel (FPC would read the whole chunk for them); the tied one goes to the general
-/// path. The result equals the reference under Auto and Pixel.
+/// pixels past the pass's length bound: 3000 and 5000 samples shuffled, 2500 in order (listed
+/// for deep_long_kernel, which finishes it), 2100 shuffled with two samples at one depth, 4000
+/// shuffled with an opaque front sample and an infinite red at the back, 2600 shuffled with a
+/// volume over the samples behind its front one, stored past its first step. The pass lists the
+/// shuffled ones unwalked (out of order in their first step) and leaves them to the band sorts,
+/// then deep_long_sorted_kernel composites them, so that Auto stays pixel-parallel (FPC would
+/// read the whole chunk for them); the tied one and the volume (found after the sort) go to the
+/// general path. The result equals the reference under Auto and Pixel.
 TEST(CudaFlatten, DeepLongPixelsCompositedAfterTheBandSorts)
 {
     FPC_REQUIRE_CUDA();
     const int width = 128, height = 64;
     std::vector<uint32_t> counts(size_t(width * height), 64);
-    const uint32_t special[] = {3000, 5000, 2500, 2100, 4000};
+    const uint32_t special[] = {3000, 5000, 2500, 2100, 4000, 2600};
     for (size_t k = 0; k < std::size(special); ++k)
         counts[200 + 53 * k] = special[k];
     DeepImage deep = points_image(width, height, counts, 907, true, 0.3f);
@@ -1035,7 +1038,12 @@ TEST(CudaFlatten, DeepLongPixelsCompositedAfterTheBandSorts)
     const float* z4 = z_of(4);
     deep.floats(3)[at(4) + uint64_t(std::min_element(z4, z4 + special[4]) - z4)] = 1.0f;
     deep.floats(0)[at(4) + uint64_t(std::max_element(z4, z4 + special[4]) - z4)] = INFINITY;
+    const uint64_t step = cuda::kDeepPassStepSortMax; // the deep pass's step
+    const float* z5 = z_of(5) + step;
+    const uint64_t volume =
+        at(5) + step + uint64_t(std::min_element(z5, z5 + special[5] - step) - z5);
     deep = with_point_zback(deep);
+    deep.floats(5)[volume] += 0.02f; // over about 20 samples behind it
     const cuda::GpuSchedulePolicy policy;
     const uint32_t max_len = policy.deep_pass_max_depth(deep.sample_count());
     ASSERT_TRUE(policy.deep_pass(uint64_t(width * height),
@@ -1047,7 +1055,7 @@ TEST(CudaFlatten, DeepLongPixelsCompositedAfterTheBandSorts)
         bool sorted = false;
         finished += deep_pass_finishes(deep, p, max_len, cuda::kDeepPassSortMax, &sorted);
     }
-    ASSERT_EQ(finished, width * height - 4); // all but the four shuffled long ones
+    ASSERT_EQ(finished, width * height - 5); // all but the five shuffled long ones
     const FlatImage ref = fpc_test::reference_of(deep);
     cuda::Flattener& f = cuda::thread_flattener();
     f.upload(deep, 0, height - 1);
@@ -1056,8 +1064,9 @@ TEST(CudaFlatten, DeepLongPixelsCompositedAfterTheBandSorts)
         EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule);
         const cuda::GpuRunStats& st = f.stats();
         EXPECT_EQ(st.one_pass_pixels, finished) << st;
+        EXPECT_EQ(st.long_walked, 1) << st; // the one in order
         EXPECT_EQ(st.schedule, Schedule::Pixel) << st;
-        EXPECT_EQ(st.general_pixels, 1) << st; // the tie
+        EXPECT_EQ(st.general_pixels, 2) << st; // the tie and the volume
     }
 }
 

@@ -99,8 +99,9 @@ struct DevStats {
     unsigned long long bin_count[kSortBins]; ///< larger unsorted pixels, per bin
     unsigned long long big_samples;          ///< samples of the last bin's pixels
     unsigned long long deep_long;            ///< pixels past the deep pass's bound (DeepLongList)
-    unsigned long long deep_long_parts; ///< the parts of those listed, deep_long_kernel's blocks
-    unsigned long long deep_long_left;  ///< of those listed, the ones deep_long_kernel left
+    unsigned long long deep_long_parts;  ///< the parts of those listed, deep_long_kernel's blocks
+    unsigned long long deep_long_left;   ///< of those, the ones deep_long_kernel left or won't walk
+    unsigned long long deep_long_walked; ///< of those, the ones deep_long_kernel walks
 };
 
 /// The parts a chunk of this many samples can list (each pixel's last part may be short).

@@ -83,14 +83,16 @@ __device__ __forceinline__ void mark(const BandView& b, int p, uint32_t bits)
 }
 
 /// The class bits sample i of a pixel ending at pend sets, from it and the next sample. mode 0:
-/// stored order; kUnsorted, kVolume and kTie. mode 1: after sorting; kTie in sorted order.
+/// stored order; kUnsorted, kVolume and kTie. mode 1: after sorting; kVolume, and kTie in sorted
+/// order (the deep pass leaves long pixels found out of order in their first step with the
+/// volume bits of that step alone).
 __device__ __forceinline__ uint32_t sample_bits(const BandView& b, uint32_t i, uint32_t pend,
                                                 int mode)
 {
     const uint32_t idx = mode == 1 ? b.order[i] : i;
     const float z = b.z[idx];
     const float zb = zback_of(b, idx, z);
-    uint32_t bits = mode == 0 && zb > z ? kVolume : 0u;
+    uint32_t bits = zb > z ? kVolume : 0u;
     if (i + 1 < pend) {
         const uint32_t next = mode == 1 ? b.order[i + 1] : i + 1;
         const float z2 = b.z[next];
@@ -144,7 +146,7 @@ __global__ void __launch_bounds__(kTileThreads) classify_kernel(BandView b, int 
 struct DeepLongList {
     uint32_t* pixel = nullptr;  ///< [kDeepLongMax] the listed pixels
     uint32_t* first = nullptr;  ///< [kDeepLongMax] each one's first part
-    uint32_t* joined = nullptr; ///< [kDeepLongMax] its parts composited so far
+    uint32_t* joined = nullptr; ///< [kDeepLongMax] its parts composited so far (all, unwalked)
     uint32_t* owner = nullptr;  ///< [deep_long_parts_max] each part's place in the list
     double* t = nullptr;        ///< [parts] each part's transmittance,
     double* c = nullptr;        ///< [parts * kPassColours] colours,
@@ -160,10 +162,13 @@ struct BinLists {
     DeepLongList deep_long;
 };
 
-/// Lists pixel p of n samples, past the deep pass's length bound, for deep_long_kernel, with its
-/// parts; false when the list is full. One thread calls it.
+/// Lists pixel p of n samples, past the deep pass's length bound, with its parts; false when the
+/// list is full. One thread calls it. With `walk`, deep_long_kernel walks the pixel; without
+/// (found out of order in its first step, its caller classifies it), the pixel is listed as one
+/// that deep_long_kernel left, all its parts joined, for deep_long_sorted_kernel after the band
+/// sorts: deep_long_kernel would only find it out of order, behind a wait on the host.
 __device__ __forceinline__ bool list_long_pixel(DevStats* st, const DeepLongList& l, uint32_t p,
-                                                uint32_t n)
+                                                uint32_t n, bool walk)
 {
     const unsigned long long place = atomicAdd(&st->deep_long, 1ull);
     if (place >= kDeepLongMax)
@@ -172,9 +177,10 @@ __device__ __forceinline__ bool list_long_pixel(DevStats* st, const DeepLongList
     const uint32_t first = uint32_t(atomicAdd(&st->deep_long_parts, (unsigned long long)parts));
     l.pixel[place] = p;
     l.first[place] = first;
-    l.joined[place] = 0;
+    l.joined[place] = walk ? 0 : parts;
     for (uint32_t k = 0; k < parts; ++k)
         l.owner[first + k] = uint32_t(place);
+    atomicAdd(walk ? &st->deep_long_walked : &st->deep_long_left, 1ull);
     return true;
 }
 

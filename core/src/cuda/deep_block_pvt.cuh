@@ -80,7 +80,7 @@ __global__ void __launch_bounds__(kDeepPassThreads)
     for (uint32_t p = blockIdx.x; p < uint32_t(b.npix); p += gridDim.x) {
         const uint32_t s = b.off[p], e = b.off[p + 1], n = e - s;
         if (n > max_len &&
-            __syncthreads_or(threadIdx.x == 0 && list_long_pixel(st, lists.deep_long, p, n)))
+            __syncthreads_or(threadIdx.x == 0 && list_long_pixel(st, lists.deep_long, p, n, true)))
             continue; // deep_long_kernel counts it
         const uint32_t part = (n + kDeepBlockWarps - 1) / kDeepBlockWarps;
         const uint32_t ps = min(s + warp * part, e), pe = min(ps + part, e);

@@ -105,7 +105,8 @@ __device__ __forceinline__ bool publish_part(const DeepLongList& l, uint32_t par
 /// bits of its samples and of the sample before it (whose block may have found nothing wrong:
 /// the order breaks across the edge). The last block of a pixel to finish joins the parts and
 /// finishes the pixel, or classifies it by the parts' bits (DevStats::deep_long_left counts
-/// those), and counts it in the chunk's statistics.
+/// those), and counts it in the chunk's statistics. The blocks of a pixel listed unwalked (all
+/// its parts joined already) return at once.
 template <int NC>
 __global__ void __launch_bounds__(kDeepPassThreads)
     deep_long_kernel(BandView b, PassView pass, FinishView fv, DevStats* st, BinLists lists)
@@ -117,6 +118,9 @@ __global__ void __launch_bounds__(kDeepPassThreads)
     const DeepLongList& l = lists.deep_long;
     const uint32_t lane = threadIdx.x & 31u, warp = threadIdx.x / 32u;
     const LongPart lp(b, l, blockIdx.x, warp);
+    // A walked pixel's count reaches its parts only with its last block's, after this read.
+    if (l.joined[lp.place] == lp.parts)
+        return;
     FrontToBack<NC> sum;
     const bool ok = lp.ps == lp.pe || walk_part<NC>(b, pass, lane, lp.s, lp.ps, lp.pe, sum);
     share_part<NC, kDeepBlockWarps>(lane, warp, sum, s_t, s_c, s_found);

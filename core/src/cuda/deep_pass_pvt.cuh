@@ -257,22 +257,31 @@ composite_deep(const BandView& b, const PassView& pass, uint32_t lane, uint32_t 
     return walk == DeepWalk::Composited;
 }
 
-/// Lists pixel p of n samples, past the deep pass's length bound, for deep_long_kernel: whether
-/// it found room, the same on every lane. One warp walking such a pixel alone cost Auto most of a
-/// 1M run (one pixel of 20,000 samples: 0.37 of FPC; a block of 8 warps, 0.8).
-__device__ __forceinline__ bool list_long(DevStats* st, const BinLists& lists, uint32_t lane,
-                                          uint32_t p, uint32_t n)
+/// Lists pixel p of samples [s, e), past the deep pass's length bound (list_long_pixel): for
+/// deep_long_kernel to walk when its first step is in order, else unwalked. Returns the end of the
+/// samples that classify it: 0 when listed to walk (deep_long_kernel counts it), the end of the
+/// first step when listed unwalked, e when the list is full; the same on every lane. One warp
+/// walking such a pixel alone cost Auto most of a 1M run (one pixel of 20,000 samples: 0.37 of
+/// FPC; a block of 8 warps, 0.8).
+__device__ __forceinline__ uint32_t list_long(const BandView& b, DevStats* st,
+                                              const BinLists& lists, uint32_t lane, uint32_t p,
+                                              uint32_t s, uint32_t e)
 {
-    const bool listed = lane == 0 && list_long_pixel(st, lists.deep_long, p, n);
-    return __shfl_sync(0xffffffffu, int(listed), 0) != 0;
+    const uint32_t step_end = min(s + kDeepPassStep, e);
+    const bool walk = (part_bits_by_warp(b, lane, s, step_end, e) & kUnsorted) == 0;
+    const bool listed = lane == 0 && list_long_pixel(st, lists.deep_long, p, e - s, walk);
+    return __shfl_sync(0xffffffffu, int(listed), 0) == 0 ? e : walk ? 0u : step_end;
 }
 
 /// The one pass over a deep chunk under the default options with one compositing pass (the
 /// fused PPC's conditions): warps grid-stride over the pixels, one pixel each. A pixel of at most
 /// max_len samples that composite_deep takes gets its outputs, front Z and ids (finish_kernel's
-/// work) and kDone; a longer one is listed for deep_long_kernel (list_long); any other gets the
-/// class bits and statistics stats_kernel<true> gives it, its sort class among them. Every
-/// pixel's count but the listed ones' goes into the chunk's statistics.
+/// work) and kDone; a longer one is listed (list_long): for deep_long_kernel when in order in
+/// its first step, else unwalked, with the class bits of that step, for the band sorts (unsorted
+/// input would cost a launch of deep_long_kernel and a wait on the host to find the same); any
+/// other gets the class bits and statistics stats_kernel<true> gives it, its sort class among
+/// them. Every pixel's count but the ones listed for deep_long_kernel goes into the chunk's
+/// statistics.
 ///
 /// kSortLong (GpuSchedulePolicy::deep_sort_max_mean) gives each warp kDeepPassSortMax keys of
 /// the block's shared memory (kDeepPassSortBytes) to sort pixels past one step in. It is a
@@ -295,13 +304,15 @@ __global__ void __launch_bounds__(kDeepPassThreads, 4)
     const uint32_t warps = gridDim.x * (blockDim.x / 32u);
     for (uint32_t p = global_thread() / 32u; p < uint32_t(b.npix); p += warps) {
         const uint32_t s = b.off[p], e = b.off[p + 1], n = e - s;
-        if (n > max_len && list_long(st, lists, lane, p, n))
+        const uint32_t classify_end = n > max_len ? list_long(b, st, lists, lane, p, s, e) : e;
+        if (classify_end == 0)
             continue; // deep_long_kernel counts it
         FrontToBack<NC> sum;
         bool was_unsorted = false;
         const bool finished = n <= max_len && composite_deep<NC, kSortLong>(
                                                   b, pass, lane, s, e, keys, sum, was_unsorted);
-        const uint32_t f = finished ? kDone : stored_order_flags(pixel_bits_by_warp(b, lane, s, e));
+        const uint32_t f =
+            finished ? kDone : stored_order_flags(part_bits_by_warp(b, lane, s, classify_end, e));
         if (lane != 0)
             continue;
         tally.pixel(n);

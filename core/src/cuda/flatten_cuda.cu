@@ -530,6 +530,7 @@ std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
               << " unsorted=" << s.unsorted_pixels << "/" << s.unsorted_samples
               << " general=" << s.general_pixels << "/" << s.general_samples
               << " one_pass=" << s.one_pass_pixels << " (sorted " << s.one_pass_sorted << ")"
+              << " long_walked=" << s.long_walked
               << " schedule=" << to_string(s.schedule);
 }
 
@@ -872,7 +873,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             FPC_CUDA_CHECK_LAUNCH(stats_kernel);
             m.read_stats();
         }
-        if (m.h_stats->deep_long_parts > 0) { // the pixels the deep passes listed
+        if (m.h_stats->deep_long_walked > 0) { // the pixels the deep passes listed to walk
             launch_deep_long(passes[0].ncol, s, b, passes[0], fv, m.buf.stats, m.buf.lists,
                              uint32_t(m.h_stats->deep_long_parts));
             m.read_stats();
@@ -884,6 +885,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         st.unsorted_samples = h.unsorted_samples;
         st.one_pass_pixels = int64_t(h.done_pixels);
         st.one_pass_sorted = int64_t(h.done_unsorted);
+        st.long_walked = int64_t(h.deep_long_walked);
         // What the one pass left: pixels the passes below composite.
         const uint64_t rest_pixels = h.nonempty - h.done_pixels;
         const uint64_t rest_samples = m.nsamp - h.done_samples;
@@ -919,8 +921,9 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         // When the deep pass leaves few pixels, each gets a warp (reading it through its order)
         // unless one is past the pass's length bound (FPC's): FPC would read the whole chunk.
         const bool few_left = deep_pass && rest_pixels <= policy.deep_rest_max_pixels;
-        // When the pixels left are all ones that deep_long_kernel left (unsorted ones now sorted,
-        // general ones the general path's), its blocks composite them again, through the order.
+        // When the pixels left are all listed ones that deep_long_kernel left or did not walk
+        // (unsorted ones now sorted, general ones the general path's), deep_long_sorted_kernel's
+        // blocks composite them, through the order.
         const bool long_left = h.deep_long_left > 0 && rest_pixels == h.deep_long_left;
         Schedule schedule = options.schedule;
         if (schedule == Schedule::Auto && rest_pixels == 0) {

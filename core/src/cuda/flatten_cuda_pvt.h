@@ -251,6 +251,9 @@ struct GpuRunStats {
     /// left, the others of the whole chunk.
     int64_t one_pass_pixels = 0;
     int64_t one_pass_sorted = 0;
+    /// Pixels past the deep one pass's length bound that deep_long_kernel walked (the others it
+    /// listed were out of order in their first step).
+    int64_t long_walked = 0;
     Schedule schedule = Schedule::Auto; ///< the schedule that ran (never Auto)
 };
 std::ostream& operator<<(std::ostream& os, const GpuRunStats& stats);
