@@ -386,10 +386,10 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
 /// pass, which finishes every pixel but the one with two samples at one depth (left to the
 /// general path) and unsorted ones of more than kDeepPassSortMax samples (left to the band
 /// sorts; it sorts the others itself), the long one through deep_long_kernel when sorted; without
-/// it, a warp per pixel in PPC when sorted; under a policy without either, and unsorted, a warp per
-/// 32 pixels (from a mean of 56 a warp composites its pixels one after another with every lane,
-/// from 24 where it has an unsorted pixel). Pixels of 56-135 samples, and of 24-71 (a mean of 48:
-/// the unsorted ones walked, the sorted ones staged), some empty, one of 2500 whose transmittance
+/// it, a warp per pixel in PPC when sorted; under a policy without either, sorted, a group of
+/// lanes per pixel (ppc_group_lanes), and unsorted, a warp per 32 pixels (from a mean of 24 a
+/// warp with an unsorted pixel composites its pixels one after another with every lane). Pixels
+/// of 56-135 samples, and of 24-71 (a mean of 48), some empty, one of 2500 whose transmittance
 /// underflows to 0 long before its end (alpha up to 1, so the walk stops at opacity), sorted or
 /// not, with the default options (the kernels finish their pixels) and with 1/Z (they do not: no
 /// one pass).
@@ -458,6 +458,76 @@ TEST(CudaFlatten, DeepWarpsWalkedTogetherEqualReference)
                         EXPECT_GE(st.general_pixels, 1) << st;
                     }
                 }
+            }
+        }
+    }
+}
+
+/// PPC's lane groups (ppc_group_lanes): chunks whose pixels hold about 30, 150 and 700 samples
+/// on average (groups of 4, 8 and 16 lanes a pixel), of 0 or from half to one and a half times
+/// the mean samples, with one pixel of 3,000 (many steps of a group), one of two samples at one
+/// depth (the general path's), one whose front sample is opaque with an infinite red at its
+/// back (the walk stops at opacity: no 0 * Inf); sorted, sorted but for two reversed pixels
+/// (the groups read them through their order) and shuffled (a thread per pixel); under Pixel
+/// without the deep passes or a warp per pixel, with the default options (the pass finishes its
+/// pixels) and with 1/Z (the finish pass does). The result equals the reference, and each pixel
+/// got the lanes ppc_group_lanes gives.
+TEST(CudaFlatten, PpcLaneGroupsEqualReference)
+{
+    FPC_REQUIRE_CUDA();
+    struct Case {
+        int width, height;
+        uint32_t mean;
+    };
+    cuda::GpuSchedulePolicy ppc;
+    ppc.deep_one_pass = false;
+    ppc.warp_pixel_max_pixels = 0;
+    const size_t long_pixel = 700, tied_pixel = 901, opaque_pixel = 1203;
+    const size_t reversed[] = {300, 1500};
+    enum class Order { Sorted, TwoReversed, Shuffled };
+    for (const Case& c : {Case{96, 64, 30}, Case{64, 64, 150}, Case{64, 32, 700}}) {
+        std::vector<uint32_t> counts(size_t(c.width * c.height));
+        for (size_t p = 0; p < counts.size(); ++p)
+            counts[p] = p % 97 == 5 ? 0u : c.mean / 2 + uint32_t(p * 7919 % c.mean);
+        counts[long_pixel] = 3000;
+        for (Order order : {Order::Sorted, Order::TwoReversed, Order::Shuffled}) {
+            const bool shuffled = order == Order::Shuffled;
+            DeepImage deep = points_image(c.width, c.height, counts, 613, shuffled, 0.3f);
+            auto z_of = [&](size_t p) { return deep.floats(4) + deep.offsets()[p]; };
+            if (order == Order::TwoReversed)
+                for (size_t p : reversed)
+                    std::reverse(z_of(p), z_of(p) + counts[p]);
+            z_of(tied_pixel)[1] = z_of(tied_pixel)[0];
+            const uint64_t at = deep.offsets()[opaque_pixel];
+            const float* z = z_of(opaque_pixel);
+            const uint32_t n = counts[opaque_pixel];
+            deep.floats(3)[at + uint64_t(std::min_element(z, z + n) - z)] = 1.0f;
+            deep.floats(0)[at + uint64_t(std::max_element(z, z + n) - z)] = INFINITY;
+            int64_t nonempty = 0;
+            for (uint32_t k : counts)
+                nonempty += k > 0;
+            const uint32_t lanes =
+                cuda::ppc_group_lanes(double(deep.sample_count()) / double(nonempty), shuffled);
+            ASSERT_EQ(lanes, shuffled ? 1u : c.mean == 30 ? 4u : c.mean == 150 ? 8u : 16u);
+            for (bool inverse_depth : {false, true}) {
+                FlattenOptions options;
+                options.schedule = Schedule::Pixel;
+                options.inverse_depth = inverse_depth;
+                FlatImage ref = make_flat_image(deep, options);
+                flatten_reference(ref, deep, options);
+                cuda::Flattener& f = cuda::thread_flattener();
+                f.upload(deep, 0, c.height - 1);
+                const FlatImage flat = run_uploaded(f, deep, options, ppc);
+                EXPECT_TRUE(near_reference(flat, ref, deep))
+                    << "mean " << c.mean << ", order " << int(order)
+                    << (inverse_depth ? ", 1/Z" : "");
+                const cuda::GpuRunStats& st = f.stats();
+                EXPECT_EQ(st.ppc_lanes, lanes) << st;
+                EXPECT_EQ(st.unsorted_pixels, shuffled                      ? nonempty
+                                              : order == Order::TwoReversed ? 2
+                                                                            : 0)
+                    << st;
+                EXPECT_EQ(st.general_pixels, 1) << st;
             }
         }
     }

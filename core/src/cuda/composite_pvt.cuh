@@ -426,7 +426,9 @@ constexpr int kPpcThreads = 256;
 /// an H100 (64M fragments, sorted, G/s) the walk against the staged rounds: 44.7 against 86.3
 /// at a mean of 32, 59.2 against 71.2 at 48, 72.3 against 61.7 at 64 (a step of 128 samples
 /// costs the same for a pixel of 32). Only those chunks take the walk's registers (64 against
-/// 48).
+/// 48). Sorted chunks that deep take PPC's lane groups instead (ppc_group_lanes; 64M at 64, 104.2
+/// G/s against the walk's 69.4 on an H200), so the walk is for mostly unsorted ones
+/// (kUnsortedWarpWalkMean).
 constexpr uint32_t kWarpWalkMean = 56;
 /// Warps with an unsorted pixel walk from this mean: staged, they read their pixels through
 /// their order from global memory once the warp's samples pass one round. H100, 64M unsorted,
@@ -440,10 +442,21 @@ constexpr int kWalkItems = 4;
 
 /// How the PPC kernel reads a chunk's pixels. Direct: each thread its own pixel from global
 /// memory. Staged: past kPpcDirect samples a warp stages its 32 pixels' samples in shared
-/// memory. Walk: staged, and deep warps walk their pixels with every lane. WarpPerPixel: a
-/// warp walks one pixel, for deep chunks whose pixels are too few to fill the device a thread
-/// or 32 to a warp (GpuSchedulePolicy::warp_per_pixel).
-enum class PpcForm { Direct, Staged, Walk, WarpPerPixel };
+/// memory. Walk: staged, and deep warps walk their pixels with every lane. GroupN: N lanes walk
+/// each pixel together (group_walk; ppc_group_lanes). WarpPerPixel: a warp walks one pixel, for
+/// deep chunks whose pixels are too few to fill the device a thread or 32 to a warp
+/// (GpuSchedulePolicy::warp_per_pixel).
+enum class PpcForm { Direct, Staged, Walk, Group4, Group8, Group16, WarpPerPixel };
+
+/// The lanes that walk one pixel in a PPC form.
+__host__ __device__ constexpr uint32_t ppc_lanes(PpcForm form)
+{
+    return form == PpcForm::WarpPerPixel ? 32u
+           : form == PpcForm::Group4     ? 4u
+           : form == PpcForm::Group8     ? 8u
+           : form == PpcForm::Group16    ? 16u
+                                         : 1u;
+}
 
 /// (t, c) followed by (bt, bc), front to back: c += t * bc, t *= bt; nothing behind an opaque
 /// front (t = 0) contributes, so no 0 * Inf.
@@ -459,19 +472,28 @@ __device__ __forceinline__ void over_behind(double& t, double (&c)[NC > 0 ? NC :
     t *= bt;
 }
 
-/// The composite of a step of kWalkItems * 32 consecutive samples of one pixel, on every lane:
-/// each lane folds its kWalkItems samples (alpha a, colours col, stored index idx, UINT_MAX for
-/// none), then a butterfly of shuffles folds the lanes' runs in lane order. Both lanes of a pair
-/// compute front over back from the same operands, so every lane ends with the same bits (and
-/// leaves the pixel at the same opaque step). FRONT and want_first (the same on every lane):
-/// first is the step's first sample of non-zero alpha, else (or for none) UINT_MAX.
-template <int NC, bool FRONT>
+/// The lanes of lane's group of G (a power of two, at most 32): the warp's mask for G = 32.
+template <uint32_t G> __device__ __forceinline__ uint32_t group_mask(uint32_t lane)
+{
+    static_assert(G >= 1 && G <= 32 && (G & (G - 1)) == 0, "a group is a power of two lanes");
+    return G == 32 ? 0xffffffffu : ((1u << G) - 1u) << (lane & ~(G - 1u));
+}
+
+/// The composite of a step of kWalkItems * G consecutive samples of one pixel, on every lane of
+/// lane's group of G: each lane folds its kWalkItems samples (alpha a, colours col, stored index
+/// idx, UINT_MAX for none), then a butterfly of shuffles folds the lanes' runs in lane order.
+/// Both lanes of a pair compute front over back from the same operands, so every lane ends with
+/// the same bits (and leaves the pixel at the same opaque step). FRONT and want_first (the same
+/// on every lane of the group): first is the step's first sample of non-zero alpha, else (or for
+/// none) UINT_MAX.
+template <int NC, bool FRONT, uint32_t G = 32>
 __device__ __forceinline__ void
 fold_walk_step(uint32_t lane, const float (&a)[kWalkItems],
                const float (&col)[NC > 0 ? NC : 1][kWalkItems], const uint32_t (&idx)[kWalkItems],
                bool want_first, double& rt, double (&rc)[NC > 0 ? NC : 1], uint32_t& first)
 {
     constexpr int kC = NC > 0 ? NC : 1;
+    const uint32_t mask = group_mask<G>(lane);
     rt = 1.0;
 #pragma unroll
     for (int k = 0; k < kC; ++k)
@@ -488,11 +510,11 @@ fold_walk_step(uint32_t lane, const float (&a)[kWalkItems],
         over_behind<NC>(rt, rc, 1.0 - double(a[j]), sc);
     }
 #pragma unroll
-    for (uint32_t m = 1; m < 32u; m <<= 1) {
-        double ot = __shfl_xor_sync(0xffffffffu, rt, int(m)), oc[kC];
+    for (uint32_t m = 1; m < G; m <<= 1) {
+        double ot = __shfl_xor_sync(mask, rt, int(m)), oc[kC];
 #pragma unroll
         for (int k = 0; k < NC; ++k)
-            oc[k] = __shfl_xor_sync(0xffffffffu, rc[k], int(m));
+            oc[k] = __shfl_xor_sync(mask, rc[k], int(m));
         if (lane & m) { // the other lane's run is in front
             over_behind<NC>(ot, oc, rt, rc);
             rt = ot;
@@ -505,9 +527,9 @@ fold_walk_step(uint32_t lane, const float (&a)[kWalkItems],
     }
     first = UINT_MAX;
     if (FRONT && want_first) {
-        const uint32_t hits = __ballot_sync(0xffffffffu, mine != UINT_MAX);
+        const uint32_t hits = __ballot_sync(mask, mine != UINT_MAX) & mask;
         if (hits)
-            first = __shfl_sync(0xffffffffu, mine, __ffs(int(hits)) - 1);
+            first = __shfl_sync(mask, mine, __ffs(int(hits)) - 1);
     }
 }
 
@@ -558,6 +580,42 @@ __device__ __forceinline__ void warp_walk(const BandView& b, const PassView& pas
     }
 }
 
+/// Each group of G lanes composites its own pixel, kWalkItems * G samples a step
+/// (fold_walk_step), stopping at opacity; every lane of the group gets its t, c and (FRONT) first
+/// sample of non-zero alpha. `active` is the same on every lane of a group.
+template <int NC, bool FRONT, uint32_t G>
+__device__ __forceinline__ void group_walk(const BandView& b, const PassView& pass, uint32_t lane,
+                                           uint32_t f, uint32_t s, uint32_t e, bool active,
+                                           double& t, double (&c)[NC > 0 ? NC : 1], uint32_t& found)
+{
+    constexpr int kC = NC > 0 ? NC : 1;
+    constexpr uint32_t kStep = kWalkItems * G;
+    if (!active)
+        return;
+    const uint32_t g = lane % G;
+    for (uint32_t i0 = s; i0 < e; i0 += kStep) {
+        float a[kWalkItems], col[kC][kWalkItems];
+        uint32_t idx[kWalkItems];
+#pragma unroll
+        for (int j = 0; j < kWalkItems; ++j) {
+            const uint32_t i = i0 + g * kWalkItems + uint32_t(j);
+            idx[j] = i < e ? stored_index(b, f, i) : UINT_MAX;
+            a[j] = idx[j] != UINT_MAX ? pass.alpha[idx[j]] : 0.0f;
+#pragma unroll
+            for (int k = 0; k < NC; ++k)
+                col[k][j] = idx[j] != UINT_MAX ? pass.col[k][idx[j]] : 0.0f;
+        }
+        double rt, rc[kC];
+        uint32_t first;
+        fold_walk_step<NC, FRONT, G>(lane, a, col, idx, found == UINT_MAX, rt, rc, first);
+        if (FRONT && found == UINT_MAX)
+            found = first;
+        over_behind<NC>(t, c, rt, rc);
+        if (t == 0.0)
+            break; // opaque: nothing behind contributes
+    }
+}
+
 /// One thread walks one simple pixel front to back: T *= (1 - a), C += T_before * c. The samples
 /// of a warp's 32 pixels are contiguous. Past kPpcDirect of them the warp stages them in shared
 /// memory, kPpcRound at a time with coalesced loads, and each thread composites its pixel from
@@ -578,12 +636,13 @@ __global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView p
 {
     constexpr bool kStaged = FORM == PpcForm::Staged || FORM == PpcForm::Walk;
     constexpr bool kPerWarp = FORM == PpcForm::WarpPerPixel;
+    constexpr uint32_t kLanes = ppc_lanes(FORM); // a pixel's
+    constexpr bool kGroup = kLanes > 1 && !kPerWarp;
     constexpr int kWarps = kPpcThreads / 32;
     const uint32_t lane = threadIdx.x & 31u, warp = threadIdx.x / 32u;
     // The warp's first pixel; WarpPerPixel: its only one, held by lane 0.
-    const uint32_t p0 =
-        kPerWarp ? blockIdx.x * kWarps + warp : blockIdx.x * kPpcThreads + warp * 32u;
-    const uint32_t p = kPerWarp ? p0 : p0 + lane;
+    const uint32_t p0 = (blockIdx.x * kPpcThreads + warp * 32u) / kLanes;
+    const uint32_t p = p0 + lane / kLanes;
     if (p0 >= uint32_t(b.npix))
         return; // the whole warp
     const bool mine = p < uint32_t(b.npix) && (!kPerWarp || lane == 0);
@@ -612,13 +671,15 @@ __global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView p
         }
     };
     const uint32_t r0 = b.off[p0], r1 = b.off[min(p0 + 32u, uint32_t(b.npix))];
-    bool walk = kPerWarp;
+    bool walk = kPerWarp || kGroup;
     if constexpr (FORM == PpcForm::Walk) {
         const bool any_unsorted = __any_sync(0xffffffffu, active && unsorted);
         walk = r1 - r0 >= (any_unsorted ? kUnsortedWarpWalkMean : kWarpWalkMean) * 32u;
     }
     if (walk) {
-        if constexpr (kPerWarp || FORM == PpcForm::Walk) // the others keep their registers
+        if constexpr (kGroup)
+            group_walk<NC, FRONT, kLanes>(b, pass, lane, f, s, e, active, t, c, found);
+        else if constexpr (kPerWarp || FORM == PpcForm::Walk) // the others keep their registers
             warp_walk<NC, FRONT>(b, pass, lane, f, s, e, active, t, c, found);
     } else if (!kStaged || r1 - r0 <= kPpcDirect) {
         composite_from_global();
@@ -649,8 +710,8 @@ __global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView p
         if (unsorted && !one_round)
             composite_from_global();
     }
-    if (!active)
-        return;
+    if (!active || lane % kLanes != 0)
+        return; // Group: the group's first lane writes
     if (FRONT) {
         write_front(b, fv, p, found);
         if (found == UINT_MAX) { // empty, or only zero alpha: flattens as empty

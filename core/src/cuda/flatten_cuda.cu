@@ -351,7 +351,7 @@ template <bool FRONT, PpcForm FORM>
 void launch_ppc(int ncol, cudaStream_t s, const BandView& b, const PassView& pv,
                 const FinishView& fv)
 {
-    const uint64_t threads = uint64_t(b.npix) * (FORM == PpcForm::WarpPerPixel ? 32u : 1u);
+    const uint64_t threads = uint64_t(b.npix) * ppc_lanes(FORM);
     const unsigned blocks = grid(threads, kPpcThreads);
     with_colours(ncol, [&](auto nc) {
         ppc_kernel<decltype(nc)::value, FRONT, FORM><<<blocks, kPpcThreads, 0, s>>>(b, pv, fv);
@@ -360,15 +360,22 @@ void launch_ppc(int ncol, cudaStream_t s, const BandView& b, const PassView& pv,
 }
 
 /// How the PPC kernel reads a chunk: a warp per pixel where the policy says so
-/// (GpuSchedulePolicy::warp_per_pixel); else without shared memory up to kPpcDirect / 32
+/// (GpuSchedulePolicy::warp_per_pixel); else a group of group_lanes lanes per pixel
+/// (ppc_group_lanes) when more than 1; else without shared memory up to kPpcDirect / 32
 /// samples per pixel on average (its warps would nearly all read directly anyway), staged in
 /// shared memory beyond, and with the warp walk for deep warps from kWarpWalkMean
 /// (kUnsortedWarpWalkMean when the chunk has unsorted pixels).
-PpcForm ppc_form(const BandView& b, bool any_unsorted, bool warp_per_pixel)
+PpcForm ppc_form(const BandView& b, uint32_t group_lanes, bool any_unsorted, bool warp_per_pixel)
 {
     const uint64_t samples = uint64_t(b.nsamp), pixels = uint64_t(b.npix);
     if (warp_per_pixel)
         return PpcForm::WarpPerPixel;
+    switch (group_lanes) {
+    case 4: return PpcForm::Group4;
+    case 8: return PpcForm::Group8;
+    case 16: return PpcForm::Group16;
+    default: break;
+    }
     if (samples >= pixels * (any_unsorted ? kUnsortedWarpWalkMean : kWarpWalkMean))
         return PpcForm::Walk;
     if (samples * 32u > pixels * kPpcDirect)
@@ -384,6 +391,9 @@ void launch_ppc(PpcForm form, int ncol, cudaStream_t s, const BandView& b, const
     case PpcForm::Direct: launch_ppc<FRONT, PpcForm::Direct>(ncol, s, b, pv, fv); break;
     case PpcForm::Staged: launch_ppc<FRONT, PpcForm::Staged>(ncol, s, b, pv, fv); break;
     case PpcForm::Walk: launch_ppc<FRONT, PpcForm::Walk>(ncol, s, b, pv, fv); break;
+    case PpcForm::Group4: launch_ppc<FRONT, PpcForm::Group4>(ncol, s, b, pv, fv); break;
+    case PpcForm::Group8: launch_ppc<FRONT, PpcForm::Group8>(ncol, s, b, pv, fv); break;
+    case PpcForm::Group16: launch_ppc<FRONT, PpcForm::Group16>(ncol, s, b, pv, fv); break;
     case PpcForm::WarpPerPixel: launch_ppc<FRONT, PpcForm::WarpPerPixel>(ncol, s, b, pv, fv); break;
     }
 }
@@ -530,7 +540,7 @@ std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
               << " unsorted=" << s.unsorted_pixels << "/" << s.unsorted_samples
               << " general=" << s.general_pixels << "/" << s.general_samples
               << " one_pass=" << s.one_pass_pixels << " (sorted " << s.one_pass_sorted << ")"
-              << " long_walked=" << s.long_walked
+              << " long_walked=" << s.long_walked << " ppc_lanes=" << s.ppc_lanes
               << " schedule=" << to_string(s.schedule);
 }
 
@@ -940,7 +950,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         }
         st.schedule = schedule;
         const PpcForm form =
-            ppc_form(b, h.unsorted_pixels > 0,
+            ppc_form(b, ppc_group_lanes(mean, mostly_unsorted), h.unsorted_pixels > 0,
                      few_left || policy.warp_per_pixel(uint64_t(m.npix), mean, mostly_unsorted));
 
         // Simple pixels: the paper's two schedules.
@@ -952,6 +962,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             fused_front = true;
         } else if (schedule == Schedule::Pixel && one_front_pass) {
             launch_ppc<true>(form, passes[0].ncol, s, b, passes[0], fv);
+            st.ppc_lanes = ppc_lanes(form);
             fused_front = true;
         } else if (uint64_t(h.general_pixels) < rest_pixels) {
             // After a sort this is the lower bound (above): a band whose every remaining pixel
@@ -959,6 +970,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             for (const PassView& pv : passes) {
                 if (schedule == Schedule::Pixel) {
                     launch_ppc<false>(form, pv.ncol, s, b, pv, fv);
+                    st.ppc_lanes = ppc_lanes(form);
                 } else {
                     map_tiles();
                     launch_fpc(pv.ncol, tiles, s, b, pv, m.buf.partials);

@@ -31,14 +31,34 @@ constexpr uint32_t kDeepLongMax = 1024;
 /// Samples of a listed pixel per deep_long_kernel block: one step of each of its 8 warps.
 constexpr uint32_t kDeepLongPart = 1024;
 
+/// PPC gives each pixel of a chunk whose non-empty pixels hold at least kPpcGroupMinMean samples
+/// on average a group of lanes that walk it together, 4 samples a lane a step: 4 lanes below a
+/// mean of 80, 8 below 512, 16 above. H200, 64M sorted, Auto, G/s, groups of 4 / 8 / 16 against
+/// a thread per pixel (staged, or the warp walk from a mean of 56): 16 97.4 / 77.0 / 42.8
+/// against 107.8; 24 110.8 / 90.6 / 61.4 against 97.5; 48 107.7 / 101.9 / 88.2 against 71.2;
+/// 96 105.9 / 112.4 / 105.4 against 92.3; 256 106.2 / 123.7 / 121.2 against 102.0; PPC forced
+/// at 1024, 100.4 / 124.2 / 132.9 (docs/PERFORMANCE.md, "Seventeenth run"). Not when most of
+/// the samples are in unsorted pixels: read through their order, a group of 8 gathers from 4
+/// pixels' cache lines at once (64M unsorted at 256: 14.1 G/s against the warp walk's 22.8).
+constexpr double kPpcGroupMinMean = 20.0;
+
+/// The lanes PPC gives each pixel of a chunk whose non-empty pixels to composite hold `mean`
+/// samples on average: a group's (kPpcGroupMinMean), or 1.
+inline uint32_t ppc_group_lanes(double mean, bool mostly_unsorted)
+{
+    if (mostly_unsorted || mean < kPpcGroupMinMean)
+        return 1u;
+    return mean < 80.0 ? 4u : mean < 512.0 ? 8u : 16u;
+}
+
 /// When Schedule::Auto composites a chunk pixel-parallel on the GPU: when PPC would give each
 /// of its pixels a warp (warp_per_pixel) and its deepest pixel holds at most
 /// warp_pixel_max_depth_share of its samples; else when its pixels are shallow and even (mean depth
 /// of non-empty pixels at most pixel_max_mean; when at least half the chunk's samples are in
 /// unsorted pixels, at most unsorted_pixel_max_mean or from unsorted_walk_min_mean to
 /// unsorted_walk_max_mean; deepest pixel at most pixel_max_depth) and there are enough of them to
-/// fill the device a thread each (at least pixel_min_pixels non-empty ones); otherwise
-/// fragment-parallel. Printable and comparable (STYLE 7).
+/// fill the device (non-empty ones times the lanes each gets, ppc_group_lanes, at least
+/// pixel_min_pixels); otherwise fragment-parallel. Printable and comparable (STYLE 7).
 struct GpuSchedulePolicy {
     /// Measured side by side on an H100 (docs/PERFORMANCE.md, Figure 4 at 64M fragments): on
     /// sorted input the warp-staged PPC beats FPC up to a mean depth of 64 (at 16: 81.8 G/s
@@ -56,6 +76,7 @@ struct GpuSchedulePolicy {
     double unsorted_walk_min_mean = 48.0;
     double unsorted_walk_max_mean = 384.0;
     uint32_t pixel_max_depth = 2048;
+    /// The fewest lanes PPC's pixels must give (a thread each, or a group's: ppc_group_lanes).
     /// One thread per pixel: at 1M fragments of mean depth 64 (16,384 pixels) PPC gave 8.7 G/s
     /// against FPC's 15.8; at 65,536 pixels (mean 16) 18.0 against 15.8; even at 32,942; at
     /// 43,890 (mean 24, sorted) 18.9-19.8 against 16.7-18.0 in three H100 sweeps, where 49,152
@@ -201,9 +222,10 @@ struct GpuSchedulePolicy {
                                                       (mean_depth >= unsorted_walk_min_mean &&
                                                        mean_depth <= unsorted_walk_max_mean)
                                                 : mean_depth <= pixel_max_mean;
-        return nonempty_pixels >= pixel_min_pixels && pixel_mean && max_depth <= pixel_max_depth
-                   ? Schedule::Pixel
-                   : Schedule::Fragment;
+        const bool fills_device =
+            nonempty_pixels * ppc_group_lanes(mean_depth, mostly_unsorted) >= pixel_min_pixels;
+        return fills_device && pixel_mean && max_depth <= pixel_max_depth ? Schedule::Pixel
+                                                                          : Schedule::Fragment;
     }
 
 private:
@@ -254,6 +276,9 @@ struct GpuRunStats {
     /// Pixels past the deep one pass's length bound that deep_long_kernel walked (the others it
     /// listed were out of order in their first step).
     int64_t long_walked = 0;
+    /// Lanes the PPC pass gave each pixel (ppc_group_lanes; 32 for a warp per pixel), 0 when
+    /// none ran.
+    uint32_t ppc_lanes = 0;
     Schedule schedule = Schedule::Auto; ///< the schedule that ran (never Auto)
 };
 std::ostream& operator<<(std::ostream& os, const GpuRunStats& stats);
