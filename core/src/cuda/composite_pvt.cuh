@@ -443,7 +443,7 @@ constexpr int kWalkItems = 4;
 /// How the PPC kernel reads a chunk's pixels. Direct: each thread its own pixel from global
 /// memory. Staged: past kPpcDirect samples a warp stages its 32 pixels' samples in shared
 /// memory. Walk: staged, and deep warps walk their pixels with every lane. GroupN: N lanes walk
-/// each pixel together (group_walk; ppc_group_lanes). WarpPerPixel: a warp walks one pixel, for
+/// each pixel together (walk_pixel; ppc_group_lanes). WarpPerPixel: a warp walks one pixel, for
 /// deep chunks whose pixels are too few to fill the device a thread or 32 to a warp
 /// (GpuSchedulePolicy::warp_per_pixel).
 enum class PpcForm { Direct, Staged, Walk, Group4, Group8, Group16, WarpPerPixel };
@@ -533,67 +533,17 @@ fold_walk_step(uint32_t lane, const float (&a)[kWalkItems],
     }
 }
 
-/// The warp composites its pixels that are active one after another, kWalkItems * 32 samples a
-/// step (fold_walk_step), stopping at opacity. Lane q gets pixel q's t, c and (FRONT) first
-/// sample of non-zero alpha.
-template <int NC, bool FRONT>
-__device__ __forceinline__ void warp_walk(const BandView& b, const PassView& pass, uint32_t lane,
-                                          uint32_t f, uint32_t s, uint32_t e, bool active,
-                                          double& t, double (&c)[NC > 0 ? NC : 1], uint32_t& found)
-{
-    constexpr int kC = NC > 0 ? NC : 1;
-    for (uint32_t pending = __ballot_sync(0xffffffffu, active && s != e); pending;
-         pending &= pending - 1) {
-        const int q = __ffs(int(pending)) - 1;
-        const uint32_t qs = __shfl_sync(0xffffffffu, s, q), qe = __shfl_sync(0xffffffffu, e, q);
-        const uint32_t qf = __shfl_sync(0xffffffffu, f, q);
-        double pt = 1.0, pc[kC] = {};
-        uint32_t pfound = UINT_MAX;
-        for (uint32_t i0 = qs; i0 < qe; i0 += kWalkItems * 32u) {
-            float a[kWalkItems], col[kC][kWalkItems];
-            uint32_t idx[kWalkItems];
-#pragma unroll
-            for (int j = 0; j < kWalkItems; ++j) {
-                const uint32_t i = i0 + lane * kWalkItems + uint32_t(j);
-                idx[j] = i < qe ? stored_index(b, qf, i) : UINT_MAX;
-                a[j] = idx[j] != UINT_MAX ? pass.alpha[idx[j]] : 0.0f;
-#pragma unroll
-                for (int k = 0; k < NC; ++k)
-                    col[k][j] = idx[j] != UINT_MAX ? pass.col[k][idx[j]] : 0.0f;
-            }
-            double rt, rc[kC];
-            uint32_t first;
-            fold_walk_step<NC, FRONT>(lane, a, col, idx, pfound == UINT_MAX, rt, rc, first);
-            if (FRONT && pfound == UINT_MAX)
-                pfound = first;
-            over_behind<NC>(pt, pc, rt, rc);
-            if (pt == 0.0)
-                break; // opaque: nothing behind contributes
-        }
-        if (lane == uint32_t(q)) {
-            t = pt;
-#pragma unroll
-            for (int k = 0; k < NC; ++k)
-                c[k] = pc[k];
-            found = pfound;
-        }
-    }
-}
-
-/// Each group of G lanes composites its own pixel, kWalkItems * G samples a step
-/// (fold_walk_step), stopping at opacity; every lane of the group gets its t, c and (FRONT) first
-/// sample of non-zero alpha. `active` is the same on every lane of a group.
+/// The group of G lanes around lane composites pixel samples [s, e) with flags f behind t, c
+/// and found (on every lane of the group), kWalkItems * G samples a step (fold_walk_step),
+/// stopping at opacity.
 template <int NC, bool FRONT, uint32_t G>
-__device__ __forceinline__ void group_walk(const BandView& b, const PassView& pass, uint32_t lane,
-                                           uint32_t f, uint32_t s, uint32_t e, bool active,
-                                           double& t, double (&c)[NC > 0 ? NC : 1], uint32_t& found)
+__device__ __forceinline__ void walk_pixel(const BandView& b, const PassView& pass, uint32_t lane,
+                                           uint32_t f, uint32_t s, uint32_t e, double& t,
+                                           double (&c)[NC > 0 ? NC : 1], uint32_t& found)
 {
     constexpr int kC = NC > 0 ? NC : 1;
-    constexpr uint32_t kStep = kWalkItems * G;
-    if (!active)
-        return;
     const uint32_t g = lane % G;
-    for (uint32_t i0 = s; i0 < e; i0 += kStep) {
+    for (uint32_t i0 = s; i0 < e; i0 += kWalkItems * G) {
         float a[kWalkItems], col[kC][kWalkItems];
         uint32_t idx[kWalkItems];
 #pragma unroll
@@ -613,6 +563,33 @@ __device__ __forceinline__ void group_walk(const BandView& b, const PassView& pa
         over_behind<NC>(t, c, rt, rc);
         if (t == 0.0)
             break; // opaque: nothing behind contributes
+    }
+}
+
+/// The warp composites its pixels that are active one after another with every lane
+/// (walk_pixel), stopping at opacity. Lane q gets pixel q's t, c and (FRONT) first sample of
+/// non-zero alpha.
+template <int NC, bool FRONT>
+__device__ __forceinline__ void warp_walk(const BandView& b, const PassView& pass, uint32_t lane,
+                                          uint32_t f, uint32_t s, uint32_t e, bool active,
+                                          double& t, double (&c)[NC > 0 ? NC : 1], uint32_t& found)
+{
+    constexpr int kC = NC > 0 ? NC : 1;
+    for (uint32_t pending = __ballot_sync(0xffffffffu, active && s != e); pending;
+         pending &= pending - 1) {
+        const int q = __ffs(int(pending)) - 1;
+        const uint32_t qs = __shfl_sync(0xffffffffu, s, q), qe = __shfl_sync(0xffffffffu, e, q);
+        const uint32_t qf = __shfl_sync(0xffffffffu, f, q);
+        double pt = 1.0, pc[kC] = {};
+        uint32_t pfound = UINT_MAX;
+        walk_pixel<NC, FRONT, 32>(b, pass, lane, qf, qs, qe, pt, pc, pfound);
+        if (lane == uint32_t(q)) {
+            t = pt;
+#pragma unroll
+            for (int k = 0; k < NC; ++k)
+                c[k] = pc[k];
+            found = pfound;
+        }
     }
 }
 
@@ -677,9 +654,10 @@ __global__ void __launch_bounds__(kPpcThreads) ppc_kernel(BandView b, PassView p
         walk = r1 - r0 >= (any_unsorted ? kUnsortedWarpWalkMean : kWarpWalkMean) * 32u;
     }
     if (walk) {
-        if constexpr (kGroup)
-            group_walk<NC, FRONT, kLanes>(b, pass, lane, f, s, e, active, t, c, found);
-        else if constexpr (kPerWarp || FORM == PpcForm::Walk) // the others keep their registers
+        if constexpr (kGroup) { // each group of kLanes its own pixel
+            if (active)
+                walk_pixel<NC, FRONT, kLanes>(b, pass, lane, f, s, e, t, c, found);
+        } else if constexpr (kPerWarp || FORM == PpcForm::Walk) // the others keep their registers
             warp_walk<NC, FRONT>(b, pass, lane, f, s, e, active, t, c, found);
     } else if (!kStaged || r1 - r0 <= kPpcDirect) {
         composite_from_global();
