@@ -98,7 +98,7 @@ struct DevStats {
     unsigned long long done_unsorted;        ///< of those, pixels it sorted itself
     unsigned long long bin_count[kSortBins]; ///< larger unsorted pixels, per bin
     unsigned long long big_samples;          ///< samples of the last bin's pixels
-    unsigned long long deep_long;            ///< pixels past the deep pass's bound (DeepLongList)
+    unsigned long long deep_long;        ///< places asked of DeepLongList (none past kDeepLongMax)
     unsigned long long deep_long_parts;  ///< the parts of those listed, deep_long_kernel's blocks
     unsigned long long deep_long_left;   ///< of those, the ones deep_long_kernel left or won't walk
     unsigned long long deep_long_walked; ///< of those, the ones deep_long_kernel walks
