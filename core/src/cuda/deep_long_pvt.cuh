@@ -165,37 +165,11 @@ __global__ void __launch_bounds__(kDeepPassThreads)
     tally.flush<kDeepPassThreads>(st);
 }
 
-/// The warp composites samples [from, to) of a pixel with flags f into sum, in depth order (the
-/// band's order when f has kUnsorted, else as stored), with no checks: PPC's walk, 128 samples a
-/// step, stopping at opacity.
-template <int NC>
-__device__ __forceinline__ void walk_ordered(const BandView& b, const PassView& pass, uint32_t lane,
-                                             uint32_t from, uint32_t to, uint32_t f,
-                                             FrontToBack<NC>& sum)
-{
-    constexpr int kC = NC > 0 ? NC : 1;
-    for (uint32_t i0 = from; i0 < to && sum.t != 0.0; i0 += kDeepPassStep) {
-        float a[kWalkItems], col[kC][kWalkItems];
-        uint32_t idx[kWalkItems];
-#pragma unroll
-        for (int j = 0; j < kWalkItems; ++j) {
-            const uint32_t i = i0 + lane * kWalkItems + uint32_t(j);
-            idx[j] = i >= to ? UINT_MAX : (f & kUnsorted) ? b.order[i] : i;
-            const bool load = idx[j] != UINT_MAX;
-            a[j] = load ? pass.alpha[idx[j]] : 0.0f;
-#pragma unroll
-            for (int k = 0; k < NC; ++k)
-                col[k][j] = load ? pass.col[k][idx[j]] : 0.0f;
-        }
-        fold_step_into<NC>(lane, a, col, idx, sum);
-    }
-}
-
 /// After the band sorts, the listed pixels deep_long_kernel left that are simple (sorted now, or
-/// with a NaN depth) composited as deep_long_kernel composites them, through the band's order,
-/// with no checks, and finished; the general ones are the general path's. Under the policy's
-/// conditions these are all the chunk's pixels left: one pixel of 20,000 samples would otherwise
-/// send the whole chunk to FPC.
+/// with a NaN depth) composited in parts as deep_long_kernel composites them, each warp's step
+/// by PPC's warp walk (walk_pixel, through the band's order, no checks), and finished; the general
+/// ones are the general path's. Under the policy's conditions these are all the chunk's pixels
+/// left: one pixel of 20,000 samples would otherwise send the whole chunk to FPC.
 template <int NC>
 __global__ void __launch_bounds__(kDeepPassThreads)
     deep_long_sorted_kernel(BandView b, PassView pass, FinishView fv, BinLists lists)
@@ -212,10 +186,10 @@ __global__ void __launch_bounds__(kDeepPassThreads)
         return; // finished, or the general path's: the same for every block of the pixel
     FrontToBack<NC> sum;
     if (lp.ps < lp.pe)
-        walk_ordered<NC>(b, pass, lane, lp.ps, lp.pe, f, sum);
+        walk_pixel<NC, true, 32>(b, pass, lane, f, lp.ps, lp.pe, sum.t, sum.c, sum.found);
     share_part<NC, kDeepBlockWarps>(lane, warp, sum, s_t, s_c, s_found);
     __syncthreads();
-    if (threadIdx.x == 0) // deep_long_kernel counted the pixel's parts once already
+    if (threadIdx.x == 0) // its parts were counted once already (deep_long_kernel, or listed)
         s_last = publish_part<NC, kDeepBlockWarps>(l, blockIdx.x, lp.place, 2 * lp.parts, s_t, s_c,
                                                    s_found, 0u);
     __syncthreads();
