@@ -30,9 +30,7 @@ std::vector<std::pair<std::string, FlatImage>> all_flattens(const DeepImage& dee
                                                             FlattenOptions options)
 {
     std::vector<std::pair<std::string, FlatImage>> out;
-    FlatImage ref = make_flat_image(deep, options);
-    flatten_reference(ref, deep, options);
-    out.emplace_back("reference", std::move(ref));
+    out.emplace_back("reference", fpc_test::reference_of(deep, options));
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment}) {
         options.schedule = schedule;
         FlatImage flat = make_flat_image(deep, options);
@@ -271,8 +269,7 @@ TEST_P(FlattenOptionSuite, SchedulesEqualReference)
 {
     const DeepImage deep = fpc_test::random_deep(std::get<0>(GetParam()).options);
     FlattenOptions options = std::get<1>(GetParam()).options;
-    FlatImage ref = make_flat_image(deep, options);
-    flatten_reference(ref, deep, options);
+    const FlatImage ref = fpc_test::reference_of(deep, options);
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment}) {
         options.schedule = schedule;
         FlatImage flat = make_flat_image(deep, options);

@@ -51,8 +51,7 @@ FlatImage cuda_flatten(const DeepImage& deep, FlattenOptions options)
 /// The reference flatten under `options` (without the matrix), then the matrix by hand.
 FlatImage converted_reference(const DeepImage& deep, const FlattenOptions& options)
 {
-    FlatImage ref = make_flat_image(deep, options);
-    flatten_reference(ref, deep, options);
+    FlatImage ref = fpc_test::reference_of(deep, options);
     fpc_test::multiply_by_matrix(ref, acescg_to_rec709().m);
     return ref;
 }

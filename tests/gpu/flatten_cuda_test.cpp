@@ -285,8 +285,7 @@ TEST_P(CudaFlattenOptionSuite, EverySchedulesEqualsReference)
     FPC_REQUIRE_CUDA();
     const DeepImage deep = fpc_test::random_deep(std::get<0>(GetParam()).options);
     FlattenOptions options = std::get<1>(GetParam()).options;
-    FlatImage ref = make_flat_image(deep, options);
-    flatten_reference(ref, deep, options);
+    const FlatImage ref = fpc_test::reference_of(deep, options);
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto}) {
         options.schedule = schedule;
         FlatImage flat = poisoned_flat(deep, options);
@@ -437,8 +436,7 @@ TEST(CudaFlatten, DeepWarpsWalkedTogetherEqualReference)
                     FlattenOptions options;
                     options.schedule = Schedule::Pixel;
                     options.inverse_depth = inverse_depth;
-                    FlatImage ref = make_flat_image(deep, options);
-                    flatten_reference(ref, deep, options);
+                    const FlatImage ref = fpc_test::reference_of(deep, options);
                     for (const cuda::GpuSchedulePolicy& policy : policies) {
                         cuda::Flattener& f = cuda::thread_flattener();
                         f.upload(deep, 0, height - 1);
@@ -513,8 +511,7 @@ TEST(CudaFlatten, PpcLaneGroupsEqualReference)
                 FlattenOptions options;
                 options.schedule = Schedule::Pixel;
                 options.inverse_depth = inverse_depth;
-                FlatImage ref = make_flat_image(deep, options);
-                flatten_reference(ref, deep, options);
+                const FlatImage ref = fpc_test::reference_of(deep, options);
                 cuda::Flattener& f = cuda::thread_flattener();
                 f.upload(deep, 0, c.height - 1);
                 const FlatImage flat = run_uploaded(f, deep, options, ppc);

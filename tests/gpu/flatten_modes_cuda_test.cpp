@@ -59,8 +59,7 @@ double at(const FlatImage& flat, const char* channel, int x)
 /// The CUDA flatten of `deep` under each schedule, after checking it against the reference.
 std::vector<FlatImage> cuda_flattens(const DeepImage& deep, FlattenOptions options)
 {
-    FlatImage ref = make_flat_image(deep, options);
-    flatten_reference(ref, deep, options);
+    const FlatImage ref = fpc_test::reference_of(deep, options);
     std::vector<FlatImage> out;
     for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto}) {
         options.schedule = schedule;
@@ -174,8 +173,7 @@ TEST_P(CudaFilteredZSuite, BandsEqualReferenceAndCpu)
     FPC_REQUIRE_CUDA();
     const DeepImage deep = fpc_test::random_deep(GetParam().options);
     FlattenOptions options = filtered();
-    FlatImage ref = make_flat_image(deep, options);
-    flatten_reference(ref, deep, options);
+    const FlatImage ref = fpc_test::reference_of(deep, options);
     FlatImage cpu = make_flat_image(deep, options);
     flatten(cpu, deep, options, Exec{Backend::Cpu, 2});
     const Box2i& w = deep.data_window();

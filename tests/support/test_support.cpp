@@ -152,10 +152,10 @@ void multiply_by_matrix(fpc::FlatImage& image, const std::array<double, 9>& m,
     }
 }
 
-fpc::FlatImage reference_of(const fpc::DeepImage& deep)
+fpc::FlatImage reference_of(const fpc::DeepImage& deep, const fpc::FlattenOptions& options)
 {
-    fpc::FlatImage flat = fpc::make_flat_image(deep);
-    fpc::flatten_reference(flat, deep);
+    fpc::FlatImage flat = fpc::make_flat_image(deep, options);
+    fpc::flatten_reference(flat, deep, options);
     return flat;
 }
 

@@ -3,6 +3,7 @@
 
 #include <fpc/deep_image.h>
 #include <fpc/flat_image.h>
+#include <fpc/flatten.h>
 
 #include <gtest/gtest.h>
 
@@ -43,8 +44,8 @@ struct Tolerance {
 void multiply_by_matrix(fpc::FlatImage& image, const std::array<double, 9>& m,
                         const std::array<std::string, 3>& rgb = {"R", "G", "B"});
 
-/// The reference flatten (flatten_reference.h) of `deep`, into a new flat image.
-fpc::FlatImage reference_of(const fpc::DeepImage& deep);
+/// The reference flatten (flatten_reference.h) of `deep` under `options`, into a new flat image.
+fpc::FlatImage reference_of(const fpc::DeepImage& deep, const fpc::FlattenOptions& options = {});
 
 /// One sample: a value per channel, in the image's channel order (UINT values as integers).
 using SampleValues = std::vector<double>;
