@@ -479,7 +479,7 @@ __global__ void products_kernel(PassView pass, uint32_t ns, const uint32_t* gidx
     Colours c;
 #pragma unroll
     for (int k = 0; k < kPassColours; ++k)
-        c.c[k] = k < pass.ncol ? w[j] * double(pass.col[k][idx]) : 0.0;
+        c.c[k] = k < pass.ncol && w[j] != 0.0 ? w[j] * double(pass.col[k][idx]) : 0.0;
     prod[j] = c;
 }
 
