@@ -1,10 +1,10 @@
 // Sorting unsorted pixels: binned by sample count (measured against CUB's segmented sort and a
 // global radix sort: see docs/PERFORMANCE.md, "GPU").
 #include "cuda/cuda_check_pvt.cuh"
+#include "cuda/pixel_sort_pvt.cuh"
 #include "cuda/sort_pvt.cuh"
 #include "cuda/workspace_pvt.cuh"
 
-#include <cub/block/block_radix_sort.cuh>
 #include <cub/device/device_radix_sort.cuh>
 #include <cub/device/device_scan.cuh>
 
@@ -14,12 +14,6 @@ FPC_NAMESPACE_BEGIN
 namespace cuda {
 namespace detail {
 namespace {
-
-__device__ __forceinline__ uint64_t sample_key(const BandView& b, uint32_t i)
-{
-    const float z = b.z[i];
-    return depth_key(z, zback_of(b, i, z));
-}
 
 // ---- the shallowest pixels: ranks in shared memory ---------------------------------------
 
@@ -76,92 +70,23 @@ __global__ void __launch_bounds__(kRankThreads) rank_sort_kernel(BandView b)
 
 // ---- pixels of 129-8192 samples: one block per pixel, radix-sorted in shared memory ------
 
-/// The radix key of a sample: Z alone without a ZBack channel, else (Z, ZBack).
-template <class Key> __device__ __forceinline__ Key radix_key(const BandView& b, uint32_t i);
-template <> __device__ __forceinline__ uint32_t radix_key<uint32_t>(const BandView& b, uint32_t i)
-{
-    return order_key(b.z[i]);
-}
-template <> __device__ __forceinline__ uint64_t radix_key<uint64_t>(const BandView& b, uint32_t i)
-{
-    return sample_key(b, i);
-}
-
-__device__ __forceinline__ void shared_or(uint32_t* to, uint32_t v)
-{
-    atomicOr(to, v);
-}
-__device__ __forceinline__ void shared_or(uint64_t* to, uint64_t v)
-{
-    atomicOr(reinterpret_cast<unsigned long long*>(to), static_cast<unsigned long long>(v));
-}
-/// The lowest set bit and one past the highest of v != 0.
-__device__ __forceinline__ int lowest_bit(uint32_t v)
-{
-    return __ffs(int(v)) - 1;
-}
-__device__ __forceinline__ int lowest_bit(uint64_t v)
-{
-    return __ffsll((long long)v) - 1;
-}
-__device__ __forceinline__ int bit_width(uint32_t v)
-{
-    return 32 - __clz(int(v));
-}
-__device__ __forceinline__ int bit_width(uint64_t v)
-{
-    return 64 - __clzll((long long)v);
-}
-
-/// Bits of the key each pass of the pixel radix sorts takes.
-constexpr int kPixelRadixBits = 4;
-
-template <class Key, int THREADS, int ITEMS>
-using PixelSort = cub::BlockRadixSort<Key, THREADS, ITEMS, uint16_t, kPixelRadixBits>;
-
-/// One block sorts one listed pixel of at most THREADS * ITEMS samples. CUB's block radix sort
-/// is stable for a blocked arrangement, so loading the samples in stored order keeps ties in
-/// stored order without an index in the key; the value is the sample's position in its pixel.
-/// Only the bits in which the pixel's keys differ are sorted (real depths share their high
-/// bits: a shot's depths between 5 and 6 differ in the low 23 only). Padding keys are the
-/// largest and come last in the blocked order, so they stay behind every real key.
+/// One block sorts one listed pixel of at most THREADS * ITEMS samples (sort_pixel_keys) and
+/// writes its order.
 template <class Key, int THREADS, int ITEMS>
 __global__ void __launch_bounds__(THREADS) pixel_radix_sort_kernel(BandView b, const uint32_t* list)
 {
-    using Sort = PixelSort<Key, THREADS, ITEMS>;
-    static_assert(THREADS * ITEMS <= 65536, "positions in a pixel are 16-bit");
     extern __shared__ __align__(16) unsigned char smem[];
-    auto& temp = *reinterpret_cast<typename Sort::TempStorage*>(smem);
-    __shared__ Key s_first, s_diff;
-
+    auto& temp = *reinterpret_cast<typename PixelSort<Key, THREADS, ITEMS>::TempStorage*>(smem);
     const int p = int(list[blockIdx.x]);
     const uint32_t base = b.off[p];
     const uint32_t n = b.off[p + 1] - base;
-    if (threadIdx.x == 0) {
-        s_first = radix_key<Key>(b, base);
-        s_diff = 0;
-    }
-    __syncthreads();
     Key keys[ITEMS];
     uint16_t pos[ITEMS];
-    Key diff = 0;
-#pragma unroll
-    for (int k = 0; k < ITEMS; ++k) {
-        const uint32_t j = threadIdx.x * ITEMS + k;
-        keys[k] = j < n ? radix_key<Key>(b, base + j) : ~Key(0);
-        pos[k] = uint16_t(j);
-        diff |= j < n ? keys[k] ^ s_first : Key(0);
-    }
-    if (diff)
-        shared_or(&s_diff, diff);
-    __syncthreads();
-    const Key all = s_diff;
-    if (all == 0) { // every key equal: the stored order is the sorted one
+    if (!sort_pixel_keys<Key, THREADS, ITEMS>(b, base, n, temp, keys, pos)) {
         for (uint32_t j = threadIdx.x; j < n; j += THREADS)
             b.order[base + j] = base + j;
         return;
     }
-    Sort(temp).SortBlockedToStriped(keys, pos, lowest_bit(all), bit_width(all));
 #pragma unroll
     for (int k = 0; k < ITEMS; ++k) {
         const uint32_t j = uint32_t(k) * THREADS + threadIdx.x;
@@ -173,16 +98,10 @@ __global__ void __launch_bounds__(THREADS) pixel_radix_sort_kernel(BandView b, c
 template <class Key, int THREADS, int ITEMS>
 void launch_pixel_sort(const BandView& b, const uint32_t* list, uint64_t count, cudaStream_t stream)
 {
-    using Sort = PixelSort<Key, THREADS, ITEMS>;
-    const size_t smem = sizeof(typename Sort::TempStorage);
-    // Once per process (the attribute belongs to the function); thread-safe static init.
-    static const bool configured = [smem] {
-        FPC_CUDA_CHECK(cudaFuncSetAttribute(pixel_radix_sort_kernel<Key, THREADS, ITEMS>,
-                                            cudaFuncAttributeMaxDynamicSharedMemorySize,
-                                            int(smem)));
-        return true;
-    }();
-    (void)configured;
+    const size_t smem = sizeof(typename PixelSort<Key, THREADS, ITEMS>::TempStorage);
+    static const bool allowed =
+        allow_dynamic_shared(pixel_radix_sort_kernel<Key, THREADS, ITEMS>, smem);
+    (void)allowed;
     pixel_radix_sort_kernel<Key, THREADS, ITEMS>
         <<<unsigned(count), THREADS, smem, stream>>>(b, list);
     FPC_CUDA_CHECK_LAUNCH(pixel_radix_sort_kernel);
@@ -276,36 +195,21 @@ void warp_sort_bin_pixels(const BandView& b, const SortPlan& plan, cudaStream_t 
     FPC_CUDA_CHECK_LAUNCH(pixel_warp_sort_kernel);
 }
 
-/// Sorts the pixels of bin K with blocks of THREADS x ITEMS slots.
-template <int K, class Key, int THREADS, int ITEMS>
-void sort_bin_pixels(const BandView& b, const SortPlan& plan, cudaStream_t stream)
-{
-    static_assert(THREADS * ITEMS >= int(bin_floor(K + 1)), "a block holds the bin's pixels");
-    if (plan.bin_count[K] > 0)
-        launch_pixel_sort<Key, THREADS, ITEMS>(b, plan.bin_list[K], plan.bin_count[K], stream);
-}
-
 /// The warp- and block-sorted bins, (32, 48] up to (6144, 8192].
 template <class Key>
 void run_pixel_sorts(const BandView& b, const SortPlan& plan, cudaStream_t stream)
 {
-    static_assert(kSortBins == 17 && bin_floor(4) == kWarpSortMax, "one launch per sorted bin");
+    static_assert(kFirstBlockBin == 4 && bin_floor(4) == kWarpSortMax, "four warp-sorted bins");
     warp_sort_bin_pixels<0, Key, 2>(b, plan, stream);
     warp_sort_bin_pixels<1, Key, 2>(b, plan, stream);
     warp_sort_bin_pixels<2, Key, 4>(b, plan, stream);
     warp_sort_bin_pixels<3, Key, 4>(b, plan, stream);
-    sort_bin_pixels<4, Key, 64, 3>(b, plan, stream);
-    sort_bin_pixels<5, Key, 64, 4>(b, plan, stream);
-    sort_bin_pixels<6, Key, 128, 3>(b, plan, stream);
-    sort_bin_pixels<7, Key, 128, 4>(b, plan, stream);
-    sort_bin_pixels<8, Key, 256, 3>(b, plan, stream);
-    sort_bin_pixels<9, Key, 256, 4>(b, plan, stream);
-    sort_bin_pixels<10, Key, 256, 6>(b, plan, stream);
-    sort_bin_pixels<11, Key, 256, 8>(b, plan, stream);
-    sort_bin_pixels<12, Key, 512, 6>(b, plan, stream);
-    sort_bin_pixels<13, Key, 512, 8>(b, plan, stream);
-    sort_bin_pixels<14, Key, 512, 12>(b, plan, stream);
-    sort_bin_pixels<15, Key, 512, 16>(b, plan, stream);
+    for_each_block_bin([&](auto bin) {
+        using Bin = decltype(bin);
+        if (plan.bin_count[Bin::kBin] > 0)
+            launch_pixel_sort<Key, Bin::kThreads, Bin::kItems>(b, plan.bin_list[Bin::kBin],
+                                                               plan.bin_count[Bin::kBin], stream);
+    });
 }
 
 // ---- large pixels: device-wide radix sorts of a compacted copy ----------------------------
