@@ -756,6 +756,92 @@ TEST(CudaFlatten, LargeUnsortedPixelsWithZBackEqualReference)
     check_large_pixels({9000, 12000, 8193}, true, 415);
 }
 
+/// Shuffled pixels of the block-sorted bins (129-8192 samples) under the default options, with
+/// ids of stored positions: every 9th empty, every 5th with two samples at one depth, every 11th
+/// with an opaque sample in the middle of its depths and an infinite red behind it, and with a
+/// ZBack channel every 7th with a volume (every 77th: a volume behind whose opaque sample red
+/// is infinite, for the general path); `small` adds shuffled pixels of 2-128 samples, which
+/// other sorts take, as every 6th. Their sorts composite the block-sorted pixels (but for the
+/// tied ones and the volumes, which go to the general path) under Auto and Pixel, and not
+/// under Fragment; the result equals the reference under all three, after the deep one pass (or
+/// its block form) and, with it off, after the statistics pass.
+void check_sort_composited(int width, int height, uint32_t most, bool small, bool zback)
+{
+    // The block sorts' first bin starts past kWarpSortMax (core/src/cuda/band_pvt.cuh).
+    constexpr uint32_t kBlockSorted = 129;
+    std::mt19937_64 rng(617 + most + small + 2 * zback);
+    std::vector<uint32_t> counts(size_t(width * height));
+    const uint32_t edges[] = {129,  192,  193,  256,  257,  384,  385,  512,
+                              513,  768,  769,  1024, 1025, 1536, 1537, 2048,
+                              2049, 3072, 3073, 4096, 4097, 6144, 6145, 8192};
+    for (size_t p = 0; p < counts.size(); ++p)
+        counts[p] = p % 9 == 0                   ? 0u
+                    : small && p % 6 == 0        ? uint32_t(2 + rng() % 127)
+                    : p % 13 == 0 && p < 26 * 13 ? std::min(most, edges[p / 13 % 24])
+                                                 : kBlockSorted + uint32_t(rng() % (most - 128));
+    DeepImage deep = points_image(width, height, counts, 618 + most, true, 0.02f);
+    auto z_of = [&](size_t p) { return deep.floats(4) + deep.offsets()[p]; };
+    int64_t block_sorted = 0, general = 0;
+    for (size_t p = 0; p < counts.size(); ++p) {
+        const uint32_t n = counts[p];
+        if (n < kBlockSorted)
+            continue;
+        ++block_sorted;
+        if (p % 5 == 0) {
+            z_of(p)[n / 2] = z_of(p)[n / 3];
+            ++general;
+        } else if (p % 11 == 0) {
+            const float* z = z_of(p);
+            std::vector<float> sorted(z, z + n);
+            std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
+            const uint64_t at = deep.offsets()[p];
+            for (uint32_t k = 0; k < n; ++k) {
+                if (z[k] == sorted[n / 2])
+                    deep.floats(3)[at + k] = 1.0f;
+                else if (z[k] > sorted[n / 2] && k % 3 == 0)
+                    deep.floats(0)[at + k] = INFINITY;
+            }
+        }
+    }
+    if (zback) {
+        deep = with_point_zback(deep);
+        const int zb = deep.find_channel("ZBack");
+        for (size_t p = 0; p < counts.size(); p += 7)
+            if (counts[p] >= kBlockSorted && p % 5 != 0) {
+                deep.floats(zb)[deep.offsets()[p] + 1] += 0.05f;
+                ++general;
+            }
+    }
+    deep = with_stored_positions_as_ids(deep);
+    const FlatImage ref = fpc_test::reference_of(deep);
+    cuda::GpuSchedulePolicy stats_pass;
+    stats_pass.deep_one_pass = false;
+    cuda::Flattener& f = cuda::thread_flattener();
+    f.upload(deep, 0, height - 1);
+    for (const cuda::GpuSchedulePolicy& policy : {cuda::GpuSchedulePolicy{}, stats_pass}) {
+        for (Schedule schedule : {Schedule::Auto, Schedule::Pixel, Schedule::Fragment}) {
+            const FlatImage flat = run_uploaded(f, deep, schedule, policy);
+            EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule) << ", " << policy;
+            const cuda::GpuRunStats& st = f.stats();
+            EXPECT_EQ(st.sort_composited, schedule == Schedule::Fragment ? 0 : block_sorted)
+                << to_string(schedule) << ", " << policy << ": " << st;
+            EXPECT_EQ(st.general_pixels, general) << to_string(schedule) << ": " << st;
+        }
+    }
+}
+
+TEST(CudaFlatten, BlockSortedPixelsCompositedWhereSortedEqualReference)
+{
+    FPC_REQUIRE_CUDA();
+    for (bool zback : {false, true}) {
+        // 2,048 pixels: the deep one pass's window, and none past its length bound.
+        check_sort_composited(64, 32, 1500, false, zback);
+        check_sort_composited(64, 32, 1500, true, zback);
+        // 416 pixels, of every bin up to 8192 samples: the deep pass's block form.
+        check_sort_composited(32, 13, 8192, false, zback);
+    }
+}
+
 /// Warp-sorted pixels (33-112 samples) as every fourth pixel, between block-sorted ones of
 /// 1500-1599 samples, with ties in every other sample of every eighth pixel (ids of stored
 /// positions: the sorts must be stable).

@@ -13,6 +13,7 @@
 #include "cuda/flatten_cuda_pvt.h"
 #include "cuda/general_pvt.cuh"
 #include "cuda/shallow_pvt.cuh"
+#include "cuda/sort_composite_pvt.cuh"
 #include "cuda/sort_pvt.cuh"
 #include "cuda/workspace_pvt.cuh"
 #include "flatten_layout_pvt.h"
@@ -27,6 +28,7 @@
 #include <ostream>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 FPC_NAMESPACE_BEGIN
@@ -541,7 +543,7 @@ std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
               << " general=" << s.general_pixels << "/" << s.general_samples
               << " one_pass=" << s.one_pass_pixels << " (sorted " << s.one_pass_sorted << ")"
               << " long_walked=" << s.long_walked << " ppc_lanes=" << s.ppc_lanes
-              << " schedule=" << to_string(s.schedule);
+              << " sort_composited=" << s.sort_composited << " schedule=" << to_string(s.schedule);
 }
 
 struct Flattener::Impl {
@@ -903,6 +905,12 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         // After a sort, the general pixels are counted again (ties found in depth order);
         // until those counts are read, h's (the other pixels' general ones) are a lower bound.
         bool general_pending = false;
+        // Under the one pass's conditions the block-sorted bins' pixels are composited where
+        // they are sorted (sort_composite_pvt.cuh), unless the deep passes listed long pixels,
+        // which deep_long_sorted_kernel may composite after the sorts.
+        const bool sort_composites =
+            one_front_pass && options.schedule != Schedule::Fragment && h.deep_long_left == 0;
+        uint64_t sort_composited = 0; // pixels given to those sorts (a few may be left)
         if (h.unsorted_pixels > 0) {
             SortPlan sp;
             sp.rank_pixels = h.rank_unsorted;
@@ -911,9 +919,21 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
                 sp.bin_list[bin] = m.buf.lists.list[bin];
             }
             sp.big_samples = h.big_samples;
+            SortPlan composited; // the block-sorted bins, when their sorts composite
+            if (sort_composites) {
+                for (int bin = kFirstBlockBin; bin < kEndBlockBin; ++bin) {
+                    composited.bin_count[bin] = std::exchange(sp.bin_count[bin], 0);
+                    composited.bin_list[bin] = sp.bin_list[bin];
+                    sort_composited += composited.bin_count[bin];
+                }
+            }
             void* ws = m.work.reserve(sort_workspace_bytes(b, sp), s);
             map_tiles();
             run_sort(b, sp, ws, s);
+            if (sort_composited > 0)
+                with_colours(passes[0].ncol, [&](auto nc) {
+                    sort_composite_block_bins<decltype(nc)::value>(b, composited, passes[0], fv, s);
+                });
             classify_kernel<<<tiles, kTileThreads, 0, s>>>(b, 1);
             FPC_CUDA_CHECK_LAUNCH(classify_kernel);
             FPC_CUDA_CHECK(cudaMemsetAsync(&m.buf.stats->general_pixels, 0,
@@ -935,9 +955,16 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         // (unsorted ones now sorted, general ones the general path's), deep_long_sorted_kernel's
         // blocks composite them, through the order.
         const bool long_left = h.deep_long_left > 0 && rest_pixels == h.deep_long_left;
+        // When every pixel left to composite was one of those sorts', PPC (a thread per pixel)
+        // finishes what they left: the empty pixels and those of NaN depths.
+        const bool sorts_composited_all =
+            sort_composited > 0 && sort_composited == rest_pixels - h.general_pixels;
+        st.sort_composited = int64_t(sort_composited);
         Schedule schedule = options.schedule;
         if (schedule == Schedule::Auto && rest_pixels == 0) {
             schedule = Schedule::Pixel; // the one pass was pixel-parallel
+        } else if (schedule == Schedule::Auto && sorts_composited_all) {
+            schedule = Schedule::Pixel;
         } else if (schedule == Schedule::Auto && long_left) {
             schedule = Schedule::Pixel;
         } else if (schedule == Schedule::Auto && few_left) {
@@ -950,8 +977,11 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         }
         st.schedule = schedule;
         const PpcForm form =
-            ppc_form(b, ppc_group_lanes(mean, mostly_unsorted), h.unsorted_pixels > 0,
-                     few_left || policy.warp_per_pixel(uint64_t(m.npix), mean, mostly_unsorted));
+            sorts_composited_all
+                ? PpcForm::Direct
+                : ppc_form(b, ppc_group_lanes(mean, mostly_unsorted), h.unsorted_pixels > 0,
+                           few_left ||
+                               policy.warp_per_pixel(uint64_t(m.npix), mean, mostly_unsorted));
 
         // Simple pixels: the paper's two schedules.
         if (rest_pixels == 0) {

@@ -1,0 +1,221 @@
+// The block-sorted bins' pixels composited where they are sorted: under the one pass's conditions
+// (one compositing pass, the default options) the block that sorts an unsorted pixel of 129-8192
+// samples (pixel_sort_pvt.cuh) also finishes it, as the deep pass's block form finishes a sorted
+// pixel, where the band sorts wrote its order for two more passes over the band to read it
+// through (classify_kernel's mode 1 for shared depths, then the composite). Its samples' alpha
+// and colours are read once, coalesced, into shared memory at their depth ranks, and walked from
+// there: gathered from global memory in depth order, each load of a warp touched 32 cache lines
+// (H200, 64M fragments at a mean of 4096: this kernel's two bins took 2.55 ms that way, 2.14
+// staged, where the band sorts alone take 1.88).
+// A pixel with a volume, two samples at one depth or a NaN depth (its sorted keys say so) gets
+// its order written, as the band sorts write it, for those passes. Included by flatten_cuda.cu.
+#pragma once
+
+#include "cuda/deep_block_pvt.cuh"
+#include "cuda/pixel_sort_pvt.cuh"
+#include "cuda/sort_pvt.cuh"
+
+#include <climits>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+
+FPC_NAMESPACE_BEGIN
+namespace cuda {
+namespace detail {
+
+/// The depth (Z) half of a radix key.
+__device__ __forceinline__ uint32_t depth_half(uint32_t key)
+{
+    return key;
+}
+__device__ __forceinline__ uint32_t depth_half(uint64_t key)
+{
+    return uint32_t(key >> 32);
+}
+
+/// Whether a sample of this radix key is not a point at a number: a NaN depth (its key is past
+/// +Inf's or before -Inf's) or, with ZBack, a volume (ZBack's half differs from Z's).
+__device__ __forceinline__ bool not_a_point(uint32_t key)
+{
+    return key > order_key(INFINITY) || key < order_key(-INFINITY);
+}
+__device__ __forceinline__ bool not_a_point(uint64_t key)
+{
+    return not_a_point(depth_half(key)) || uint32_t(key) != depth_half(key);
+}
+
+/// The shared memory of a sort_composite_kernel block: the sort's, then each position's rank in
+/// the pixel and alpha and NC colours in rank order (floats, 16-byte aligned: a slot count is a
+/// multiple of 32).
+template <class Key, int THREADS, int ITEMS, int NC> constexpr size_t sort_composite_bytes()
+{
+    constexpr size_t sort = sizeof(typename PixelSort<Key, THREADS, ITEMS>::TempStorage);
+    constexpr size_t staged = size_t(THREADS) * ITEMS * (sizeof(uint16_t) + (NC + 1) * 4);
+    return sort > staged ? sort : staged;
+}
+
+/// Blocks of 512 threads a multiprocessor holds two of when their shared memory fits twice
+/// (H100 and H200: 228 KiB a multiprocessor, 1 KiB of it a block's, and the kernel's own arrays
+/// under another): held to 64 registers for it, so that one block walks while the other sorts.
+/// H200, 64M fragments of mean 4096, bins (3072, 4096] and (4096, 6144]: 80 registers and one
+/// block left the second at 1.49 ms to the first's 0.96.
+template <class Key, int THREADS, int ITEMS, int NC> constexpr int sort_composite_min_blocks()
+{
+    return THREADS == 512 &&
+                   2 * (sort_composite_bytes<Key, THREADS, ITEMS, NC>() + 2048) <= 228 * 1024
+               ? 2
+               : 1;
+}
+
+/// One block per listed pixel of at most THREADS * ITEMS samples: sorts it (sort_pixel_keys),
+/// and unless its sorted keys show a volume, a shared depth or a NaN (then it writes the pixel's
+/// order and leaves its flags to classify_kernel's mode 1), reads its alpha and colours into
+/// shared memory at their depth ranks, finding the front sample of non-zero alpha on the way;
+/// warp w composites ranks of part w of kWarps equal parts (fold_walk_step, kWalkItems a lane,
+/// stopping at opacity) and thread 0 joins the parts (join_shared_parts) and finishes the pixel
+/// (kDone).
+template <class Key, int THREADS, int ITEMS, int NC>
+__global__ void __launch_bounds__(THREADS, sort_composite_min_blocks<Key, THREADS, ITEMS, NC>())
+    sort_composite_kernel(BandView b, PassView pass, FinishView fv, const uint32_t* list)
+{
+    constexpr uint32_t kSlots = uint32_t(THREADS) * ITEMS;
+    constexpr uint32_t kWarps = THREADS / 32;
+    constexpr int kC = NC > 0 ? NC : 1;
+    static_assert(kSlots % 32 == 0, "the staged arrays stay 16-byte aligned");
+    extern __shared__ __align__(16) unsigned char smem[];
+    auto& temp = *reinterpret_cast<typename PixelSort<Key, THREADS, ITEMS>::TempStorage*>(smem);
+    uint16_t* rank_of = reinterpret_cast<uint16_t*>(smem);      // [position]
+    float* staged = reinterpret_cast<float*>(rank_of + kSlots); // [NC + 1][rank]: A, colours
+    uint32_t* depth_of = reinterpret_cast<uint32_t*>(staged);   // [rank], before the staging
+    __shared__ double s_t[kWarps], s_c[kWarps][kC];
+    __shared__ uint32_t s_found[kWarps];
+    __shared__ uint32_t s_front; // the least rank << 16 | position of a sample of non-zero alpha
+
+    const uint32_t p = list[blockIdx.x];
+    const uint32_t base = b.off[p];
+    const uint32_t n = b.off[p + 1] - base;
+    Key keys[ITEMS];
+    uint16_t pos[ITEMS];
+    const bool sorted = sort_pixel_keys<Key, THREADS, ITEMS>(b, base, n, temp, keys, pos);
+    __syncthreads(); // the sort's shared memory is read before it holds the ranks
+    if (threadIdx.x == 0)
+        s_front = UINT_MAX;
+    bool plain = sorted; // every key equal: shared depths
+#pragma unroll
+    for (int k = 0; k < ITEMS; ++k) {
+        const uint32_t r = uint32_t(k) * THREADS + threadIdx.x;
+        if (r < n) {
+            rank_of[pos[k]] = uint16_t(r);
+            depth_of[r] = depth_half(keys[k]);
+            plain = plain && !not_a_point(keys[k]);
+        }
+    }
+    __syncthreads();
+#pragma unroll
+    for (int k = 0; k < ITEMS; ++k) {
+        const uint32_t r = uint32_t(k) * THREADS + threadIdx.x;
+        plain = plain && (r + 1 >= n || depth_of[r] != depth_of[r + 1]);
+    }
+    if (!__syncthreads_and(plain)) {
+#pragma unroll
+        for (int k = 0; k < ITEMS; ++k) {
+            const uint32_t r = uint32_t(k) * THREADS + threadIdx.x;
+            if (r < n)
+                b.order[base + r] = base + (sorted ? uint32_t(pos[k]) : r);
+        }
+        return;
+    }
+    for (uint32_t j = threadIdx.x; j < n; j += THREADS) {
+        const uint32_t r = rank_of[j];
+        const float a = pass.alpha[base + j];
+        staged[r] = a;
+#pragma unroll
+        for (int k = 0; k < NC; ++k)
+            staged[(k + 1) * kSlots + r] = pass.col[k][base + j];
+        if (a > 0.0f)
+            atomicMin(&s_front, r << 16 | j);
+    }
+    __syncthreads();
+
+    const uint32_t lane = threadIdx.x & 31u, warp = threadIdx.x / 32u;
+    const uint32_t step = kWalkItems * 32u;
+    const uint32_t part = ((n + kWarps - 1) / kWarps + kWalkItems - 1) / kWalkItems * kWalkItems;
+    const uint32_t ps = min(warp * part, n), pe = min(ps + part, n);
+    FrontToBack<NC> sum;
+    for (uint32_t i0 = ps + lane * kWalkItems; i0 - lane * kWalkItems < pe && sum.t != 0.0;
+         i0 += step) {
+        static_assert(kWalkItems == 4, "a lane's items are one float4 of each array");
+        // A lane's items start at a multiple of 4 below n: all four lie in the arrays.
+        const bool any = i0 < pe;
+        auto load4 = [&](const float* array) {
+            return any ? *reinterpret_cast<const float4*>(array + i0) : float4{};
+        };
+        const float4 a4 = load4(staged);
+        float a[kWalkItems] = {a4.x, a4.y, a4.z, a4.w}, col[kC][kWalkItems] = {};
+#pragma unroll
+        for (int k = 0; k < NC; ++k) {
+            const float4 c4 = load4(staged + (k + 1) * kSlots);
+            col[k][0] = c4.x, col[k][1] = c4.y, col[k][2] = c4.z, col[k][3] = c4.w;
+        }
+#pragma unroll
+        for (int j = 0; j < kWalkItems; ++j) {
+            if (i0 + j < pe)
+                continue;
+            a[j] = 0.0f;
+#pragma unroll
+            for (int k = 0; k < NC; ++k)
+                col[k][j] = 0.0f;
+        }
+        const uint32_t no_index[kWalkItems] = {UINT_MAX, UINT_MAX, UINT_MAX, UINT_MAX};
+        double rt, rc[kC];
+        uint32_t unused;
+        fold_walk_step<NC, false>(lane, a, col, no_index, false, rt, rc, unused);
+        over_behind<NC>(sum.t, sum.c, rt, rc);
+    }
+    share_part<NC, kWarps>(lane, warp, sum, s_t, s_c, s_found);
+    __syncthreads();
+    if (threadIdx.x == 0) {
+        FrontToBack<NC> all = join_shared_parts<NC, kWarps>(s_t, s_c, s_found);
+        all.found = s_front == UINT_MAX ? UINT_MAX : base + (s_front & 0xffffu);
+        b.flags[p] = kDone;
+        all.store(b, pass, fv, p);
+    }
+}
+
+template <class Key, int THREADS, int ITEMS, int NC>
+void launch_sort_composite(const BandView& b, const PassView& pass, const FinishView& fv,
+                           const uint32_t* list, uint64_t count, cudaStream_t stream)
+{
+    constexpr size_t smem = sort_composite_bytes<Key, THREADS, ITEMS, NC>();
+    static const bool allowed =
+        allow_dynamic_shared(sort_composite_kernel<Key, THREADS, ITEMS, NC>, smem);
+    (void)allowed;
+    sort_composite_kernel<Key, THREADS, ITEMS, NC>
+        <<<unsigned(count), THREADS, smem, stream>>>(b, pass, fv, list);
+    FPC_CUDA_CHECK_LAUNCH(sort_composite_kernel);
+}
+
+/// Sorts and composites the unsorted pixels of plan's block-sorted bins (sort_composite_kernel),
+/// under the one pass's conditions (pass is the image's only one, the options the defaults).
+template <int NC>
+void sort_composite_block_bins(const BandView& b, const SortPlan& plan, const PassView& pass,
+                               const FinishView& fv, cudaStream_t stream)
+{
+    for_each_block_bin([&](auto bin) {
+        using Bin = decltype(bin);
+        const uint64_t count = plan.bin_count[Bin::kBin];
+        if (count == 0)
+            return;
+        if (b.zback)
+            launch_sort_composite<uint64_t, Bin::kThreads, Bin::kItems, NC>(
+                b, pass, fv, plan.bin_list[Bin::kBin], count, stream);
+        else
+            launch_sort_composite<uint32_t, Bin::kThreads, Bin::kItems, NC>(
+                b, pass, fv, plan.bin_list[Bin::kBin], count, stream);
+    });
+}
+
+} // namespace detail
+} // namespace cuda
+FPC_NAMESPACE_END
