@@ -2,6 +2,7 @@
 // schedule, for any band split. Tolerance: |got - ref| <= 1e-5 * max(1, |ref|) for float
 // channels (GPU sums run in double, outputs are float; the reference is double), exact for
 // UINT ids, and NaN/Inf must match exactly. Skips cleanly where no CUDA device is usable.
+#include "cuda/device.h"
 #include "cuda/flatten_cuda.h"
 #include "cuda/flatten_cuda_pvt.h"
 #include "random_deep.h"
@@ -814,6 +815,10 @@ void check_sort_composited(int width, int height, uint32_t most, bool small, boo
     }
     deep = with_stored_positions_as_ids(deep);
     const FlatImage ref = fpc_test::reference_of(deep);
+    // Every bin's sort composites where a block takes the largest one's shared memory (8,192
+    // slots of 18 bytes at 3 colours, and 1 KiB of the kernel's own: sm_80 and sm_90 parts);
+    // where it takes less, the band sorts take the bins that do not fit.
+    const bool every_bin = cuda::max_shared_per_block() >= 8192 * 18 + 1024;
     cuda::GpuSchedulePolicy stats_pass;
     stats_pass.deep_one_pass = false;
     cuda::Flattener& f = cuda::thread_flattener();
@@ -823,8 +828,11 @@ void check_sort_composited(int width, int height, uint32_t most, bool small, boo
             const FlatImage flat = run_uploaded(f, deep, schedule, policy);
             EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule) << ", " << policy;
             const cuda::GpuRunStats& st = f.stats();
-            EXPECT_EQ(st.sort_composited, schedule == Schedule::Fragment ? 0 : block_sorted)
-                << to_string(schedule) << ", " << policy << ": " << st;
+            if (schedule == Schedule::Fragment || every_bin)
+                EXPECT_EQ(st.sort_composited, schedule == Schedule::Fragment ? 0 : block_sorted)
+                    << to_string(schedule) << ", " << policy << ": " << st;
+            else
+                EXPECT_LE(st.sort_composited, block_sorted) << st;
             EXPECT_EQ(st.general_pixels, general) << to_string(schedule) << ": " << st;
         }
     }

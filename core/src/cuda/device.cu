@@ -52,5 +52,17 @@ std::string device_status()
     return probe().status;
 }
 
+size_t max_shared_per_block() noexcept
+{
+    int device = 0, bytes = 0;
+    if (usable_device_count() <= 0 || cudaGetDevice(&device) != cudaSuccess ||
+        cudaDeviceGetAttribute(&bytes, cudaDevAttrMaxSharedMemoryPerBlockOptin, device) !=
+            cudaSuccess) {
+        cudaGetLastError(); // not sticky: clear it
+        return 0;
+    }
+    return size_t(bytes);
+}
+
 } // namespace cuda
 FPC_NAMESPACE_END

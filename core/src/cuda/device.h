@@ -3,6 +3,7 @@
 
 #include <fpc/config.h>
 
+#include <cstddef>
 #include <string>
 
 FPC_NAMESPACE_BEGIN
@@ -14,6 +15,10 @@ int usable_device_count() noexcept;
 
 /// Why usable_device_count() is 0 ("no CUDA-capable device is detected"), or the device name.
 std::string device_status();
+
+/// The most shared memory a block of the current device may take (its opt-in limit), in bytes;
+/// 0 where there is no usable device.
+size_t max_shared_per_block() noexcept;
 
 } // namespace cuda
 FPC_NAMESPACE_END

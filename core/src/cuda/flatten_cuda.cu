@@ -563,6 +563,7 @@ struct Flattener::Impl {
     uint32_t nsamp = 0;
     int sms = 1;
     unsigned stats_blocks = 1024; ///< grid of the stats kernels: as many blocks as run at once
+    size_t max_shared = 0;        ///< the most shared memory a block may take (opt-in)
 
     // The last run.
     ChannelPlan plan;
@@ -581,6 +582,7 @@ struct Flattener::Impl {
         FPC_CUDA_CHECK(cudaGetDevice(&device));
         FPC_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, device));
         sms = std::max(1, sms);
+        max_shared = max_shared_per_block();
         stats_blocks = unsigned(sms * std::min(resident_blocks(stats_kernel<false>, kStatsThreads),
                                                resident_blocks(stats_kernel<true>, kStatsThreads)));
     }
@@ -922,6 +924,15 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             SortPlan composited; // the block-sorted bins, when their sorts composite
             if (sort_composites) {
                 for (int bin = kFirstBlockBin; bin < kEndBlockBin; ++bin) {
+                    // A device whose blocks hold less shared memory (99 KiB on sm_86 and sm_89,
+                    // where the largest bins stage 108-176) has the band sorts take the bin.
+                    size_t bytes = 0;
+                    with_colours(passes[0].ncol, [&](auto nc) {
+                        bytes =
+                            sort_composite_bin_bytes<decltype(nc)::value>(bin, b.zback != nullptr);
+                    });
+                    if (bytes > m.max_shared)
+                        continue;
                     composited.bin_count[bin] = std::exchange(sp.bin_count[bin], 0);
                     composited.bin_list[bin] = sp.bin_list[bin];
                     sort_composited += composited.bin_count[bin];

@@ -196,6 +196,20 @@ void launch_sort_composite(const BandView& b, const PassView& pass, const Finish
     FPC_CUDA_CHECK_LAUNCH(sort_composite_kernel);
 }
 
+/// The shared memory sort_composite_kernel takes for the pixels of block-sorted bin `bin`, with
+/// ZBack (64-bit keys) or without, at NC colours, its own arrays (under 1 KiB) counted.
+template <int NC> size_t sort_composite_bin_bytes(int bin, bool zback)
+{
+    size_t bytes = 1024;
+    for_each_block_bin([&](auto b) {
+        using Bin = decltype(b);
+        if (Bin::kBin == bin)
+            bytes += zback ? sort_composite_bytes<uint64_t, Bin::kThreads, Bin::kItems, NC>()
+                           : sort_composite_bytes<uint32_t, Bin::kThreads, Bin::kItems, NC>();
+    });
+    return bytes;
+}
+
 /// Sorts and composites the unsorted pixels of plan's block-sorted bins (sort_composite_kernel),
 /// under the one pass's conditions (pass is the image's only one, the options the defaults).
 template <int NC>
