@@ -59,7 +59,7 @@ template <class Key, int THREADS, int ITEMS, int NC> constexpr size_t sort_compo
 /// (H100 and H200: 228 KiB a multiprocessor, 1 KiB of it a block's, and the kernel's own arrays
 /// under another): held to 64 registers for it, so that one block walks while the other sorts.
 /// H200, 64M fragments of mean 4096, bins (3072, 4096] and (4096, 6144]: 80 registers and one
-/// block left the second at 1.49 ms to the first's 0.96.
+/// block left the second at 1.49 ms to the first's 0.96; 64 and two, 1.17.
 template <class Key, int THREADS, int ITEMS, int NC> constexpr int sort_composite_min_blocks()
 {
     return THREADS == 512 &&
