@@ -28,7 +28,6 @@
 #include <ostream>
 #include <string>
 #include <type_traits>
-#include <utility>
 #include <vector>
 
 FPC_NAMESPACE_BEGIN
@@ -921,23 +920,15 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
                 sp.bin_list[bin] = m.buf.lists.list[bin];
             }
             sp.big_samples = h.big_samples;
-            SortPlan composited; // the block-sorted bins, when their sorts composite
-            if (sort_composites) {
-                for (int bin = kFirstBlockBin; bin < kEndBlockBin; ++bin) {
-                    // A device whose blocks hold less shared memory (99 KiB on sm_86 and sm_89,
-                    // where the largest bins stage 108-176) has the band sorts take the bin.
-                    size_t bytes = 0;
-                    with_colours(passes[0].ncol, [&](auto nc) {
-                        bytes =
-                            sort_composite_bin_bytes<decltype(nc)::value>(bin, b.zback != nullptr);
-                    });
-                    if (bytes > m.max_shared)
-                        continue;
-                    composited.bin_count[bin] = std::exchange(sp.bin_count[bin], 0);
-                    composited.bin_list[bin] = sp.bin_list[bin];
-                    sort_composited += composited.bin_count[bin];
-                }
-            }
+            // The block-sorted bins, when their sorts composite; a device whose blocks hold less
+            // shared memory (99 KiB on sm_86 and sm_89, where the largest bins stage 108-176)
+            // leaves those to the band sorts.
+            SortPlan composited;
+            if (sort_composites)
+                with_colours(passes[0].ncol, [&](auto nc) {
+                    sort_composited = take_sort_composite_bins<decltype(nc)::value>(
+                        sp, composited, b.zback != nullptr, m.max_shared);
+                });
             void* ws = m.work.reserve(sort_workspace_bytes(b, sp), s);
             map_tiles();
             run_sort(b, sp, ws, s);

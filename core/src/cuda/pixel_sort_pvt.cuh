@@ -132,10 +132,6 @@ template <class F> void for_each_block_bin(F&& f)
     f(BlockBin<15, 512, 16>());
 }
 
-/// The first and one past the last block-sorted bin.
-constexpr int kFirstBlockBin = 4;
-constexpr int kEndBlockBin = kSortBins - 1;
-
 /// Lets `kernel` take `bytes` of dynamic shared memory; true. The attribute belongs to the
 /// function: its launcher calls this once, as a function-local static's initialiser (thread-safe).
 template <class Kernel> bool allow_dynamic_shared(Kernel kernel, size_t bytes)

@@ -19,6 +19,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 
 FPC_NAMESPACE_BEGIN
 namespace cuda {
@@ -196,18 +197,25 @@ void launch_sort_composite(const BandView& b, const PassView& pass, const Finish
     FPC_CUDA_CHECK_LAUNCH(sort_composite_kernel);
 }
 
-/// The shared memory sort_composite_kernel takes for the pixels of block-sorted bin `bin`, with
-/// ZBack (64-bit keys) or without, at NC colours, its own arrays (under 1 KiB) counted.
-template <int NC> size_t sort_composite_bin_bytes(int bin, bool zback)
+/// Moves from `from` to `to` the block-sorted bins whose sort_composite_kernel at NC colours
+/// (64-bit keys with ZBack) takes at most max_shared bytes of shared memory, its own arrays
+/// (under 1 KiB) counted; returns the pixels moved.
+template <int NC>
+uint64_t take_sort_composite_bins(SortPlan& from, SortPlan& to, bool zback, size_t max_shared)
 {
-    size_t bytes = 1024;
-    for_each_block_bin([&](auto b) {
-        using Bin = decltype(b);
-        if (Bin::kBin == bin)
-            bytes += zback ? sort_composite_bytes<uint64_t, Bin::kThreads, Bin::kItems, NC>()
-                           : sort_composite_bytes<uint32_t, Bin::kThreads, Bin::kItems, NC>();
+    uint64_t pixels = 0;
+    for_each_block_bin([&](auto bin) {
+        using Bin = decltype(bin);
+        const size_t bytes =
+            1024 + (zback ? sort_composite_bytes<uint64_t, Bin::kThreads, Bin::kItems, NC>()
+                          : sort_composite_bytes<uint32_t, Bin::kThreads, Bin::kItems, NC>());
+        if (bytes > max_shared)
+            return;
+        to.bin_count[Bin::kBin] = std::exchange(from.bin_count[Bin::kBin], 0);
+        to.bin_list[Bin::kBin] = from.bin_list[Bin::kBin];
+        pixels += to.bin_count[Bin::kBin];
     });
-    return bytes;
+    return pixels;
 }
 
 /// Sorts and composites the unsorted pixels of plan's block-sorted bins (sort_composite_kernel),

@@ -199,7 +199,7 @@ void warp_sort_bin_pixels(const BandView& b, const SortPlan& plan, cudaStream_t 
 template <class Key>
 void run_pixel_sorts(const BandView& b, const SortPlan& plan, cudaStream_t stream)
 {
-    static_assert(kFirstBlockBin == 4 && bin_floor(4) == kWarpSortMax, "four warp-sorted bins");
+    static_assert(bin_floor(4) == kWarpSortMax, "four warp-sorted bins, then for_each_block_bin's");
     warp_sort_bin_pixels<0, Key, 2>(b, plan, stream);
     warp_sort_bin_pixels<1, Key, 2>(b, plan, stream);
     warp_sort_bin_pixels<2, Key, 4>(b, plan, stream);
