@@ -874,7 +874,7 @@ TEST(CudaFlatten, UnsortedWarpSortedPixelsBesideDeepOnesEqualReference)
 /// A shallow band (at most 2 samples per pixel on average) under the default options, run on a
 /// Flattener so that its statistics show which pixels the one pass (shallow_pvt.cuh) finished:
 /// every kind it takes and every kind it leaves is here, and the result equals the reference.
-/// Pixels of 0-2 samples, some of 5-32 (composited from memory), a few longer ones and, in
+/// Pixels of 0-2 samples, some of 5-32, a few longer ones and, in
 /// every 37th pixel, two samples at one depth (coincident: the general path); opaque and
 /// transparent samples, and -0 beside +0; with a ZBack channel, every 41st pixel holds a volume.
 void check_one_pass(bool unsorted, bool zback)
@@ -948,7 +948,7 @@ TEST(CudaFlatten, OnePassOverShallowBandsWithVolumesEqualsReference)
     check_one_pass(true, true);
 }
 
-/// A 64x64 chunk of about 3 samples per pixel on average, which the default policy classifies in
+/// A 64x64 chunk of about 6 samples per pixel on average, which the default policy classifies in
 /// the statistics pass, whose first pixel holds `long_samples`: general, the random suites'
 /// volumes and coarse depths (ties); else point samples at distinct depths. Sorted or unsorted.
 DeepImage long_pixel_image(uint32_t long_samples, bool unsorted, bool general)
@@ -957,7 +957,7 @@ DeepImage long_pixel_image(uint32_t long_samples, bool unsorted, bool general)
     if (general) {
         RandomDeepOptions o;
         o.seed = seed;
-        o.mean_samples = 3;
+        o.mean_samples = 6;
         o.big_pixel_samples = long_samples;
         o.unsorted_fraction = unsorted ? 1.0 : 0.0;
         return fpc_test::random_deep(o);
@@ -965,7 +965,7 @@ DeepImage long_pixel_image(uint32_t long_samples, bool unsorted, bool general)
     std::mt19937_64 rng(seed);
     std::vector<uint32_t> counts(64 * 64);
     for (uint32_t& c : counts)
-        c = uint32_t(rng() % 6);
+        c = uint32_t(rng() % 12);
     counts[0] = long_samples;
     return points_image(64, 64, counts, seed, unsorted, 0.2f);
 }
@@ -1002,8 +1002,8 @@ TEST(CudaFlatten, LongPixelsInShallowChunksEqualReference)
 
 /// Figure 4's shallow input (point samples at distinct depths, at most 32 per pixel): the one
 /// pass finishes every pixel, sorted or not, and nothing runs after it. At about 1.5 samples
-/// per pixel under the default policy, and at about 4 under a policy that takes the one pass
-/// that deep (unsorted pixels of more than 4 samples, composited by selection, are common).
+/// per pixel, at about 4 (the default policy's limit) and at about 16 (a warp's unsorted pixels
+/// fill many of its sorting rounds).
 void check_one_pass_finishes(uint32_t spread, double one_pass_max_mean)
 {
     const int width = 128, height = 64;
@@ -1030,8 +1030,9 @@ void check_one_pass_finishes(uint32_t spread, double one_pass_max_mean)
 TEST(CudaFlatten, OnePassFinishesEverySimpleShallowPixel)
 {
     FPC_REQUIRE_CUDA();
-    check_one_pass_finishes(3, cuda::GpuSchedulePolicy{}.one_pass_max_mean);
-    check_one_pass_finishes(8, 4.5);
+    check_one_pass_finishes(3, 2.0);
+    check_one_pass_finishes(8, cuda::GpuSchedulePolicy{}.one_pass_max_mean);
+    check_one_pass_finishes(33, 32.0);
 }
 
 namespace {

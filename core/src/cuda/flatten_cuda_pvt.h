@@ -85,10 +85,12 @@ struct GpuSchedulePolicy {
     /// Chunks of at most this many samples per pixel (empty pixels counted) go through the one
     /// pass that sorts, composites and finishes each short pixel in one read (shallow_pvt.cuh),
     /// under Auto and Pixel when the options are the defaults and one compositing pass does. On
-    /// an H100 at depth 1 it gave 52.8 G/s against 33.6 sorted, 24.1 against 15.6 unsorted. It
-    /// is faster on sorted input at 3-4 as well (H200: 110.7 against 63.4 at 3). But its
-    /// in-thread sorts lose to the band sorts on unsorted input there (16.1 against 25.2).
-    double one_pass_max_mean = 2.0;
+    /// an H100 at depth 1 it gave 52.8 G/s against 33.6 sorted. Since its warps sort their
+    /// unsorted pixels together (H200, 64M, G/s, against the statistics pass and the band
+    /// sorts): sorted 3 103.4 against 87.6, 4 109.1 against 84.1; unsorted 3 50.1 against
+    /// 32.8, 4 51.1 against 34.1. At 6 and 8 its thread per pixel loses on sorted input (82.3
+    /// against 98.9, 62.1 against 103.4) though it gains on unsorted (46.4 against 37.6).
+    double one_pass_max_mean = 4.5;
     /// Chunks of at most this many samples per pixel (empty pixels counted) that the one pass
     /// does not take are classified pixel by pixel in the statistics pass (a thread per pixel,
     /// a warp per pixel past 64 samples): one launch in place of the flags' clearing, the tile
