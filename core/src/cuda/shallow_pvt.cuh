@@ -1,8 +1,8 @@
 // The one-pass flatten of shallow bands: each thread composites and finishes its pixels in one
-// read of them, and a warp sorts its unsorted ones together first. The few it cannot take (volumes,
-// coincident depths, long pixels) are left to the usual passes, after a second pass over the band
-// (run only when there are such pixels) marks which pixels the first one finished and classifies
-// the others. Included by flatten_cuda.cu.
+// read of them (the unsorted ones, found on that walk, are read again when the warp sorts them
+// together). The few it cannot take (volumes, coincident depths, long pixels) are left to the
+// usual passes, after a second pass over the band (run only when there are such pixels) marks
+// which pixels the first one finished and classifies the others. Included by flatten_cuda.cu.
 #pragma once
 
 #include "cuda/band_pvt.cuh"
@@ -60,6 +60,7 @@ template <int NC> struct FrontToBack {
 /// Pixels of up to kShallowMax samples are taken.
 constexpr uint32_t kShallowMax = 32;
 constexpr int kShallowThreads = 256;
+static_assert(kShallowThreads % 32 == 0, "the warps sort together: whole warps only");
 
 /// What a thread's walk of its pixel in stored order found.
 enum class Walk { Finished, Unsorted, Left };
@@ -197,7 +198,8 @@ __device__ void sort_round(const BandView& b, const PassView& pass, WarpSortSpac
 /// sample-parallel, in rounds of at most kWarpSortSlots samples, where one thread's sort of its
 /// own pixel left the warp's other lanes idle for n^2 steps. True when this lane's pixel is
 /// finished (COMPOSITE: its composite in sum, a fresh one, front to back as the walk's); false for
-/// two samples at one depth, the general path's. Every lane of the warp calls it.
+/// two samples at one depth, the general path's, and for the lanes not `mine`. Every lane of the
+/// warp calls it (the kernel's blocks are whole warps).
 template <int NC, bool COMPOSITE>
 __device__ bool sort_in_warp(const BandView& b, const PassView& pass, WarpSortSpace<NC>& w,
                              uint32_t lane, bool mine, uint32_t s, uint32_t n, FrontToBack<NC>& sum)
@@ -273,8 +275,8 @@ __global__ void __launch_bounds__(kShallowThreads)
                 tally.classified(st, lists, p, e - s, f, 0);
             }
         };
-        // The pixels in order are settled before the warp sorts the others, so that their
-        // composites need no registers through the sort.
+        // The pixels in order, and those left, are settled before the warp sorts the others, so
+        // that their composites need no registers through the sort.
         FrontToBack<NC> sum;
         const Walk walk = walk_stored_order<NC, !MARK>(b, pass, s, e, sum);
         if (live) {
