@@ -874,9 +874,9 @@ TEST(CudaFlatten, UnsortedWarpSortedPixelsBesideDeepOnesEqualReference)
 /// A shallow band (at most 2 samples per pixel on average) under the default options, run on a
 /// Flattener so that its statistics show which pixels the one pass (shallow_pvt.cuh) finished:
 /// every kind it takes and every kind it leaves is here, and the result equals the reference.
-/// Pixels of 0-2 samples, some of 5-32, a few longer ones and, in
-/// every 37th pixel, two samples at one depth (coincident: the general path); opaque and
-/// transparent samples, and -0 beside +0; with a ZBack channel, every 41st pixel holds a volume.
+/// Pixels of 0-2 samples, some of 5-32, a few longer ones and, in every 37th pixel, two samples
+/// at one depth (coincident: the general path); opaque and transparent samples, and -0 beside
+/// +0; with a ZBack channel, every 41st pixel holds a volume.
 void check_one_pass(bool unsorted, bool zback)
 {
     const int width = 96, height = 40;

@@ -161,6 +161,8 @@ __device__ void sort_round(const BandView& b, const PassView& pass, WarpSortSpac
             w.value[t] = b.z[from + t];
     }
     __syncwarp();
+    // Each slot's owner is found again (five shuffles) rather than held through the barrier for
+    // up to four slots a lane: registers here count against the whole kernel's occupancy.
     for (uint32_t base = 0; base < total; base += 32) {
         const uint32_t t = base + lane;
         const uint32_t owner = slot_owner(first, t);
