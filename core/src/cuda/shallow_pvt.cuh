@@ -262,6 +262,12 @@ __global__ void __launch_bounds__(kShallowThreads)
             next_s = b.off[p + stride];
             next_e = b.off[p + stride + 1];
         }
+        FrontToBack<NC> walked;
+        const Walk walk = walk_stored_order<NC, !MARK>(b, pass, s, e, walked);
+        // MARK: the class bits of the pixels left unread, a long one's read by the whole warp
+        // (one thread's read of a pixel of 40,000 samples took most of a 1M chunk's time).
+        const bool left = live && walk == Walk::Left;
+        const uint32_t left_bits = MARK ? warp_pixel_bits(b, left ? s : 0u, left ? e : 0u) : 0u;
         // A pixel's outputs (or, MARK, its flags) and statistics, once it is decided.
         auto settle = [&](bool finished, bool was_unsorted, FrontToBack<NC>& sum) {
             if (finished)
@@ -272,19 +278,17 @@ __global__ void __launch_bounds__(kShallowThreads)
             } else if (finished) {
                 b.flags[p] = kDone;
             } else {
-                const uint32_t f = stored_order_flags(pixel_bits(b, s, e));
+                const uint32_t f = stored_order_flags(left ? left_bits : pixel_bits(b, s, e));
                 b.flags[p] = f;
                 tally.classified(st, lists, p, e - s, f, 0);
             }
         };
         // The pixels in order, and those left, are settled before the warp sorts the others, so
         // that their composites need no registers through the sort.
-        FrontToBack<NC> sum;
-        const Walk walk = walk_stored_order<NC, !MARK>(b, pass, s, e, sum);
         if (live) {
             tally.pixel(e - s);
             if (walk != Walk::Unsorted)
-                settle(walk == Walk::Finished, false, sum);
+                settle(walk == Walk::Finished, false, walked);
         }
         const bool unsorted = live && walk == Walk::Unsorted;
         if (__any_sync(0xffffffffu, unsorted)) {
