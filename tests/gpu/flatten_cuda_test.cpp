@@ -218,6 +218,7 @@ void expect_reference_when_classified(const DeepImage& deep, cuda::GpuSchedulePo
 {
     const FlatImage ref = fpc_test::reference_of(deep);
     policy.one_pass_max_mean = 0.0;
+    policy.unsorted_one_pass_max_mean = 0.0;
     policy.deep_one_pass = false;
     cuda::Flattener& f = cuda::thread_flattener();
     f.upload(deep, deep.data_window().ymin, deep.data_window().ymax);
@@ -949,7 +950,8 @@ TEST(CudaFlatten, OnePassOverShallowBandsWithVolumesEqualsReference)
 }
 
 /// A 64x64 chunk of about 6 samples per pixel on average, which the default policy classifies in
-/// the statistics pass, whose first pixel holds `long_samples`: general, the random suites'
+/// the statistics pass (unsorted, the one pass then takes it and leaves the long pixel), whose
+/// first pixel holds `long_samples`: general, the random suites'
 /// volumes and coarse depths (ties); else point samples at distinct depths. Sorted or unsorted.
 DeepImage long_pixel_image(uint32_t long_samples, bool unsorted, bool general)
 {
@@ -1033,6 +1035,65 @@ TEST(CudaFlatten, OnePassFinishesEverySimpleShallowPixel)
     check_one_pass_finishes(3, 2.0);
     check_one_pass_finishes(8, cuda::GpuSchedulePolicy{}.one_pass_max_mean);
     check_one_pass_finishes(33, 32.0);
+}
+
+/// Figure 4's input (point samples at distinct depths, at most 32 per pixel) of about 8 samples
+/// per pixel, past one_pass_max_mean: mostly unsorted, it takes the one pass after the
+/// statistics pass, which finishes every pixel; sorted, it does not.
+TEST(CudaFlatten, OnePassTakesUnsortedChunksPastItsMean)
+{
+    FPC_REQUIRE_CUDA();
+    const int width = 128, height = 64;
+    std::mt19937_64 rng(417);
+    std::vector<uint32_t> counts(size_t(width * height));
+    for (size_t p = 0; p < counts.size(); ++p)
+        counts[p] = p % 31 == 0 ? uint32_t(rng() % 33) : uint32_t(rng() % 17);
+    const cuda::GpuSchedulePolicy policy;
+    for (bool unsorted : {false, true}) {
+        const DeepImage deep = points_image(width, height, counts, 418, unsorted, 0.5f);
+        const double mean = double(deep.sample_count()) / double(deep.pixel_count());
+        ASSERT_GT(mean, policy.one_pass_max_mean);
+        ASSERT_LE(mean, policy.unsorted_one_pass_max_mean);
+        cuda::Flattener& f = cuda::thread_flattener();
+        f.upload(deep, 0, height - 1);
+        const FlatImage flat = run_uploaded(f, deep, FlattenOptions{}, policy);
+        EXPECT_TRUE(near_reference(flat, fpc_test::reference_of(deep), deep)) << unsorted;
+        const cuda::GpuRunStats& st = f.stats();
+        EXPECT_EQ(st.one_pass_pixels, unsorted ? st.nonempty_pixels : 0) << st;
+    }
+}
+
+/// A shallow chunk that the one pass finishes but for three pixels past its length bound: PPC
+/// composites those, sorted or not, a warp each in a chunk of the size that gets a warp per
+/// pixel (128x128) and a thread each in a larger one (512x512), each within its bound.
+TEST(CudaFlatten, OnePassLeavesItsFewLongPixelsToPpc)
+{
+    FPC_REQUIRE_CUDA();
+    for (int side : {128, 512}) {
+        std::mt19937_64 rng(419);
+        std::vector<uint32_t> counts(size_t(side * side));
+        for (uint32_t& c : counts)
+            c = uint32_t(rng() % 4);
+        counts[7] = 34;
+        counts[counts.size() / 2] = 40;
+        counts[counts.size() - 3] = 44;
+        for (bool unsorted : {false, true}) {
+            SCOPED_TRACE(testing::Message() << side << "x" << side << ", unsorted " << unsorted);
+            const DeepImage deep = points_image(side, side, counts, 420, unsorted, 0.5f);
+            const cuda::GpuSchedulePolicy policy;
+            const uint64_t samples = deep.sample_count();
+            ASSERT_LE(44u, side == 128 ? policy.deep_pass_max_depth(samples)
+                                       : policy.thread_pixel_max_depth(samples));
+            cuda::Flattener& f = cuda::thread_flattener();
+            f.upload(deep, 0, side - 1);
+            const FlatImage flat = run_uploaded(f, deep, FlattenOptions{}, policy);
+            EXPECT_TRUE(near_reference(flat, fpc_test::reference_of(deep), deep));
+            const cuda::GpuRunStats& st = f.stats();
+            EXPECT_EQ(st.one_pass_pixels, st.nonempty_pixels - 3) << st;
+            EXPECT_EQ(st.schedule, Schedule::Pixel) << st;
+            EXPECT_EQ(st.ppc_lanes, side == 128 ? 32u : 1u) << st;
+        }
+    }
 }
 
 namespace {

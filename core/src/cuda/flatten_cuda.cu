@@ -531,7 +531,9 @@ std::ostream& operator<<(std::ostream& os, const GpuSchedulePolicy& policy)
               << ", deep_sort_max_mean=" << policy.deep_sort_max_mean
               << ", deep_pass_min_mean=" << policy.deep_pass_min_mean
               << ", deep_block_min_mean=" << policy.deep_block_min_mean
-              << ", deep_block_max_depth_share=" << policy.deep_block_max_depth_share << "}";
+              << ", deep_block_max_depth_share=" << policy.deep_block_max_depth_share
+              << ", unsorted_one_pass_max_mean=" << policy.unsorted_one_pass_max_mean
+              << ", thread_pixel_max_depth_share=" << policy.thread_pixel_max_depth_share << "}";
 }
 
 std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
@@ -826,12 +828,11 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
     std::vector<PassView> passes;
     FinishView fv = m.prepare_outputs(passes);
     const bool one_front_pass = passes.size() == 1 && m.plan.defaults;
-    const bool one_pass = m.nsamp > 0 &&
-                          double(m.nsamp) <= policy.one_pass_max_mean * double(m.npix) &&
-                          one_front_pass && options.schedule != Schedule::Fragment;
-    const bool deep_pass_conditions =
-        m.nsamp > 0 && !one_pass && one_front_pass && options.schedule != Schedule::Fragment;
+    const bool one_pass_conditions =
+        m.nsamp > 0 && one_front_pass && options.schedule != Schedule::Fragment;
     const double chunk_mean = double(m.nsamp) / double(m.npix);
+    bool one_pass = one_pass_conditions && chunk_mean <= policy.one_pass_max_mean;
+    const bool deep_pass_conditions = one_pass_conditions && !one_pass;
     const bool deep_pass = deep_pass_conditions && policy.deep_pass(uint64_t(m.npix), chunk_mean);
     const bool deep_block =
         deep_pass_conditions && !deep_pass && policy.deep_block(uint64_t(m.npix), chunk_mean);
@@ -855,7 +856,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             FPC_CUDA_CHECK_LAUNCH(tile_map_kernel);
             tiles_mapped = true;
         };
-        if (one_pass) {
+        auto run_one_pass = [&] {
             launch_shallow(passes[0].ncol, m.sms, s, b, passes[0], fv, m.buf.stats, m.buf.lists);
             m.read_stats();
             if (m.h_stats->done_pixels < m.h_stats->nonempty) { // pixels left: mark and classify
@@ -863,6 +864,9 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
                 launch_shallow<0, true>(m.sms, s, b, passes[0], fv, m.buf.stats, m.buf.lists);
                 m.read_stats();
             }
+        };
+        if (one_pass) {
+            run_one_pass();
         } else if (deep_pass) {
             launch_deep_pass(passes[0].ncol, m.sms, s, b, passes[0], fv, m.buf.stats, m.buf.lists,
                              policy.deep_pass_max_depth(uint64_t(m.nsamp)),
@@ -885,6 +889,14 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             }
             FPC_CUDA_CHECK_LAUNCH(stats_kernel);
             m.read_stats();
+            // A mostly unsorted chunk the one pass can take: its warps sort the pixels together
+            // in the read that composites them. It counts the statistics afresh.
+            if (one_pass_conditions && chunk_mean <= policy.unsorted_one_pass_max_mean &&
+                2 * m.h_stats->unsorted_samples >= m.nsamp) {
+                FPC_CUDA_CHECK(cudaMemsetAsync(m.buf.stats, 0, sizeof(DevStats), s));
+                one_pass = true;
+                run_one_pass();
+            }
         }
         if (m.h_stats->deep_long_walked > 0) { // the pixels the deep passes listed to walk
             launch_deep_long(passes[0].ncol, s, b, passes[0], fv, m.buf.stats, m.buf.lists,
@@ -950,9 +962,15 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
 
         const double mean = rest_pixels ? double(rest_samples) / double(rest_pixels) : 0.0;
         const bool mostly_unsorted = 2 * h.unsorted_samples >= rest_samples;
-        // When the deep pass leaves few pixels, each gets a warp (reading it through its order)
-        // unless one is past the pass's length bound (FPC's): FPC would read the whole chunk.
-        const bool few_left = deep_pass && rest_pixels <= policy.deep_rest_max_pixels;
+        // When a one pass leaves few pixels, PPC takes them (reading them through their order),
+        // where FPC would read the whole chunk: each a warp in chunks of the size that gets a
+        // warp per pixel, else a thread (PPC's lanes per pixel are launched for the finished
+        // pixels too), unless the longest is past the bound for either (then FPC).
+        const bool few_left = (one_pass || deep_pass) && rest_pixels <= policy.deep_rest_max_pixels;
+        const bool warp_each_left = few_left && policy.warp_pixel_window(uint64_t(m.npix));
+        const uint32_t few_left_max_depth = warp_each_left
+                                                ? policy.deep_pass_max_depth(uint64_t(m.nsamp))
+                                                : policy.thread_pixel_max_depth(uint64_t(m.nsamp));
         // When the pixels left are all listed ones that deep_long_kernel left or did not walk
         // (unsorted ones now sorted, general ones the general path's), deep_long_sorted_kernel's
         // blocks composite them, through the order.
@@ -970,19 +988,19 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         } else if (schedule == Schedule::Auto && long_left) {
             schedule = Schedule::Pixel;
         } else if (schedule == Schedule::Auto && few_left) {
-            schedule = h.max_depth <= policy.deep_pass_max_depth(uint64_t(m.nsamp))
-                           ? Schedule::Pixel
-                           : Schedule::Fragment;
+            schedule = h.max_depth <= few_left_max_depth ? Schedule::Pixel : Schedule::Fragment;
         } else if (schedule == Schedule::Auto) {
             schedule = policy.pick(uint64_t(m.npix), rest_pixels, mean, uint32_t(h.max_depth),
                                    mostly_unsorted);
         }
         st.schedule = schedule;
+        const uint32_t group_lanes =
+            few_left && !warp_each_left ? 1u : ppc_group_lanes(mean, mostly_unsorted);
         const PpcForm form =
             sorts_composited_all
                 ? PpcForm::Direct
-                : ppc_form(b, ppc_group_lanes(mean, mostly_unsorted), h.unsorted_pixels > 0,
-                           few_left ||
+                : ppc_form(b, group_lanes, h.unsorted_pixels > 0,
+                           warp_each_left ||
                                policy.warp_per_pixel(uint64_t(m.npix), mean, mostly_unsorted));
 
         // Simple pixels: the paper's two schedules.

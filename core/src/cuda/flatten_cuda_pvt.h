@@ -135,7 +135,8 @@ struct GpuSchedulePolicy {
     /// too (64M 87.0 -> 38.5).
     bool deep_one_pass = true;
     /// Under Auto, when the deep one pass leaves at most this many pixels (unsorted ones past
-    /// kDeepPassSortMax, in the main), each gets a warp in PPC, which skips the finished ones,
+    /// kDeepPassSortMax, in the main; the shallow one's too, thread_pixel_max_depth_share),
+    /// each gets a warp in PPC, which skips the finished ones,
     /// where FPC would read the whole chunk; more are left to pick(). H100, unsorted, G/s, a warp
     /// each against pick()'s FPC: 1M mean 96 (a few pixels left) 10.7 against 9.3, 256 (4,096
     /// left) 9.5 against 8.6, 1024 (1,024) 9.2 against 8.0; but 64M 4096 (16,384) 7.6 against
@@ -170,6 +171,21 @@ struct GpuSchedulePolicy {
     /// a part each; warp 0 alone, 3.1 and 2.8).
     double deep_block_min_mean = 1024.0;
     double deep_block_max_depth_share = 1.0 / 32.0;
+    /// Chunks past one_pass_max_mean that the statistics pass finds mostly unsorted (at least
+    /// half their samples in unsorted pixels) and of at most this mean depth (empty pixels
+    /// counted) take the one pass after it, where its warps sort their pixels together, in place
+    /// of the rank sort and PPC through the order; sorted ones keep the staged PPC. H200, Auto,
+    /// G/s, against the rank sort: 64M unsorted 6 38.8 -> 40.3, 8 33.0 -> 39.4; 1M 6 10.8 ->
+    /// 13.0, 8 10.0 -> 13.0. At 12 it lost at 64M (27.1 -> 20.3) though it gained at 1M (9.1 ->
+    /// 11.6).
+    double unsorted_one_pass_max_mean = 8.5;
+    /// When a one pass leaves few pixels (deep_rest_max_pixels) in a chunk too large for a warp
+    /// per pixel, PPC gives each a thread if the longest holds at most this share of the chunk's
+    /// samples, else FPC reads the whole chunk: a thread walks about 170 ns a sample, and FPC's
+    /// read of 64M fragments at depth 1 costs about 1.9 ms more than PPC's pass over the
+    /// finished pixels. H200, 64M sorted, one pixel of 3,000 samples (`fig4 --tail 3000`):
+    /// depth 1 17.4 -> 27.1 G/s, 4 30.8 -> 48.8; of 40,000, a thread each: 10.4 -> 6.0.
+    double thread_pixel_max_depth_share = 1.0 / 8192.0;
 
     /// Whether a chunk of this many pixels holding this many samples each on average (empty
     /// ones counted) takes the deep one pass.
@@ -197,6 +213,13 @@ struct GpuSchedulePolicy {
     uint32_t deep_pass_max_depth(uint64_t samples) const
     {
         return share_of(warp_pixel_max_depth_share, samples);
+    }
+
+    /// The deepest pixel PPC gives a thread of its own when a one pass leaves few in a chunk
+    /// of this many samples too large for a warp per pixel.
+    uint32_t thread_pixel_max_depth(uint64_t samples) const
+    {
+        return share_of(thread_pixel_max_depth_share, samples);
     }
 
     /// Whether PPC gives each of a chunk's pixels a warp.
@@ -239,7 +262,8 @@ private:
                         one_pass_max_mean, classify_max_mean, warp_pixel_min_mean,
                         warp_pixel_min_pixels, warp_pixel_max_pixels, warp_pixel_max_depth_share,
                         deep_one_pass, deep_rest_max_pixels, deep_sort_max_mean, deep_pass_min_mean,
-                        deep_block_min_mean, deep_block_max_depth_share);
+                        deep_block_min_mean, deep_block_max_depth_share, unsorted_one_pass_max_mean,
+                        thread_pixel_max_depth_share);
     }
 
     /// `share` of this many samples, as a count of them (at most 2^32 - 1).
