@@ -183,8 +183,9 @@ struct GpuSchedulePolicy {
     /// per pixel, PPC gives each a thread if the longest holds at most this share of the chunk's
     /// samples, else FPC reads the whole chunk: a thread walks about 170 ns a sample, and FPC's
     /// read of 64M fragments at depth 1 costs about 1.9 ms more than PPC's pass over the
-    /// finished pixels. H200, 64M sorted, one pixel of 3,000 samples (`fig4 --tail 3000`):
-    /// depth 1 17.4 -> 27.1 G/s, 4 30.8 -> 48.8; of 40,000, a thread each: 10.4 -> 6.0.
+    /// finished pixels (H200; with one pixel of 40,000 samples a thread each gave 6.0 G/s
+    /// against FPC's 10.4). H100, 64M sorted, one pixel of 3,000 samples (`fig4 --tail 3000`),
+    /// against FPC: depth 1 16.6 -> 26.6 G/s, 2 22.4 -> 37.5.
     double thread_pixel_max_depth_share = 1.0 / 8192.0;
 
     /// Whether a chunk of this many pixels holding this many samples each on average (empty
