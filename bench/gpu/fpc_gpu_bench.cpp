@@ -18,7 +18,8 @@
 ///       [,WARP_PIXEL_MAX_PIXELS[,WARP_PIXEL_MAX_DEPTH_SHARE[,DEEP_ONE_PASS
 ///       [,DEEP_REST_MAX_PIXELS[,DEEP_SORT_MAX_MEAN[,DEEP_PASS_MIN_MEAN[,DEEP_BLOCK_MIN_MEAN
 ///       [,DEEP_BLOCK_MAX_DEPTH_SHARE[,UNSORTED_ONE_PASS_MEAN
-///       [,THREAD_PIXEL_MAX_DEPTH_SHARE]]]]]]]]]]]]]]]]]
+///       [,THREAD_PIXEL_MAX_DEPTH_SHARE[,SMALL_ONE_PASS_MEAN[,SMALL_ONE_PASS_MAX_PIXELS]]]
+///       ]]]]]]]]]]]]]]]]
 ///       (flatten_cuda_pvt.h; DEEP_ONE_PASS 0 or 1);
 ///       --opaque makes that share of the samples opaque (alpha 1), where the schedules may stop
 ///       reading a pixel.
@@ -277,6 +278,8 @@ bool parse_policy(const char* text, cuda::GpuSchedulePolicy& policy)
     take(p.deep_block_max_depth_share);
     take(p.unsorted_one_pass_max_mean);
     take(p.thread_pixel_max_depth_share);
+    take(p.small_one_pass_max_mean);
+    take(p.small_one_pass_max_pixels);
     if (!valid || v.size() > next)
         return false;
     policy = p;
@@ -318,7 +321,7 @@ int fig4(int argc, char** argv)
         else if (a == "--policy" && i + 1 < argc) {
             if (!parse_policy(argv[++i], policy)) {
                 std::cerr << "fig4: --policy takes "
-                             "MEAN,UNSORTED_MEAN,MAX_DEPTH[,...] (up to 20 fields, "
+                             "MEAN,UNSORTED_MEAN,MAX_DEPTH[,...] (up to 22 fields, "
                              "fpc_gpu_bench.cpp's usage), not "
                           << argv[i] << "\n";
                 return 2;

@@ -219,6 +219,7 @@ void expect_reference_when_classified(const DeepImage& deep, cuda::GpuSchedulePo
     const FlatImage ref = fpc_test::reference_of(deep);
     policy.one_pass_max_mean = 0.0;
     policy.unsorted_one_pass_max_mean = 0.0;
+    policy.small_one_pass_max_pixels = 0;
     policy.deep_one_pass = false;
     cuda::Flattener& f = cuda::thread_flattener();
     f.upload(deep, deep.data_window().ymin, deep.data_window().ymax);
@@ -331,7 +332,8 @@ TEST(CudaFlatten, DeviceResidentRunsAgreeAndReportWhatTheyFound)
 /// Auto's choice follows GpuSchedulePolicy: at a mean depth of 16, sorted chunks composite
 /// pixel-parallel and unsorted ones fragment-parallel; at 64, where PPC's warps walk their
 /// pixels, unsorted ones pixel-parallel too; chunks of too few pixels to fill the device a
-/// thread each fragment-parallel at a mean of 8 and 24 (below deep_pass_min_mean), pixel-parallel
+/// thread each pixel-parallel at a mean of 8 (the one pass takes chunks this small to
+/// small_one_pass_max_mean), fragment-parallel at 24 (below deep_pass_min_mean), pixel-parallel
 /// (the deep one pass, a warp each) at 32 unsorted and 48 sorted or not, and past
 /// kDeepPassSortMax unsorted (the pixels the deep pass leaves are sorted by the band sorts, then
 /// each gets a warp). Results equal the reference either way.
@@ -354,6 +356,8 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
     ASSERT_TRUE(policy.deep_one_pass);
     ASSERT_TRUE(policy.deep_pass(uint64_t(64 * 32), 32.0));
     ASSERT_FALSE(policy.deep_pass(uint64_t(64 * 32), 24.0));
+    ASSERT_TRUE(policy.shallow_pass(uint64_t(64 * 32), 8.0));
+    ASSERT_FALSE(policy.shallow_pass(uint64_t(64 * 32), 24.0));
     ASSERT_LE(48u, cuda::kDeepPassSortMax);
     ASSERT_GT(600u, cuda::kDeepPassSortMax);
     struct Case {
@@ -366,7 +370,7 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
     ASSERT_LT(uint64_t(64 * 32), policy.pixel_min_pixels);
     for (const Case& c :
          {Case{256, 256, 16, false, Schedule::Pixel}, Case{256, 256, 16, true, Schedule::Fragment},
-          Case{64, 32, 8, false, Schedule::Fragment}, Case{64, 32, 48, false, Schedule::Pixel},
+          Case{64, 32, 8, false, Schedule::Pixel}, Case{64, 32, 48, false, Schedule::Pixel},
           Case{64, 32, 48, true, Schedule::Pixel}, Case{64, 32, 32, true, Schedule::Pixel},
           Case{64, 32, 24, false, Schedule::Fragment}, Case{64, 32, 600, true, Schedule::Pixel},
           Case{256, 192, 64, true, Schedule::Pixel}}) {
@@ -949,9 +953,8 @@ TEST(CudaFlatten, OnePassOverShallowBandsWithVolumesEqualsReference)
     check_one_pass(true, true);
 }
 
-/// A 64x64 chunk of about 6 samples per pixel on average, which the default policy classifies in
-/// the statistics pass (unsorted, the one pass then takes it and leaves the long pixel), whose
-/// first pixel holds `long_samples`: general, the random suites'
+/// A 64x64 chunk of about 6 samples per pixel on average, past one_pass_max_mean, whose first
+/// pixel holds `long_samples`: general, the random suites'
 /// volumes and coarse depths (ties); else point samples at distinct depths. Sorted or unsorted.
 DeepImage long_pixel_image(uint32_t long_samples, bool unsorted, bool general)
 {
@@ -972,22 +975,35 @@ DeepImage long_pixel_image(uint32_t long_samples, bool unsorted, bool general)
     return points_image(64, 64, counts, seed, unsorted, 0.2f);
 }
 
-/// The long pixel is longer than kThreadClassifyMax, so its warp classifies it together.
+/// The long pixel is longer than kThreadClassifyMax, so its warp classifies it together: in the
+/// one pass's mark pass under the default policy (a chunk this small takes the one pass to
+/// small_one_pass_max_mean), in the statistics pass without the one passes.
 void check_long_pixel_in_shallow_chunk(uint32_t long_samples, bool unsorted, bool general)
 {
     const DeepImage deep = long_pixel_image(long_samples, unsorted, general);
     const uint64_t samples = deep.sample_count(), pixels = uint64_t(deep.pixel_count());
-    const cuda::GpuSchedulePolicy policy;
-    ASSERT_GT(double(samples), policy.one_pass_max_mean * double(pixels)); // past the one pass
-    ASSERT_LE(double(samples), policy.classify_max_mean * double(pixels)); // the statistics pass
+    cuda::GpuSchedulePolicy classified;
+    ASSERT_GT(double(samples), classified.one_pass_max_mean * double(pixels));
+    ASSERT_LE(double(samples), classified.classify_max_mean * double(pixels));
+    classified.small_one_pass_max_pixels = 0;
+    classified.unsorted_one_pass_max_mean = 0.0;
     const FlatImage ref = fpc_test::reference_of(deep);
-    for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto}) {
-        EXPECT_TRUE(near_reference(cuda_flatten(deep, schedule), ref, deep)) << to_string(schedule);
-        const cuda::GpuRunStats& st = cuda::thread_flattener().stats();
-        EXPECT_EQ(st.max_depth, long_samples) << st;
-        EXPECT_EQ(st.unsorted_pixels > 0, unsorted) << st;
-        EXPECT_EQ(st.general_pixels > 0, general) << st;
-    }
+    cuda::Flattener& f = cuda::thread_flattener();
+    f.upload(deep, deep.data_window().ymin, deep.data_window().ymax);
+    for (const cuda::GpuSchedulePolicy& policy : {cuda::GpuSchedulePolicy{}, classified})
+        for (Schedule schedule : {Schedule::Pixel, Schedule::Fragment, Schedule::Auto}) {
+            const FlatImage flat = run_uploaded(f, deep, schedule, policy);
+            EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule) << " " << policy;
+            const cuda::GpuRunStats& st = f.stats();
+            EXPECT_EQ(st.max_depth, long_samples) << st;
+            EXPECT_EQ(st.unsorted_pixels > 0, unsorted) << st;
+            EXPECT_EQ(st.general_pixels > 0, general) << st;
+            if (!general) { // the random suites' channels may need more than one pass
+                EXPECT_EQ(st.one_pass_pixels > 0,
+                          policy == cuda::GpuSchedulePolicy{} && schedule != Schedule::Fragment)
+                    << st;
+            }
+        }
 }
 
 TEST(CudaFlatten, LongPixelsInShallowChunksEqualReference)
@@ -1038,8 +1054,9 @@ TEST(CudaFlatten, OnePassFinishesEverySimpleShallowPixel)
 }
 
 /// Figure 4's input (point samples at distinct depths, at most 32 per pixel) of about 8 samples
-/// per pixel, past one_pass_max_mean: mostly unsorted, it takes the one pass after the
-/// statistics pass, which finishes every pixel; sorted, it does not.
+/// per pixel, past one_pass_max_mean: as a large chunk (small_one_pass_max_pixels 0), mostly
+/// unsorted, it takes the one pass after the statistics pass, which finishes every pixel, and
+/// sorted it does not; as the small chunk it is, the one pass finishes it either way.
 TEST(CudaFlatten, OnePassTakesUnsortedChunksPastItsMean)
 {
     FPC_REQUIRE_CUDA();
@@ -1048,18 +1065,23 @@ TEST(CudaFlatten, OnePassTakesUnsortedChunksPastItsMean)
     std::vector<uint32_t> counts(size_t(width * height));
     for (size_t p = 0; p < counts.size(); ++p)
         counts[p] = p % 31 == 0 ? uint32_t(rng() % 33) : uint32_t(rng() % 17);
-    const cuda::GpuSchedulePolicy policy;
+    cuda::GpuSchedulePolicy large;
+    large.small_one_pass_max_pixels = 0;
     for (bool unsorted : {false, true}) {
         const DeepImage deep = points_image(width, height, counts, 418, unsorted, 0.5f);
         const double mean = double(deep.sample_count()) / double(deep.pixel_count());
-        ASSERT_GT(mean, policy.one_pass_max_mean);
-        ASSERT_LE(mean, policy.unsorted_one_pass_max_mean);
+        ASSERT_GT(mean, large.one_pass_max_mean);
+        ASSERT_LE(mean, large.unsorted_one_pass_max_mean);
+        ASSERT_LE(mean, large.small_one_pass_max_mean);
         cuda::Flattener& f = cuda::thread_flattener();
         f.upload(deep, 0, height - 1);
-        const FlatImage flat = run_uploaded(f, deep, FlattenOptions{}, policy);
-        EXPECT_TRUE(near_reference(flat, fpc_test::reference_of(deep), deep)) << unsorted;
-        const cuda::GpuRunStats& st = f.stats();
-        EXPECT_EQ(st.one_pass_pixels, unsorted ? st.nonempty_pixels : 0) << st;
+        for (const cuda::GpuSchedulePolicy& policy : {large, cuda::GpuSchedulePolicy{}}) {
+            const FlatImage flat = run_uploaded(f, deep, FlattenOptions{}, policy);
+            EXPECT_TRUE(near_reference(flat, fpc_test::reference_of(deep), deep)) << policy;
+            const cuda::GpuRunStats& st = f.stats();
+            EXPECT_EQ(st.one_pass_pixels, unsorted || !(policy == large) ? st.nonempty_pixels : 0)
+                << policy << " " << st;
+        }
     }
 }
 

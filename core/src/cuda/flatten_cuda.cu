@@ -533,7 +533,9 @@ std::ostream& operator<<(std::ostream& os, const GpuSchedulePolicy& policy)
               << ", deep_block_min_mean=" << policy.deep_block_min_mean
               << ", deep_block_max_depth_share=" << policy.deep_block_max_depth_share
               << ", unsorted_one_pass_max_mean=" << policy.unsorted_one_pass_max_mean
-              << ", thread_pixel_max_depth_share=" << policy.thread_pixel_max_depth_share << "}";
+              << ", thread_pixel_max_depth_share=" << policy.thread_pixel_max_depth_share
+              << ", small_one_pass_max_mean=" << policy.small_one_pass_max_mean
+              << ", small_one_pass_max_pixels=" << policy.small_one_pass_max_pixels << "}";
 }
 
 std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
@@ -831,7 +833,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
     const bool one_pass_conditions =
         m.nsamp > 0 && one_front_pass && options.schedule != Schedule::Fragment;
     const double chunk_mean = double(m.nsamp) / double(m.npix);
-    bool one_pass = one_pass_conditions && chunk_mean <= policy.one_pass_max_mean;
+    bool one_pass = one_pass_conditions && policy.shallow_pass(uint64_t(m.npix), chunk_mean);
     const bool deep_pass_conditions = one_pass_conditions && !one_pass;
     const bool deep_pass = deep_pass_conditions && policy.deep_pass(uint64_t(m.npix), chunk_mean);
     const bool deep_block =

@@ -187,6 +187,22 @@ struct GpuSchedulePolicy {
     /// against FPC's 10.4). H100, 64M sorted, one pixel of 3,000 samples (`fig4 --tail 3000`),
     /// against FPC: depth 1 16.6 -> 26.6 G/s, 2 22.4 -> 37.5.
     double thread_pixel_max_depth_share = 1.0 / 8192.0;
+    /// Chunks of fewer than small_one_pass_max_pixels pixels take the one pass up to this mean
+    /// depth (empty pixels counted), sorted or not: there the launches and waits it saves
+    /// outweigh its thread per pixel's walk. H100, Auto, G/s, against the statistics pass and
+    /// the rank sort or the staged PPC: 1M (131,000-175,000 pixels) unsorted 6 13.4 -> 18.9, 8
+    /// 13.2 -> 16.9, sorted even (22.2, 22.6). Larger chunks lost sorted: under 1M pixels, 4M
+    /// fragments at 8 (524,000 pixels) 44.1 -> 35.2; under 4M pixels, 16M at 8 75.5 -> 51.0.
+    double small_one_pass_max_mean = 8.5;
+    uint64_t small_one_pass_max_pixels = 200000;
+
+    /// Whether a chunk of this many pixels holding this many samples each on average (empty
+    /// ones counted) takes the shallow one pass from the start.
+    bool shallow_pass(uint64_t pixels, double mean_depth) const
+    {
+        return mean_depth <= one_pass_max_mean ||
+               (pixels < small_one_pass_max_pixels && mean_depth <= small_one_pass_max_mean);
+    }
 
     /// Whether a chunk of this many pixels holding this many samples each on average (empty
     /// ones counted) takes the deep one pass.
@@ -264,7 +280,8 @@ private:
                         warp_pixel_min_pixels, warp_pixel_max_pixels, warp_pixel_max_depth_share,
                         deep_one_pass, deep_rest_max_pixels, deep_sort_max_mean, deep_pass_min_mean,
                         deep_block_min_mean, deep_block_max_depth_share, unsorted_one_pass_max_mean,
-                        thread_pixel_max_depth_share);
+                        thread_pixel_max_depth_share, small_one_pass_max_mean,
+                        small_one_pass_max_pixels);
     }
 
     /// `share` of this many samples, as a count of them (at most 2^32 - 1).
