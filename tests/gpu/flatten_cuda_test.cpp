@@ -1018,6 +1018,17 @@ TEST(CudaFlatten, LongPixelsInShallowChunksEqualReference)
             }
 }
 
+/// Sample counts of a 128x64 chunk of Figure 4's shallow input (at most 32 per pixel): 0 to
+/// spread - 1 each, 0 to 32 in every 31st pixel.
+std::vector<uint32_t> shallow_counts(uint64_t seed, uint32_t spread)
+{
+    std::mt19937_64 rng(seed);
+    std::vector<uint32_t> counts(128 * 64);
+    for (size_t p = 0; p < counts.size(); ++p)
+        counts[p] = p % 31 == 0 ? uint32_t(rng() % 33) : uint32_t(rng() % spread);
+    return counts;
+}
+
 /// Figure 4's shallow input (point samples at distinct depths, at most 32 per pixel): the one
 /// pass finishes every pixel, sorted or not, and nothing runs after it. At about 1.5 samples
 /// per pixel, at about 4 (the default policy's limit) and at about 16 (a warp's unsorted pixels
@@ -1025,10 +1036,7 @@ TEST(CudaFlatten, LongPixelsInShallowChunksEqualReference)
 void check_one_pass_finishes(uint32_t spread, double one_pass_max_mean)
 {
     const int width = 128, height = 64;
-    std::mt19937_64 rng(415);
-    std::vector<uint32_t> counts(size_t(width * height));
-    for (size_t p = 0; p < counts.size(); ++p)
-        counts[p] = p % 31 == 0 ? uint32_t(rng() % 33) : uint32_t(rng() % spread);
+    const std::vector<uint32_t> counts = shallow_counts(415, spread);
     cuda::GpuSchedulePolicy policy;
     policy.one_pass_max_mean = one_pass_max_mean;
     for (bool unsorted : {false, true}) {
@@ -1061,10 +1069,7 @@ TEST(CudaFlatten, OnePassTakesUnsortedChunksPastItsMean)
 {
     FPC_REQUIRE_CUDA();
     const int width = 128, height = 64;
-    std::mt19937_64 rng(417);
-    std::vector<uint32_t> counts(size_t(width * height));
-    for (size_t p = 0; p < counts.size(); ++p)
-        counts[p] = p % 31 == 0 ? uint32_t(rng() % 33) : uint32_t(rng() % 17);
+    const std::vector<uint32_t> counts = shallow_counts(417, 17);
     cuda::GpuSchedulePolicy large;
     large.small_one_pass_max_pixels = 0;
     for (bool unsorted : {false, true}) {
@@ -1079,7 +1084,7 @@ TEST(CudaFlatten, OnePassTakesUnsortedChunksPastItsMean)
             const FlatImage flat = run_uploaded(f, deep, FlattenOptions{}, policy);
             EXPECT_TRUE(near_reference(flat, fpc_test::reference_of(deep), deep)) << policy;
             const cuda::GpuRunStats& st = f.stats();
-            EXPECT_EQ(st.one_pass_pixels, unsorted || !(policy == large) ? st.nonempty_pixels : 0)
+            EXPECT_EQ(st.one_pass_pixels, unsorted || policy != large ? st.nonempty_pixels : 0)
                 << policy << " " << st;
         }
     }

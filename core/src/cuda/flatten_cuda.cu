@@ -923,8 +923,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         // Under the one pass's conditions the block-sorted bins' pixels are composited where
         // they are sorted (sort_composite_pvt.cuh), unless the deep passes listed long pixels,
         // which deep_long_sorted_kernel may composite after the sorts.
-        const bool sort_composites =
-            one_front_pass && options.schedule != Schedule::Fragment && h.deep_long_left == 0;
+        const bool sort_composites = one_pass_conditions && h.deep_long_left == 0;
         uint64_t sort_composited = 0; // pixels given to those sorts (a few may be left)
         if (h.unsorted_pixels > 0) {
             SortPlan sp;
