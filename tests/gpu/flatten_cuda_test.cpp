@@ -330,13 +330,13 @@ TEST(CudaFlatten, DeviceResidentRunsAgreeAndReportWhatTheyFound)
 }
 
 /// Auto's choice follows GpuSchedulePolicy: at a mean depth of 16, sorted chunks composite
-/// pixel-parallel and unsorted ones fragment-parallel; at 64, where PPC's warps walk their
-/// pixels, unsorted ones pixel-parallel too; chunks of too few pixels to fill the device a
-/// thread each pixel-parallel at a mean of 8 (the one pass takes chunks this small to
-/// small_one_pass_max_mean), fragment-parallel at 24 (below deep_pass_min_mean), pixel-parallel
-/// (the deep one pass, a warp each) at 32 unsorted and 48 sorted or not, and past
-/// kDeepPassSortMax unsorted (the pixels the deep pass leaves are sorted by the band sorts, then
-/// each gets a warp). Results equal the reference either way.
+/// pixel-parallel, and so do unsorted ones, whose sorts composite them (sort_composite_pvt.cuh),
+/// PPC passing over what they leave; at 64 unsorted ones pixel-parallel too (the deep one pass);
+/// chunks of too few pixels to fill the device a thread each pixel-parallel at a mean of 8 (the one
+/// pass takes chunks this small to small_one_pass_max_mean), fragment-parallel at 24 (below
+/// deep_pass_min_mean), pixel-parallel (the deep one pass, a warp each) at 32 unsorted and 48
+/// sorted or not, and past kDeepPassSortMax unsorted (the block sorts composite the pixels the
+/// deep pass leaves). Results equal the reference either way.
 TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
 {
     FPC_REQUIRE_CUDA();
@@ -369,7 +369,7 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
     ASSERT_GE(uint64_t(256 * 192), policy.pixel_min_pixels);
     ASSERT_LT(uint64_t(64 * 32), policy.pixel_min_pixels);
     for (const Case& c :
-         {Case{256, 256, 16, false, Schedule::Pixel}, Case{256, 256, 16, true, Schedule::Fragment},
+         {Case{256, 256, 16, false, Schedule::Pixel}, Case{256, 256, 16, true, Schedule::Pixel},
           Case{64, 32, 8, false, Schedule::Pixel}, Case{64, 32, 48, false, Schedule::Pixel},
           Case{64, 32, 48, true, Schedule::Pixel}, Case{64, 32, 32, true, Schedule::Pixel},
           Case{64, 32, 24, false, Schedule::Fragment}, Case{64, 32, 600, true, Schedule::Pixel},
@@ -769,8 +769,9 @@ TEST(CudaFlatten, LargeUnsortedPixelsWithZBackEqualReference)
 /// is infinite, for the general path); `small` adds shuffled pixels of 2-128 samples, which
 /// other sorts take, as every 6th. Their sorts composite the block-sorted pixels (but for the
 /// tied ones and the volumes, which go to the general path) under Auto and Pixel, and not
-/// under Fragment; the result equals the reference under all three, after the deep one pass (or
-/// its block form) and, with it off, after the statistics pass.
+/// under Fragment, and after the statistics pass the small unsorted ones too (the deep one pass
+/// sorts those itself); the result equals the reference under all three, after the deep one
+/// pass (or its block form) and, with it off, after the statistics pass.
 void check_sort_composited(int width, int height, uint32_t most, bool small, bool zback)
 {
     // The block sorts' first bin starts past kWarpSortMax (core/src/cuda/band_pvt.cuh).
@@ -787,11 +788,13 @@ void check_sort_composited(int width, int height, uint32_t most, bool small, boo
                                                  : kBlockSorted + uint32_t(rng() % (most - 128));
     DeepImage deep = points_image(width, height, counts, 618 + most, true, 0.02f);
     auto z_of = [&](size_t p) { return deep.floats(4) + deep.offsets()[p]; };
-    int64_t block_sorted = 0, general = 0;
+    int64_t block_sorted = 0, small_unsorted = 0, general = 0;
     for (size_t p = 0; p < counts.size(); ++p) {
         const uint32_t n = counts[p];
-        if (n < kBlockSorted)
+        if (n < kBlockSorted) {
+            small_unsorted += !std::is_sorted(z_of(p), z_of(p) + n);
             continue;
+        }
         ++block_sorted;
         if (p % 5 == 0) {
             z_of(p)[n / 2] = z_of(p)[n / 3];
@@ -833,11 +836,12 @@ void check_sort_composited(int width, int height, uint32_t most, bool small, boo
             const FlatImage flat = run_uploaded(f, deep, schedule, policy);
             EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule) << ", " << policy;
             const cuda::GpuRunStats& st = f.stats();
+            const int64_t composited = block_sorted + (policy.deep_one_pass ? 0 : small_unsorted);
             if (schedule == Schedule::Fragment || every_bin)
-                EXPECT_EQ(st.sort_composited, schedule == Schedule::Fragment ? 0 : block_sorted)
+                EXPECT_EQ(st.sort_composited, schedule == Schedule::Fragment ? 0 : composited)
                     << to_string(schedule) << ", " << policy << ": " << st;
             else
-                EXPECT_LE(st.sort_composited, block_sorted) << st;
+                EXPECT_LE(st.sort_composited, composited) << st;
             EXPECT_EQ(st.general_pixels, general) << to_string(schedule) << ": " << st;
         }
     }
@@ -853,6 +857,123 @@ TEST(CudaFlatten, BlockSortedPixelsCompositedWhereSortedEqualReference)
         // 416 pixels, of every bin up to 8192 samples: the deep pass's block form.
         check_sort_composited(32, 13, 8192, false, zback);
     }
+}
+
+/// The pixels of `deep` (Z, and ZBack when it has one) out of (Z, ZBack) order in stored order,
+/// as the classification finds them, that hold point samples at distinct depths.
+int64_t simple_unsorted_pixels(const DeepImage& deep)
+{
+    const float* z = deep.floats(deep.find_channel("Z"));
+    const int zb_channel = deep.find_channel("ZBack");
+    const float* zb = zb_channel >= 0 ? deep.floats(zb_channel) : z;
+    int64_t pixels = 0;
+    for (int64_t p = 0; p < deep.pixel_count(); ++p) {
+        const uint64_t s = deep.offsets()[p], e = deep.offsets()[p + 1];
+        bool unsorted = false, points = true;
+        std::vector<float> depths(z + s, z + e);
+        for (uint64_t i = s; i < e; ++i) {
+            points = points && zb[i] <= z[i];
+            if (i + 1 < e)
+                unsorted = unsorted || z[i] > z[i + 1] || (z[i] == z[i + 1] && zb[i] > zb[i + 1]);
+        }
+        std::sort(depths.begin(), depths.end());
+        const bool distinct = std::adjacent_find(depths.begin(), depths.end()) == depths.end();
+        pixels += unsorted && points && distinct;
+    }
+    return pixels;
+}
+
+/// Pixels of the ranked (2-32 samples) and warp-sorted (33-128) sort classes, at every edge of
+/// them, of a chunk that takes neither one pass (a mean of about 20 samples a pixel), every one
+/// shuffled or (`few`) every third one reversed, with ids of stored positions: every 9th empty,
+/// every 5th with two samples at one depth, every 11th with an opaque sample in the middle of
+/// its depths and an infinite red behind it, one with -0 and +0, and with a ZBack channel every
+/// 7th with a volume. Under Auto and Pixel every unsorted pixel goes to a sort that composites it,
+/// which finishes every one of them but the tied ones and the volumes (the general path's), and
+/// the result equals the reference under all three schedules.
+void check_rank_and_warp_composited(bool few, bool zback)
+{
+    const int width = 64, height = 32;
+    std::mt19937_64 rng(623 + few + 2 * zback);
+    std::vector<uint32_t> counts(size_t(width * height));
+    const uint32_t edges[] = {2, 3, 31, 32, 33, 48, 49, 64, 65, 96, 97, 127, 128};
+    for (size_t p = 0; p < counts.size(); ++p)
+        counts[p] = p < 13 * 3   ? edges[p / 3]
+                    : p % 9 == 0 ? 0u
+                    : p % 8 == 0 ? uint32_t(33 + rng() % 96)
+                                 : uint32_t(1 + rng() % 32);
+    DeepImage deep = points_image(width, height, counts, 624, !few, 0.1f);
+    auto z_of = [&](size_t p) { return deep.floats(4) + deep.offsets()[p]; };
+    int64_t general = 0;
+    for (size_t p = 0; p < counts.size(); ++p) {
+        const uint32_t n = counts[p];
+        if (few && p % 3 == 0)
+            std::reverse(z_of(p), z_of(p) + n);
+        if (n < 2)
+            continue;
+        if (p % 5 == 0) {
+            z_of(p)[n - 1] = z_of(p)[0];
+            ++general;
+        } else if (p % 11 == 0) {
+            const float* z = z_of(p);
+            std::vector<float> sorted(z, z + n);
+            std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
+            const uint64_t at = deep.offsets()[p];
+            for (uint32_t k = 0; k < n; ++k) {
+                if (z[k] == sorted[n / 2])
+                    deep.floats(3)[at + k] = 1.0f;
+                else if (z[k] > sorted[n / 2] && k % 2 == 0)
+                    deep.floats(0)[at + k] = INFINITY;
+            }
+        }
+    }
+    size_t signed_zeros = 13 * 3; // -0 and +0: one depth, in a pixel of nothing else above
+    while (counts[signed_zeros] < 2 || signed_zeros % 5 == 0 || signed_zeros % 7 == 0 ||
+           signed_zeros % 11 == 0)
+        ++signed_zeros;
+    z_of(signed_zeros)[0] = 0.0f;
+    z_of(signed_zeros)[counts[signed_zeros] - 1] = -0.0f;
+    ++general;
+    if (zback) {
+        deep = with_point_zback(deep);
+        const int zb = deep.find_channel("ZBack");
+        for (size_t p = 0; p < counts.size(); p += 7)
+            if (counts[p] >= 2 && p % 5 != 0) {
+                deep.floats(zb)[deep.offsets()[p] + 1] += 0.0005f;
+                ++general;
+            }
+    }
+    deep = with_stored_positions_as_ids(deep);
+    const cuda::GpuSchedulePolicy policy;
+    const double mean = double(deep.sample_count()) / double(deep.pixel_count());
+    ASSERT_FALSE(policy.shallow_pass(uint64_t(deep.pixel_count()), mean)) << mean;
+    ASSERT_FALSE(policy.deep_pass(uint64_t(deep.pixel_count()), mean)) << mean;
+    const int64_t simple_unsorted = simple_unsorted_pixels(deep);
+    const FlatImage ref = fpc_test::reference_of(deep);
+    cuda::Flattener& f = cuda::thread_flattener();
+    f.upload(deep, 0, height - 1);
+    for (Schedule schedule : {Schedule::Auto, Schedule::Pixel, Schedule::Fragment}) {
+        const FlatImage flat = run_uploaded(f, deep, schedule, policy);
+        EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule);
+        const cuda::GpuRunStats& st = f.stats();
+        EXPECT_GT(st.unsorted_pixels, few ? 400 : 1500) << st;
+        const bool composites = schedule != Schedule::Fragment;
+        EXPECT_EQ(st.sort_composited, composites ? st.unsorted_pixels : 0)
+            << to_string(schedule) << ": " << st;
+        EXPECT_EQ(st.sort_finished, composites ? simple_unsorted : 0)
+            << to_string(schedule) << ": " << st;
+        EXPECT_EQ(st.general_pixels, general) << to_string(schedule) << ": " << st;
+    }
+}
+
+TEST(CudaFlatten, RankedAndWarpSortedPixelsCompositedWhereSortedEqualReference)
+{
+    FPC_REQUIRE_CUDA();
+    for (bool few : {false, true})
+        for (bool zback : {false, true}) {
+            SCOPED_TRACE(testing::Message() << "few " << few << ", zback " << zback);
+            check_rank_and_warp_composited(few, zback);
+        }
 }
 
 /// Warp-sorted pixels (33-112 samples) as every fourth pixel, between block-sorted ones of
@@ -930,9 +1051,11 @@ void check_one_pass(bool unsorted, bool zback)
         EXPECT_GT(st.general_pixels, 0) << st;
         EXPECT_EQ(st.one_pass_sorted > 0, unsorted) << st;
         EXPECT_EQ(st.unsorted_pixels > 0, unsorted) << st;
-        // Under Auto the few pixels left (fewer than pixel_min_pixels) go fragment-parallel, so
-        // both ways of finishing what the one pass leaves run here.
-        EXPECT_EQ(st.schedule, schedule == Schedule::Auto ? Schedule::Fragment : Schedule::Pixel)
+        // Under Auto the few sorted pixels left (fewer than pixel_min_pixels) go
+        // fragment-parallel, so both ways of finishing what the one pass leaves run here;
+        // unsorted, the warp sorts composite them, and PPC runs for what they leave.
+        EXPECT_EQ(st.schedule,
+                  schedule == Schedule::Auto && !unsorted ? Schedule::Fragment : Schedule::Pixel)
             << st;
     }
 }
@@ -1091,8 +1214,9 @@ TEST(CudaFlatten, OnePassTakesUnsortedChunksPastItsMean)
 }
 
 /// A shallow chunk that the one pass finishes but for three pixels past its length bound: PPC
-/// composites those, sorted or not, a warp each in a chunk of the size that gets a warp per
-/// pixel (128x128) and a thread each in a larger one (512x512), each within its bound.
+/// composites those when sorted, a warp each in a chunk of the size that gets a warp per pixel
+/// (128x128) and a thread each in a larger one (512x512), each within its bound; unsorted, the
+/// warp sorts composite them, and PPC (a thread per pixel) passes over what they leave.
 TEST(CudaFlatten, OnePassLeavesItsFewLongPixelsToPpc)
 {
     FPC_REQUIRE_CUDA();
@@ -1117,8 +1241,9 @@ TEST(CudaFlatten, OnePassLeavesItsFewLongPixelsToPpc)
             EXPECT_TRUE(near_reference(flat, fpc_test::reference_of(deep), deep));
             const cuda::GpuRunStats& st = f.stats();
             EXPECT_EQ(st.one_pass_pixels, st.nonempty_pixels - 3) << st;
+            EXPECT_EQ(st.sort_composited, unsorted ? 3 : 0) << st;
             EXPECT_EQ(st.schedule, Schedule::Pixel) << st;
-            EXPECT_EQ(st.ppc_lanes, side == 128 ? 32u : 1u) << st;
+            EXPECT_EQ(st.ppc_lanes, side == 128 && !unsorted ? 32u : 1u) << st;
         }
     }
 }

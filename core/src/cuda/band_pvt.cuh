@@ -126,6 +126,9 @@ __host__ __device__ inline int sort_bin(uint32_t n)
 }
 static_assert(bin_floor(kSortBins - 1) == kBlockSortMax,
               "the block-sorted bins end at kBlockSortMax");
+/// Bins 0 to kWarpSortBins - 1 are warp-sorted, (32, 48] to (96, 128].
+constexpr int kWarpSortBins = 4;
+static_assert(bin_floor(kWarpSortBins) == kWarpSortMax, "the warp-sorted bins end at kWarpSortMax");
 
 #if defined(__CUDACC__)
 

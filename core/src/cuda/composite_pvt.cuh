@@ -329,11 +329,12 @@ static_assert(offsetof(DevStats, nonempty) == tally_offset(Tally::kNonemptyPixel
                   offsetof(DevStats, done_unsorted) == tally_offset(Tally::kDoneUnsorted),
               "DevStats begins with Tally's fields, in Tally's order");
 
-/// Band statistics, bin lists of unsorted pixels (mode 0), general counts (both modes), over a
-/// grid-stride loop of pixels. mode 0 also clears kTie of unsorted pixels (their stored order
-/// says nothing about ties). CLASSIFY (mode 0, shallow bands): each thread classifies its pixels
-/// itself and writes their flags, in place of the flags' clearing, the tile map and
-/// classify_kernel: one read of the offsets and Z instead of three passes.
+/// Band statistics, bin lists of unsorted pixels (mode 0), general counts (both modes) and
+/// finished ones (mode 1, after the sorts that composite), over a grid-stride loop of pixels. mode
+/// 0 also clears kTie of unsorted pixels (their stored order says nothing about ties). CLASSIFY
+/// (mode 0, shallow bands): each thread classifies its pixels itself and writes their flags, in
+/// place of the flags' clearing, the tile map and classify_kernel: one read of the offsets and Z
+/// instead of three passes.
 constexpr int kStatsThreads = 256;
 
 /// The flags of a pixel found to have class bits f in stored order (mode 0): the ties of an
@@ -406,6 +407,8 @@ __global__ void __launch_bounds__(kStatsThreads)
             b.flags[p] = f;
         if (mode == 0)
             tally.pixel(n);
+        else if (f & kDone)
+            tally.done(n, false);
         tally.classified(st, lists, p, n, f, mode);
     }
     tally.flush<kStatsThreads>(st);

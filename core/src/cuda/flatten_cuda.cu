@@ -546,7 +546,8 @@ std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
               << " general=" << s.general_pixels << "/" << s.general_samples
               << " one_pass=" << s.one_pass_pixels << " (sorted " << s.one_pass_sorted << ")"
               << " long_walked=" << s.long_walked << " ppc_lanes=" << s.ppc_lanes
-              << " sort_composited=" << s.sort_composited << " schedule=" << to_string(s.schedule);
+              << " sort_composited=" << s.sort_composited << " (finished " << s.sort_finished
+              << ") schedule=" << to_string(s.schedule);
 }
 
 struct Flattener::Impl {
@@ -920,9 +921,9 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         // After a sort, the general pixels are counted again (ties found in depth order);
         // until those counts are read, h's (the other pixels' general ones) are a lower bound.
         bool general_pending = false;
-        // Under the one pass's conditions the block-sorted bins' pixels are composited where
-        // they are sorted (sort_composite_pvt.cuh), unless the deep passes listed long pixels,
-        // which deep_long_sorted_kernel may composite after the sorts.
+        // Under the one pass's conditions the unsorted pixels of up to kBlockSortMax samples are
+        // composited where they are sorted (sort_composite_pvt.cuh), unless the deep passes
+        // listed long pixels, which deep_long_sorted_kernel may composite after the sorts.
         const bool sort_composites = one_pass_conditions && h.deep_long_left == 0;
         uint64_t sort_composited = 0; // pixels given to those sorts (a few may be left)
         if (h.unsorted_pixels > 0) {
@@ -939,20 +940,30 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             SortPlan composited;
             if (sort_composites)
                 with_colours(passes[0].ncol, [&](auto nc) {
-                    sort_composited = take_sort_composite_bins<decltype(nc)::value>(
-                        sp, composited, b.zback != nullptr, m.max_shared);
+                    sort_composited = take_rank_and_warp_bins(sp, composited) +
+                                      take_sort_composite_bins<decltype(nc)::value>(
+                                          sp, composited, b.zback != nullptr, m.max_shared);
                 });
             void* ws = m.work.reserve(sort_workspace_bytes(b, sp), s);
             map_tiles();
             run_sort(b, sp, ws, s);
             if (sort_composited > 0)
                 with_colours(passes[0].ncol, [&](auto nc) {
-                    sort_composite_block_bins<decltype(nc)::value>(b, composited, passes[0], fv, s);
+                    constexpr int kNc = decltype(nc)::value;
+                    if (composited.rank_pixels > 0)
+                        rank_composite<kNc>(b, passes[0], fv, s);
+                    sort_composite_warp_bins<kNc>(b, composited, passes[0], fv, s);
+                    sort_composite_block_bins<kNc>(b, composited, passes[0], fv, s);
                 });
             classify_kernel<<<tiles, kTileThreads, 0, s>>>(b, 1);
             FPC_CUDA_CHECK_LAUNCH(classify_kernel);
+            // The general and the finished pixels, counted again (the finished ones for the
+            // run's statistics only).
+            static_assert(offsetof(DevStats, done_unsorted) - offsetof(DevStats, general_pixels) ==
+                              4 * sizeof(unsigned long long),
+                          "the general and the finished counts are five fields in a row");
             FPC_CUDA_CHECK(cudaMemsetAsync(&m.buf.stats->general_pixels, 0,
-                                           2 * sizeof(unsigned long long), s));
+                                           5 * sizeof(unsigned long long), s));
             stats_kernel<false>
                 <<<stats_grid, kStatsThreads, 0, s>>>(b, m.buf.stats, m.buf.lists, 1);
             FPC_CUDA_CHECK_LAUNCH(stats_kernel);
@@ -961,13 +972,23 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             general_pending = true;
         }
 
-        const double mean = rest_pixels ? double(rest_samples) / double(rest_pixels) : 0.0;
-        const bool mostly_unsorted = 2 * h.unsorted_samples >= rest_samples;
-        // When a one pass leaves few pixels, PPC takes them (reading them through their order),
-        // where FPC would read the whole chunk: each a warp in chunks of the size that gets a
-        // warp per pixel, else a thread (PPC's lanes per pixel are launched for the finished
-        // pixels too), unless the longest is past the bound for either (then FPC).
-        const bool few_left = (one_pass || deep_pass) && rest_pixels <= policy.deep_rest_max_pixels;
+        // When those sorts took every unsorted pixel, the passes below composite the sorted
+        // ones (and the few of those the sorts leave: volumes, shared depths, NaNs).
+        const bool sorts_take_unsorted =
+            sort_composited > 0 && sort_composited == h.unsorted_pixels;
+        const bool sorts_took_most = sorts_take_unsorted && 2 * h.unsorted_samples >= rest_samples;
+        const uint64_t left_pixels = rest_pixels - (sorts_take_unsorted ? sort_composited : 0);
+        const uint64_t left_samples = rest_samples - (sorts_take_unsorted ? h.unsorted_samples : 0);
+        const uint64_t left_unsorted_samples = sorts_take_unsorted ? 0 : h.unsorted_samples;
+        const double mean = left_pixels ? double(left_samples) / double(left_pixels) : 0.0;
+        const bool mostly_unsorted = 2 * left_unsorted_samples >= left_samples;
+        // When a one pass or those sorts (having taken most of the samples) leave few pixels,
+        // PPC takes them (reading them through
+        // their order), where FPC would read the whole chunk: each a warp in chunks of the size
+        // that gets a warp per pixel, else a thread (PPC's lanes per pixel are launched for the
+        // finished pixels too), unless the longest is past the bound for either (then FPC).
+        const bool few_left = (one_pass || deep_pass || sorts_took_most) &&
+                              left_pixels <= policy.deep_rest_max_pixels;
         const bool warp_each_left = few_left && policy.warp_pixel_window(uint64_t(m.npix));
         const uint32_t few_left_max_depth = warp_each_left
                                                 ? policy.deep_pass_max_depth(uint64_t(m.nsamp))
@@ -979,7 +1000,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         // When every pixel left to composite was one of those sorts', PPC (a thread per pixel)
         // finishes what they left: the empty pixels and those of NaN depths.
         const bool sorts_composited_all =
-            sort_composited > 0 && sort_composited == rest_pixels - h.general_pixels;
+            sorts_take_unsorted && left_pixels == uint64_t(h.general_pixels);
         st.sort_composited = int64_t(sort_composited);
         Schedule schedule = options.schedule;
         if (schedule == Schedule::Auto && rest_pixels == 0) {
@@ -991,7 +1012,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         } else if (schedule == Schedule::Auto && few_left) {
             schedule = h.max_depth <= few_left_max_depth ? Schedule::Pixel : Schedule::Fragment;
         } else if (schedule == Schedule::Auto) {
-            schedule = policy.pick(uint64_t(m.npix), rest_pixels, mean, uint32_t(h.max_depth),
+            schedule = policy.pick(uint64_t(m.npix), left_pixels, mean, uint32_t(h.max_depth),
                                    mostly_unsorted);
         }
         st.schedule = schedule;
@@ -1032,6 +1053,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             m.wait_for_stats();
             h.general_pixels = m.h_stats->general_pixels;
             h.general_samples = m.h_stats->general_samples;
+            st.sort_finished = int64_t(m.h_stats->done_pixels - h.done_pixels);
         }
         st.general_pixels = int64_t(h.general_pixels);
         st.general_samples = h.general_samples;

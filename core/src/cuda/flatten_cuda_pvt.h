@@ -324,10 +324,12 @@ struct GpuRunStats {
     /// none ran.
     uint32_t ppc_lanes = 0;
     Schedule schedule = Schedule::Auto; ///< the schedule that ran (never Auto)
-    /// Unsorted pixels that the block sorts composited where they sorted them
-    /// (sort_composite_pvt.cuh), but for those with volumes, shared depths or NaNs. Last: an
-    /// older library under newer binaries (device_run.sh's compare) keeps the fields above.
+    /// Unsorted pixels given to the sorts that composite them where they sort them
+    /// (sort_composite_pvt.cuh), and of those the ones they finished: not those with volumes,
+    /// shared depths or NaNs. Last: an older library under newer binaries (device_run.sh's
+    /// compare) keeps the fields above.
     int64_t sort_composited = 0;
+    int64_t sort_finished = 0;
 };
 std::ostream& operator<<(std::ostream& os, const GpuRunStats& stats);
 

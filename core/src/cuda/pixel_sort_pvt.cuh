@@ -107,6 +107,71 @@ sort_pixel_keys(const BandView& b, uint32_t base, uint32_t n,
     return true;
 }
 
+/// Warps of the warp-sorted bins' kernels' blocks.
+constexpr int kWarpSortThreads = 256;
+
+/// (key, position) of a is before that of b.
+template <class Key>
+__device__ __forceinline__ bool before(Key ka, uint32_t pa, Key kb, uint32_t pb)
+{
+    return ka < kb || (ka == kb && pa < pb);
+}
+
+/// The warp sorts pixel [base, base + n), n <= 32 * ITEMS, and writes its order: a bitonic
+/// network over (key, position in the pixel) pairs, element r * 32 + lane in lane's register r,
+/// partners within a lane swapped in registers and across lanes by shuffles. Positions make
+/// every pair distinct, so the order is the stable one; padding (the largest key, positions past
+/// the pixel's) ends up last. Every lane of the warp calls it.
+template <class Key, int ITEMS>
+__device__ __forceinline__ void warp_sort_pixel_order(const BandView& b, uint32_t lane,
+                                                      uint32_t base, uint32_t n)
+{
+    constexpr int kN = 32 * ITEMS;
+    Key key[ITEMS];
+    uint32_t pos[ITEMS];
+#pragma unroll
+    for (int r = 0; r < ITEMS; ++r) {
+        pos[r] = uint32_t(r) * 32u + lane;
+        key[r] = pos[r] < n ? radix_key<Key>(b, base + pos[r]) : ~Key(0);
+    }
+#pragma unroll
+    for (int k = 2; k <= kN; k *= 2) {
+#pragma unroll
+        for (int j = k / 2; j > 0; j /= 2) {
+#pragma unroll
+            for (int r = 0; r < ITEMS; ++r) {
+                const uint32_t e = uint32_t(r) * 32u + lane;
+                const bool ascending = (e & uint32_t(k)) == 0;
+                if (j >= 32) { // partner in this lane's register r ^ (j / 32)
+                    const int q = r ^ (j / 32);
+                    if (q > r && before(key[q], pos[q], key[r], pos[r]) == ascending) {
+                        const Key tk = key[r];
+                        const uint32_t tp = pos[r];
+                        key[r] = key[q];
+                        pos[r] = pos[q];
+                        key[q] = tk;
+                        pos[q] = tp;
+                    }
+                } else { // partner in lane ^ j, register r
+                    const Key ok = __shfl_xor_sync(0xffffffffu, key[r], j);
+                    const uint32_t op = __shfl_xor_sync(0xffffffffu, pos[r], j);
+                    const bool lower = (lane & uint32_t(j)) == 0;
+                    if (before(ok, op, key[r], pos[r]) == (lower == ascending)) {
+                        key[r] = ok;
+                        pos[r] = op;
+                    }
+                }
+            }
+        }
+    }
+#pragma unroll
+    for (int r = 0; r < ITEMS; ++r) {
+        const uint32_t j = uint32_t(r) * 32u + lane;
+        if (j < n)
+            b.order[base + j] = base + pos[r];
+    }
+}
+
 /// A block-sorted bin: pixels of bin K, sorted by blocks of THREADS threads of ITEMS slots.
 template <int K, int THREADS, int ITEMS> struct BlockBin {
     static_assert(THREADS * ITEMS >= int(bin_floor(K + 1)), "a block holds the bin's pixels");

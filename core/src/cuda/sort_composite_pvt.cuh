@@ -13,6 +13,7 @@
 
 #include "cuda/deep_block_pvt.cuh"
 #include "cuda/pixel_sort_pvt.cuh"
+#include "cuda/rank_pvt.cuh"
 #include "cuda/sort_pvt.cuh"
 
 #include <climits>
@@ -195,6 +196,190 @@ void launch_sort_composite(const BandView& b, const PassView& pass, const Finish
     sort_composite_kernel<Key, THREADS, ITEMS, NC>
         <<<unsigned(count), THREADS, smem, stream>>>(b, pass, fv, list);
     FPC_CUDA_CHECK_LAUNCH(sort_composite_kernel);
+}
+
+// ---- pixels of 2..kRankSort samples: ranked and composited in shared memory ---------------
+
+/// The dynamic shared memory of a rank_composite_kernel block: the tile's keys, then (once
+/// ranked) alpha and NC colours of every slot in rank order.
+template <int NC> constexpr size_t rank_composite_bytes()
+{
+    constexpr size_t keys = kRankSpan * sizeof(uint64_t), staged = kRankSpan * (NC + 1) * 4;
+    return keys > staged ? keys : staged;
+}
+
+/// Block t ranks the unsorted pixels of 2..kRankSort samples that start in tile t of the tile map
+/// as rank_sort_kernel does, and composites and finishes them: every slot of a pixel loads the
+/// alpha and colours of the sample of its rank into shared memory (gathered within the pixel's
+/// few cache lines), then a thread per pixel composites them front to back (kDone). A pixel with
+/// a volume, a NaN depth or two samples at one depth gets its order written, as the band sort
+/// writes it, for classify_kernel's mode 1 and the general path. Where the band sort wrote the
+/// order for two more passes over the band to read it through (mode 1, then the composite), each
+/// sample is read once here.
+template <int NC>
+__global__ void __launch_bounds__(kRankThreads)
+    rank_composite_kernel(BandView b, PassView pass, FinishView fv)
+{
+    extern __shared__ __align__(16) unsigned char smem[];
+    uint64_t* s_key = reinterpret_cast<uint64_t*>(smem);
+    float* staged = reinterpret_cast<float*>(smem); // [NC + 1][slot]: A, colours, once ranked
+    __shared__ uint32_t s_seg[kRankSpan];
+    __shared__ uint16_t s_at[kRankSpan];   // rank slot -> the sample's place in the tile
+    __shared__ uint8_t s_plain[kRankSpan]; // at a pixel's first slot: its samples are points
+                                           // at distinct depths
+
+    const uint32_t t0 = blockIdx.x * kTile;
+    const RankTile tile(b, blockIdx.x, t0);
+    for (uint32_t j = threadIdx.x; j < kRankSpan; j += kRankThreads)
+        s_plain[j] = 1;
+    load_rank_tile(b, tile, t0, s_seg, s_key);
+    for (uint32_t j = threadIdx.x; j < kRankSpan; j += kRankThreads) {
+        const uint32_t seg = s_seg[j];
+        if (!seg)
+            continue;
+        bool shared_depth = false;
+        const uint32_t rank = rank_in_pixel<true>(s_key, j, seg, shared_depth);
+        s_at[(seg >> 16) + rank] = uint16_t(j);
+        if (shared_depth || not_a_point(s_key[j]))
+            s_plain[seg >> 16] = 0;
+    }
+    __syncthreads(); // the keys are read before the slots hold their staged samples
+    for (uint32_t r = threadIdx.x; r < kRankSpan; r += kRankThreads) {
+        const uint32_t seg = s_seg[r]; // a rank slot's pixel is its place's
+        if (!seg)
+            continue;
+        const uint32_t i = t0 + s_at[r];
+        if (!s_plain[seg >> 16]) {
+            b.order[t0 + r] = i;
+            continue;
+        }
+        staged[r] = pass.alpha[i];
+#pragma unroll
+        for (int k = 0; k < NC; ++k)
+            staged[(k + 1) * kRankSpan + r] = pass.col[k][i];
+    }
+    __syncthreads();
+    for (int p = tile.first + int(threadIdx.x); p <= tile.last; p += kRankThreads) {
+        // A pixel of 2 or more samples owns the slot it starts at when it is ranked (an empty
+        // pixel starts where the next one does).
+        const uint32_t first = b.off[p] - t0, n = b.off[p + 1] - t0 - first;
+        if (n < 2 || !s_seg[first] || !s_plain[first])
+            continue;
+        FrontToBack<NC> sum;
+        for (uint32_t r = first; r < first + n && !sum.done; ++r)
+            sum.add(t0 + s_at[r], staged[r],
+                    [&](int k) { return staged[(k + 1) * kRankSpan + r]; });
+        b.flags[p] = kDone;
+        sum.store(b, pass, fv, uint32_t(p));
+    }
+}
+
+// ---- pixels of 33-128 samples: sorted in a warp's registers and composited there ----------
+
+constexpr uint32_t kWarpCompositeMax = kDeepPassStep;
+static_assert(kWarpCompositeMax == kWarpSortMax, "the warp-sorted bins are one deep-pass step");
+
+/// A warp per listed pixel of kRankSort + 1 to kWarpSortMax samples: sorts its depths in
+/// registers as the deep pass sorts a step (sort_step_by_depth) and, when they are points at
+/// rising depths, loads its alpha and colours in that order from the cache lines just read and
+/// composites it there (fold_step_into, the PPC walk's arithmetic) and finishes it (kDone). Any
+/// other (a volume, a NaN depth, two samples at one depth) gets its order written by the band
+/// sort's network (warp_sort_pixel_order, by the full key) for classify_kernel's mode 1 and the
+/// general path.
+template <class Key, int NC>
+__global__ void __launch_bounds__(kWarpSortThreads)
+    warp_sort_composite_kernel(BandView b, PassView pass, FinishView fv, const uint32_t* list,
+                               uint32_t count)
+{
+    constexpr int kC = NC > 0 ? NC : 1;
+    const uint32_t warp = (blockIdx.x * blockDim.x + threadIdx.x) / 32;
+    const uint32_t lane = threadIdx.x & 31u;
+    if (warp >= count)
+        return;
+    const uint32_t p = list[warp];
+    const uint32_t s = b.off[p], n = b.off[p + 1] - s;
+    float z[kWalkItems];
+    uint32_t pos[kWalkItems];
+    bool points = true;
+#pragma unroll
+    for (int j = 0; j < kWalkItems; ++j) {
+        pos[j] = lane * kWalkItems + uint32_t(j);
+        z[j] = pos[j] < n ? b.z[s + pos[j]] : INFINITY;
+        if (pos[j] < n) // a volume, or NaN, is not taken
+            points = points && (b.zback ? b.zback[s + pos[j]] : z[j]) <= z[j];
+    }
+    if (__all_sync(0xffffffffu, points)) {
+        sort_step_by_depth(lane, z, pos, n);
+        if (rises_strictly(lane, z, n, 0.0f, true)) {
+            float a[kWalkItems], col[kC][kWalkItems];
+            uint32_t idx[kWalkItems];
+#pragma unroll
+            for (int j = 0; j < kWalkItems; ++j) {
+                idx[j] = pos[j] < n ? s + pos[j] : UINT_MAX;
+                a[j] = idx[j] != UINT_MAX ? pass.alpha[idx[j]] : 0.0f;
+#pragma unroll
+                for (int k = 0; k < NC; ++k)
+                    col[k][j] = idx[j] != UINT_MAX ? pass.col[k][idx[j]] : 0.0f;
+            }
+            FrontToBack<NC> sum;
+            fold_step_into<NC>(lane, a, col, idx, sum);
+            if (lane == 0) {
+                b.flags[p] = kDone;
+                sum.store(b, pass, fv, p);
+            }
+            return;
+        }
+    }
+    warp_sort_pixel_order<Key, kWarpCompositeMax / 32>(b, lane, s, n);
+}
+
+/// Ranks and composites the unsorted pixels of 2..kRankSort samples (rank_composite_kernel), under
+/// the one pass's conditions; the tile map is written.
+template <int NC>
+void rank_composite(const BandView& b, const PassView& pass, const FinishView& fv,
+                    cudaStream_t stream)
+{
+    constexpr size_t smem = rank_composite_bytes<NC>();
+    static const bool allowed = allow_dynamic_shared(rank_composite_kernel<NC>, smem);
+    (void)allowed;
+    const unsigned tiles = unsigned((uint64_t(b.nsamp) + kTile - 1) / kTile);
+    rank_composite_kernel<NC><<<tiles, kRankThreads, smem, stream>>>(b, pass, fv);
+    FPC_CUDA_CHECK_LAUNCH(rank_composite_kernel);
+}
+
+/// Sorts and composites the unsorted pixels of plan's warp-sorted bins
+/// (warp_sort_composite_kernel), under the one pass's conditions.
+template <int NC>
+void sort_composite_warp_bins(const BandView& b, const SortPlan& plan, const PassView& pass,
+                              const FinishView& fv, cudaStream_t stream)
+{
+    constexpr unsigned kWarps = kWarpSortThreads / 32;
+    for (int bin = 0; bin < kWarpSortBins; ++bin) {
+        const uint64_t count = plan.bin_count[bin];
+        if (count == 0)
+            continue;
+        const unsigned blocks = unsigned((count + kWarps - 1) / kWarps);
+        if (b.zback)
+            warp_sort_composite_kernel<uint64_t, NC><<<blocks, kWarpSortThreads, 0, stream>>>(
+                b, pass, fv, plan.bin_list[bin], uint32_t(count));
+        else
+            warp_sort_composite_kernel<uint32_t, NC><<<blocks, kWarpSortThreads, 0, stream>>>(
+                b, pass, fv, plan.bin_list[bin], uint32_t(count));
+        FPC_CUDA_CHECK_LAUNCH(warp_sort_composite_kernel);
+    }
+}
+
+/// Moves from `from` to `to` the unsorted pixels of 2..kWarpSortMax samples (the ranked ones and
+/// the warp-sorted bins'); returns the pixels moved.
+inline uint64_t take_rank_and_warp_bins(SortPlan& from, SortPlan& to)
+{
+    uint64_t pixels = to.rank_pixels = std::exchange(from.rank_pixels, 0);
+    for (int bin = 0; bin < kWarpSortBins; ++bin) {
+        to.bin_count[bin] = std::exchange(from.bin_count[bin], 0);
+        to.bin_list[bin] = from.bin_list[bin];
+        pixels += to.bin_count[bin];
+    }
+    return pixels;
 }
 
 /// Moves from `from` to `to` the block-sorted bins whose sort_composite_kernel at NC colours

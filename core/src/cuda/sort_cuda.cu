@@ -2,6 +2,7 @@
 // global radix sort: see docs/PERFORMANCE.md, "GPU").
 #include "cuda/cuda_check_pvt.cuh"
 #include "cuda/pixel_sort_pvt.cuh"
+#include "cuda/rank_pvt.cuh"
 #include "cuda/sort_pvt.cuh"
 #include "cuda/workspace_pvt.cuh"
 
@@ -17,54 +18,25 @@ namespace {
 
 // ---- the shallowest pixels: ranks in shared memory ---------------------------------------
 
-constexpr int kRankThreads = 256;
-constexpr uint32_t kRankSpan = kTile + kRankSort;
-
 /// Block t owns the unsorted pixels of 2..kRankSort samples that start in tile t of the tile
-/// map, samples [t*kTile, (t+1)*kTile); they end before (t+1)*kTile + kRankSort. Every sample of
-/// them counts the samples of its pixel that sort before it, (key, stored index) making every
-/// key distinct, and writes itself at that rank: n compares per sample in shared memory, one
-/// read of the keys and one write of the order from global memory. The lanes of one pixel read
-/// the same key at the same time (a broadcast). The tile map gives the block its pixels: a
-/// search of the offsets by one thread, two chains of ~log2(npix) dependent loads while the
-/// block waited, kept an H100 at 0.67 TB/s in this kernel.
+/// map (RankTile). Every sample of them counts the samples of its pixel that sort before it
+/// (rank_in_pixel) and writes itself at that rank: n compares per sample in shared memory, one
+/// read of the keys and one write of the order from global memory. The tile map gives the block
+/// its pixels: a search of the offsets by one thread, two chains of ~log2(npix) dependent loads
+/// while the block waited, kept an H100 at 0.67 TB/s in this kernel.
 __global__ void __launch_bounds__(kRankThreads) rank_sort_kernel(BandView b)
 {
     __shared__ uint64_t s_key[kRankSpan];
-    __shared__ uint32_t s_seg[kRankSpan]; // (start of the sample's pixel) << 16 | n; 0: not ours
+    __shared__ uint32_t s_seg[kRankSpan];
 
     const uint32_t t0 = blockIdx.x * kTile;
-    // The pixel holding t0 is ours if it starts there; the one holding the tile's last sample
-    // is the last to start in it.
-    const int pf = b.tile_first[blockIdx.x];
-    const int pa = b.off[pf] == t0 ? pf : pf + 1;
-    const int pb = b.tile_last[blockIdx.x];
-    for (uint32_t j = threadIdx.x; j < kRankSpan; j += kRankThreads)
-        s_seg[j] = 0;
-    __syncthreads();
-    for (int p = pa + int(threadIdx.x); p <= pb; p += kRankThreads) {
-        const uint32_t s = b.off[p], e = b.off[p + 1];
-        if (e - s <= kRankSort && (b.flags[p] & kUnsorted))
-            for (uint32_t i = s; i < e; ++i)
-                s_seg[i - t0] = ((s - t0) << 16) | (e - s);
-    }
-    __syncthreads();
-    for (uint32_t j = threadIdx.x; j < kRankSpan; j += kRankThreads)
-        if (s_seg[j])
-            s_key[j] = sample_key(b, t0 + j);
-    __syncthreads();
+    load_rank_tile(b, RankTile(b, blockIdx.x, t0), t0, s_seg, s_key);
     for (uint32_t j = threadIdx.x; j < kRankSpan; j += kRankThreads) {
         const uint32_t seg = s_seg[j];
         if (!seg)
             continue;
-        const uint32_t start = seg >> 16, n = seg & 0xffffu;
-        const uint64_t key = s_key[j];
-        uint32_t rank = 0;
-        for (uint32_t q = start; q < start + n; ++q) {
-            const uint64_t other = s_key[q];
-            rank += other < key || (other == key && q < j);
-        }
-        b.order[t0 + start + rank] = t0 + j;
+        bool unused = false;
+        b.order[t0 + (seg >> 16) + rank_in_pixel<false>(s_key, j, seg, unused)] = t0 + j;
     }
 }
 
@@ -109,75 +81,18 @@ void launch_pixel_sort(const BandView& b, const uint32_t* list, uint64_t count, 
 
 // ---- pixels of 33-128 samples: one warp per pixel, bitonic in registers --------------------
 
-constexpr int kWarpSortThreads = 256;
-
-/// (key, position) of a is before that of b.
-template <class Key>
-__device__ __forceinline__ bool before(Key ka, uint32_t pa, Key kb, uint32_t pb)
-{
-    return ka < kb || (ka == kb && pa < pb);
-}
-
-/// One warp sorts one listed pixel of at most 32 * ITEMS samples: a bitonic network over
-/// (key, position in the pixel) pairs, element r * 32 + lane in lane's register r, partners
-/// within a lane swapped in registers and across lanes by shuffles. Positions make every pair
-/// distinct, so the order is the stable one; padding (the largest key, positions past the
-/// pixel's) ends up last.
+/// One warp sorts one listed pixel of at most 32 * ITEMS samples and writes its order
+/// (warp_sort_pixel_order).
 template <class Key, int ITEMS>
 __global__ void __launch_bounds__(kWarpSortThreads)
     pixel_warp_sort_kernel(BandView b, const uint32_t* list, uint32_t count)
 {
-    constexpr int kN = 32 * ITEMS;
     const uint32_t warp = (blockIdx.x * blockDim.x + threadIdx.x) / 32;
-    const uint32_t lane = threadIdx.x & 31u;
     if (warp >= count)
         return;
     const int p = int(list[warp]);
     const uint32_t base = b.off[p];
-    const uint32_t n = b.off[p + 1] - base;
-    Key key[ITEMS];
-    uint32_t pos[ITEMS];
-#pragma unroll
-    for (int r = 0; r < ITEMS; ++r) {
-        pos[r] = uint32_t(r) * 32u + lane;
-        key[r] = pos[r] < n ? radix_key<Key>(b, base + pos[r]) : ~Key(0);
-    }
-#pragma unroll
-    for (int k = 2; k <= kN; k *= 2) {
-#pragma unroll
-        for (int j = k / 2; j > 0; j /= 2) {
-#pragma unroll
-            for (int r = 0; r < ITEMS; ++r) {
-                const uint32_t e = uint32_t(r) * 32u + lane;
-                const bool ascending = (e & uint32_t(k)) == 0;
-                if (j >= 32) { // partner in this lane's register r ^ (j / 32)
-                    const int q = r ^ (j / 32);
-                    if (q > r && before(key[q], pos[q], key[r], pos[r]) == ascending) {
-                        const Key tk = key[r];
-                        const uint32_t tp = pos[r];
-                        key[r] = key[q];
-                        pos[r] = pos[q];
-                        key[q] = tk;
-                        pos[q] = tp;
-                    }
-                } else { // partner in lane ^ j, register r
-                    const Key ok = __shfl_xor_sync(0xffffffffu, key[r], j);
-                    const uint32_t op = __shfl_xor_sync(0xffffffffu, pos[r], j);
-                    const bool lower = (lane & uint32_t(j)) == 0;
-                    if (before(ok, op, key[r], pos[r]) == (lower == ascending)) {
-                        key[r] = ok;
-                        pos[r] = op;
-                    }
-                }
-            }
-        }
-    }
-#pragma unroll
-    for (int r = 0; r < ITEMS; ++r) {
-        const uint32_t j = uint32_t(r) * 32u + lane;
-        if (j < n)
-            b.order[base + j] = base + pos[r];
-    }
+    warp_sort_pixel_order<Key, ITEMS>(b, threadIdx.x & 31u, base, b.off[p + 1] - base);
 }
 
 /// Sorts the pixels of bin K with a warp each.
@@ -199,7 +114,7 @@ void warp_sort_bin_pixels(const BandView& b, const SortPlan& plan, cudaStream_t 
 template <class Key>
 void run_pixel_sorts(const BandView& b, const SortPlan& plan, cudaStream_t stream)
 {
-    static_assert(bin_floor(4) == kWarpSortMax, "four warp-sorted bins, then for_each_block_bin's");
+    static_assert(kWarpSortBins == 4, "four warp-sorted bins, then for_each_block_bin's");
     warp_sort_bin_pixels<0, Key, 2>(b, plan, stream);
     warp_sort_bin_pixels<1, Key, 2>(b, plan, stream);
     warp_sort_bin_pixels<2, Key, 4>(b, plan, stream);
