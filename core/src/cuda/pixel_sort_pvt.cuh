@@ -1,7 +1,8 @@
 // One block sorts one unsorted pixel of kWarpSortMax + 1 to kBlockSortMax samples by depth with
-// CUB's block radix sort: the sort itself and the block-sorted bins' shapes, shared by the band
-// sorts (sort_cuda.cu), which write the pixel's order, and the sorts that composite the pixel
-// where they sort it (sort_composite_pvt.cuh). CUDA-only header: include from .cu files.
+// CUB's block radix sort, and one warp one of kRankSort + 1 to kWarpSortMax with a bitonic
+// network: the sorts themselves and the block-sorted bins' shapes, shared by the band sorts
+// (sort_cuda.cu), which write the pixel's order, and the sorts that composite the pixel where
+// they sort it (sort_composite_pvt.cuh). CUDA-only header: include from .cu files.
 #pragma once
 
 #include "cuda/band_pvt.cuh"

@@ -1,8 +1,11 @@
-// The block-sorted bins' pixels composited where they are sorted: under the one pass's conditions
-// (one compositing pass, the default options) the block that sorts an unsorted pixel of 129-8192
-// samples (pixel_sort_pvt.cuh) also finishes it, as the deep pass's block form finishes a sorted
-// pixel, where the band sorts wrote its order for two more passes over the band to read it
-// through (classify_kernel's mode 1 for shared depths, then the composite). Its samples' alpha
+// Unsorted pixels composited where they are sorted: under the one pass's conditions (one
+// compositing pass, the default options) the sort of an unsorted pixel of up to kBlockSortMax
+// samples also finishes it, where the band sorts wrote its order for two more passes over the band
+// to read it through (classify_kernel's mode 1 for shared depths, then the composite): the ranked
+// pixels of 2..kRankSort samples in shared memory (rank_composite_kernel), the warp-sorted ones
+// of up to kWarpSortMax in a warp's registers (warp_sort_composite_kernel), and the block-sorted
+// ones of 129-8192 (pixel_sort_pvt.cuh) by their block, as the deep pass's block form finishes a
+// sorted pixel (sort_composite_kernel). A block-sorted pixel's samples' alpha
 // and colours are read once, coalesced, into shared memory at their depth ranks, and walked from
 // there: gathered from global memory in depth order, each load of a warp touched 32 cache lines
 // (H200, 64M fragments at a mean of 4096: this kernel's two bins took 2.55 ms that way, 2.14
