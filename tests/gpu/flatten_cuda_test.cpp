@@ -358,6 +358,7 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
     ASSERT_FALSE(policy.deep_pass(uint64_t(64 * 32), 24.0));
     ASSERT_TRUE(policy.shallow_pass(uint64_t(64 * 32), 8.0));
     ASSERT_FALSE(policy.shallow_pass(uint64_t(64 * 32), 24.0));
+    ASSERT_GE(policy.sort_composite_small_max_mean, 16.0);
     ASSERT_LE(48u, cuda::kDeepPassSortMax);
     ASSERT_GT(600u, cuda::kDeepPassSortMax);
     struct Case {
@@ -769,9 +770,9 @@ TEST(CudaFlatten, LargeUnsortedPixelsWithZBackEqualReference)
 /// is infinite, for the general path); `small` adds shuffled pixels of 2-128 samples, which
 /// other sorts take, as every 6th. Their sorts composite the block-sorted pixels (but for the
 /// tied ones and the volumes, which go to the general path) under Auto and Pixel, and not
-/// under Fragment, and after the statistics pass the small unsorted ones too (the deep one pass
-/// sorts those itself); the result equals the reference under all three, after the deep one
-/// pass (or its block form) and, with it off, after the statistics pass.
+/// under Fragment (the small ones too are not, their chunk being past
+/// sort_composite_small_max_mean); the result equals the reference under all three, after the
+/// deep one pass (or its block form) and, with it off, after the statistics pass.
 void check_sort_composited(int width, int height, uint32_t most, bool small, bool zback)
 {
     // The block sorts' first bin starts past kWarpSortMax (core/src/cuda/band_pvt.cuh).
@@ -788,13 +789,11 @@ void check_sort_composited(int width, int height, uint32_t most, bool small, boo
                                                  : kBlockSorted + uint32_t(rng() % (most - 128));
     DeepImage deep = points_image(width, height, counts, 618 + most, true, 0.02f);
     auto z_of = [&](size_t p) { return deep.floats(4) + deep.offsets()[p]; };
-    int64_t block_sorted = 0, small_unsorted = 0, general = 0;
+    int64_t block_sorted = 0, general = 0;
     for (size_t p = 0; p < counts.size(); ++p) {
         const uint32_t n = counts[p];
-        if (n < kBlockSorted) {
-            small_unsorted += !std::is_sorted(z_of(p), z_of(p) + n);
+        if (n < kBlockSorted)
             continue;
-        }
         ++block_sorted;
         if (p % 5 == 0) {
             z_of(p)[n / 2] = z_of(p)[n / 3];
@@ -836,12 +835,11 @@ void check_sort_composited(int width, int height, uint32_t most, bool small, boo
             const FlatImage flat = run_uploaded(f, deep, schedule, policy);
             EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule) << ", " << policy;
             const cuda::GpuRunStats& st = f.stats();
-            const int64_t composited = block_sorted + (policy.deep_one_pass ? 0 : small_unsorted);
             if (schedule == Schedule::Fragment || every_bin)
-                EXPECT_EQ(st.sort_composited, schedule == Schedule::Fragment ? 0 : composited)
+                EXPECT_EQ(st.sort_composited, schedule == Schedule::Fragment ? 0 : block_sorted)
                     << to_string(schedule) << ", " << policy << ": " << st;
             else
-                EXPECT_LE(st.sort_composited, composited) << st;
+                EXPECT_LE(st.sort_composited, block_sorted) << st;
             EXPECT_EQ(st.general_pixels, general) << to_string(schedule) << ": " << st;
         }
     }
@@ -884,7 +882,8 @@ int64_t simple_unsorted_pixels(const DeepImage& deep)
 }
 
 /// Pixels of the ranked (2-32 samples) and warp-sorted (33-128) sort classes, at every edge of
-/// them, of a chunk that takes neither one pass (a mean of about 20 samples a pixel), every one
+/// them, of a chunk that takes neither one pass (a mean of about 23 samples a pixel, within
+/// sort_composite_small_max_mean), every one
 /// shuffled or (`few`) every third one reversed, with ids of stored positions: every 9th empty,
 /// every 5th with two samples at one depth, every 11th with an opaque sample in the middle of
 /// its depths and an infinite red behind it, one with -0 and +0, and with a ZBack channel every
@@ -948,6 +947,7 @@ void check_rank_and_warp_composited(bool few, bool zback)
     const double mean = double(deep.sample_count()) / double(deep.pixel_count());
     ASSERT_FALSE(policy.shallow_pass(uint64_t(deep.pixel_count()), mean)) << mean;
     ASSERT_FALSE(policy.deep_pass(uint64_t(deep.pixel_count()), mean)) << mean;
+    ASSERT_LE(mean, policy.sort_composite_small_max_mean);
     const int64_t simple_unsorted = simple_unsorted_pixels(deep);
     const FlatImage ref = fpc_test::reference_of(deep);
     cuda::Flattener& f = cuda::thread_flattener();

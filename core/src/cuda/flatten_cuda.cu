@@ -535,7 +535,8 @@ std::ostream& operator<<(std::ostream& os, const GpuSchedulePolicy& policy)
               << ", unsorted_one_pass_max_mean=" << policy.unsorted_one_pass_max_mean
               << ", thread_pixel_max_depth_share=" << policy.thread_pixel_max_depth_share
               << ", small_one_pass_max_mean=" << policy.small_one_pass_max_mean
-              << ", small_one_pass_max_pixels=" << policy.small_one_pass_max_pixels << "}";
+              << ", small_one_pass_max_pixels=" << policy.small_one_pass_max_pixels
+              << ", sort_composite_small_max_mean=" << policy.sort_composite_small_max_mean << "}";
 }
 
 std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
@@ -940,9 +941,10 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             SortPlan composited;
             if (sort_composites)
                 with_colours(passes[0].ncol, [&](auto nc) {
-                    sort_composited = take_rank_and_warp_bins(sp, composited) +
-                                      take_sort_composite_bins<decltype(nc)::value>(
-                                          sp, composited, b.zback != nullptr, m.max_shared);
+                    if (chunk_mean <= policy.sort_composite_small_max_mean)
+                        sort_composited = take_rank_and_warp_bins(sp, composited);
+                    sort_composited += take_sort_composite_bins<decltype(nc)::value>(
+                        sp, composited, b.zback != nullptr, m.max_shared);
                 });
             void* ws = m.work.reserve(sort_workspace_bytes(b, sp), s);
             map_tiles();
