@@ -923,7 +923,8 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         // until those counts are read, h's (the other pixels' general ones) are a lower bound.
         bool general_pending = false;
         // Under the one pass's conditions the unsorted pixels of up to kBlockSortMax samples are
-        // composited where they are sorted (sort_composite_pvt.cuh), unless the deep passes
+        // composited where they are sorted (sort_composite_pvt.cuh; those of up to kWarpSortMax
+        // in chunks of mean depth up to sort_composite_small_max_mean), unless the deep passes
         // listed long pixels, which deep_long_sorted_kernel may composite after the sorts.
         const bool sort_composites = one_pass_conditions && h.deep_long_left == 0;
         uint64_t sort_composited = 0; // pixels given to those sorts (a few may be left)
@@ -985,10 +986,10 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         const double mean = left_pixels ? double(left_samples) / double(left_pixels) : 0.0;
         const bool mostly_unsorted = 2 * left_unsorted_samples >= left_samples;
         // When a one pass or those sorts (having taken most of the samples) leave few pixels,
-        // PPC takes them (reading them through
-        // their order), where FPC would read the whole chunk: each a warp in chunks of the size
-        // that gets a warp per pixel, else a thread (PPC's lanes per pixel are launched for the
-        // finished pixels too), unless the longest is past the bound for either (then FPC).
+        // PPC takes them (reading them through their order), where FPC would read the whole
+        // chunk: each a warp in chunks of the size that gets a warp per pixel, else a thread
+        // (PPC's lanes per pixel are launched for the finished pixels too), unless the longest
+        // is past the bound for either (then FPC).
         const bool few_left = (one_pass || deep_pass || sorts_took_most) &&
                               left_pixels <= policy.deep_rest_max_pixels;
         const bool warp_each_left = few_left && policy.warp_pixel_window(uint64_t(m.npix));
