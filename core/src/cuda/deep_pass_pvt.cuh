@@ -140,6 +140,25 @@ __device__ __forceinline__ void sort_pixel_by_depth(const BandView& b, uint32_t 
     }
 }
 
+/// The stored indices (UINT_MAX past the first n), alpha and colours of a step's samples at
+/// positions pos in the pixel that begins at s: a step sorted in registers (sort_step_by_depth),
+/// read in its new order.
+template <int NC>
+__device__ __forceinline__ void load_step_at(const PassView& pass, uint32_t s, uint32_t n,
+                                             const uint32_t (&pos)[kWalkItems],
+                                             uint32_t (&idx)[kWalkItems], float (&a)[kWalkItems],
+                                             float (&col)[NC > 0 ? NC : 1][kWalkItems])
+{
+#pragma unroll
+    for (int j = 0; j < kWalkItems; ++j) {
+        idx[j] = pos[j] < n ? s + pos[j] : UINT_MAX;
+        a[j] = idx[j] != UINT_MAX ? pass.alpha[idx[j]] : 0.0f;
+#pragma unroll
+        for (int k = 0; k < NC; ++k)
+            col[k][j] = idx[j] != UINT_MAX ? pass.col[k][idx[j]] : 0.0f;
+    }
+}
+
 /// One step of the warp's walk (fold_walk_step) behind sum, on every lane: its first sample of
 /// non-zero alpha when sum has none yet.
 template <int NC>
@@ -218,14 +237,7 @@ __device__ __forceinline__ DeepWalk walk_deep(const BandView& b, const PassView&
                 if (!rises_strictly(lane, z, n, 0.0f, true))
                     return DeepWalk::Tied;
                 was_unsorted = true;
-#pragma unroll
-                for (int j = 0; j < kWalkItems; ++j) {
-                    idx[j] = pos[j] < n ? s + pos[j] : UINT_MAX;
-                    a[j] = idx[j] != UINT_MAX ? pass.alpha[idx[j]] : 0.0f;
-#pragma unroll
-                    for (int k = 0; k < NC; ++k)
-                        col[k][j] = idx[j] != UINT_MAX ? pass.col[k][idx[j]] : 0.0f;
-                }
+                load_step_at<NC>(pass, s, n, pos, idx, a, col);
             }
         }
         // Read by the next step only, which follows a full one.

@@ -316,14 +316,7 @@ __global__ void __launch_bounds__(kWarpSortThreads)
         if (rises_strictly(lane, z, n, 0.0f, true)) {
             float a[kWalkItems], col[kC][kWalkItems];
             uint32_t idx[kWalkItems];
-#pragma unroll
-            for (int j = 0; j < kWalkItems; ++j) {
-                idx[j] = pos[j] < n ? s + pos[j] : UINT_MAX;
-                a[j] = idx[j] != UINT_MAX ? pass.alpha[idx[j]] : 0.0f;
-#pragma unroll
-                for (int k = 0; k < NC; ++k)
-                    col[k][j] = idx[j] != UINT_MAX ? pass.col[k][idx[j]] : 0.0f;
-            }
+            load_step_at<NC>(pass, s, n, pos, idx, a, col);
             FrontToBack<NC> sum;
             fold_step_into<NC>(lane, a, col, idx, sum);
             if (lane == 0) {
