@@ -763,6 +763,24 @@ TEST(CudaFlatten, LargeUnsortedPixelsWithZBackEqualReference)
     check_large_pixels({9000, 12000, 8193}, true, 415);
 }
 
+/// Pixel p of `deep` (Z as channel 4) with an opaque sample at its median depth and an infinite
+/// red in every `every`-th of its stored samples behind it: nothing behind opacity may reach
+/// the sum (no 0 * Inf).
+void opaque_middle_infinite_red_behind(DeepImage& deep, int64_t p, uint32_t every)
+{
+    const uint64_t at = deep.offsets()[p];
+    const uint32_t n = deep.samples_in_pixel(p);
+    const float* z = deep.floats(4) + at;
+    std::vector<float> sorted(z, z + n);
+    std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
+    for (uint32_t k = 0; k < n; ++k) {
+        if (z[k] == sorted[n / 2])
+            deep.floats(3)[at + k] = 1.0f;
+        else if (z[k] > sorted[n / 2] && k % every == 0)
+            deep.floats(0)[at + k] = INFINITY;
+    }
+}
+
 /// Shuffled pixels of the block-sorted bins (129-8192 samples) under the default options, with
 /// ids of stored positions: every 9th empty, every 5th with two samples at one depth, every 11th
 /// with an opaque sample in the middle of its depths and an infinite red behind it, and with a
@@ -799,16 +817,7 @@ void check_sort_composited(int width, int height, uint32_t most, bool small, boo
             z_of(p)[n / 2] = z_of(p)[n / 3];
             ++general;
         } else if (p % 11 == 0) {
-            const float* z = z_of(p);
-            std::vector<float> sorted(z, z + n);
-            std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
-            const uint64_t at = deep.offsets()[p];
-            for (uint32_t k = 0; k < n; ++k) {
-                if (z[k] == sorted[n / 2])
-                    deep.floats(3)[at + k] = 1.0f;
-                else if (z[k] > sorted[n / 2] && k % 3 == 0)
-                    deep.floats(0)[at + k] = INFINITY;
-            }
+            opaque_middle_infinite_red_behind(deep, int64_t(p), 3);
         }
     }
     if (zback) {
@@ -914,16 +923,7 @@ void check_rank_and_warp_composited(bool few, bool zback)
             z_of(p)[n - 1] = z_of(p)[0];
             ++general;
         } else if (p % 11 == 0) {
-            const float* z = z_of(p);
-            std::vector<float> sorted(z, z + n);
-            std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
-            const uint64_t at = deep.offsets()[p];
-            for (uint32_t k = 0; k < n; ++k) {
-                if (z[k] == sorted[n / 2])
-                    deep.floats(3)[at + k] = 1.0f;
-                else if (z[k] > sorted[n / 2] && k % 2 == 0)
-                    deep.floats(0)[at + k] = INFINITY;
-            }
+            opaque_middle_infinite_red_behind(deep, int64_t(p), 2);
         }
     }
     size_t signed_zeros = 13 * 3; // -0 and +0: one depth, in a pixel of nothing else above
