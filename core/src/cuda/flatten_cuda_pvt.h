@@ -202,7 +202,10 @@ struct GpuSchedulePolicy {
     /// G/s, against the band sorts and FPC: 12 26.5 -> 35.0, 24 25.2 -> 27.7, but 32 22.8 -> 20.3
     /// (about half the samples lie in pixels of 33-64, which a warp sorts and composites in a
     /// step of 128 slots, where the band sort's network took 64); 64 26.9 -> 28.1. 1M unsorted
-    /// 12 8.9 -> 10.0, 24 7.8 -> 8.1.
+    /// 12 8.9 -> 10.0, 24 7.8 -> 8.1. Since the pixels of 33-64 take half a warp each
+    /// (pair_sort_composite_kernel), lifting this gate measured (H100, 64M unsorted, against
+    /// the gate at 28) 32 21.3 -> 25.4, 40 22.9 -> 29.3, 48 25.2 -> 37.3, 64 26.9 -> 34.1; it
+    /// stays until the tests and the means past 64 have run without it.
     double sort_composite_small_max_mean = 28.0;
 
     /// Whether a chunk of this many pixels holding this many samples each on average (empty

@@ -3,7 +3,8 @@
 // samples also finishes it, where the band sorts wrote its order for two more passes over the band
 // to read it through (classify_kernel's mode 1 for shared depths, then the composite): the ranked
 // pixels of 2..kRankSort samples in shared memory (rank_composite_kernel), the warp-sorted ones
-// of up to kWarpSortMax in a warp's registers (warp_sort_composite_kernel), and the block-sorted
+// in registers, two of up to 64 samples a warp (pair_sort_composite_kernel) and one of up to
+// kWarpSortMax a warp (warp_sort_composite_kernel), and the block-sorted
 // ones of 129-8192 (pixel_sort_pvt.cuh) by their block, as the deep pass's block form finishes a
 // sorted pixel (sort_composite_kernel). A block-sorted pixel's samples' alpha
 // and colours are read once, coalesced, into shared memory at their depth ranks, and walked from
@@ -329,6 +330,90 @@ __global__ void __launch_bounds__(kWarpSortThreads)
     warp_sort_pixel_order<Key, kWarpCompositeMax / 32>(b, lane, s, n);
 }
 
+/// Pixels of at most this many samples share a warp with another (pair_sort_composite_kernel).
+constexpr uint32_t kPairCompositeMax = kWarpCompositeMax / 2;
+constexpr int kPairSortBins = 2;
+static_assert(bin_floor(kPairSortBins) == kPairCompositeMax, "bins (32, 48] and (48, 64]");
+
+/// Whether the depths z of a half-warp's 64 slots (lane & 15 its place), in order, rise strictly
+/// among its first n; the same on every lane of the half (rises_strictly, for a group of 16).
+__device__ __forceinline__ bool half_rises_strictly(uint32_t lane, const float (&z)[kWalkItems],
+                                                    uint32_t n)
+{
+    const uint32_t mask = group_mask<16>(lane);
+    const float prev_last = __shfl_up_sync(0xffffffffu, z[kWalkItems - 1], 1);
+    float prev = (lane & 15u) == 0 ? 0.0f : prev_last;
+    bool rising = true;
+#pragma unroll
+    for (int j = 0; j < kWalkItems; ++j) {
+        const uint32_t e = (lane & 15u) * kWalkItems + uint32_t(j);
+        if (e < n)
+            rising = rising && (e == 0 || prev < z[j]); // NaN never rises
+        prev = z[j];
+    }
+    return (__ballot_sync(0xffffffffu, rising) & mask) == mask;
+}
+
+/// Two listed pixels of kRankSort + 1 to kPairCompositeMax samples a warp, a half each: as
+/// warp_sort_composite_kernel, but each half sorts its pixel's 64 slots (sort_step_network<64>,
+/// whose partners lie within 8 lanes) and folds them over its 16 lanes (fold_walk_step with
+/// groups of 16), where a warp per pixel sorted and folded 128 slots for at most 64 samples. The
+/// pixels it cannot finish get their order written by the whole warp, one after the other.
+template <class Key, int NC>
+__global__ void __launch_bounds__(kWarpSortThreads)
+    pair_sort_composite_kernel(BandView b, PassView pass, FinishView fv, const uint32_t* list,
+                               uint32_t count)
+{
+    constexpr int kC = NC > 0 ? NC : 1;
+    const uint32_t lane = threadIdx.x & 31u, half = lane >> 4, place = lane & 15u;
+    const uint32_t first = (blockIdx.x * blockDim.x + threadIdx.x) / 32u * 2u;
+    if (first >= count)
+        return; // the whole warp
+    const uint32_t k = first + half;
+    const uint32_t p = k < count ? list[k] : 0u;
+    const uint32_t s = k < count ? b.off[p] : 0u, n = k < count ? b.off[p + 1] - s : 0u;
+    float z[kWalkItems];
+    uint32_t pos[kWalkItems];
+    bool points = true;
+#pragma unroll
+    for (int j = 0; j < kWalkItems; ++j) {
+        pos[j] = place * kWalkItems + uint32_t(j);
+        z[j] = pos[j] < n ? b.z[s + pos[j]] : INFINITY;
+        if (pos[j] < n) // a volume, or NaN, is not taken
+            points = points && (b.zback ? b.zback[s + pos[j]] : z[j]) <= z[j];
+    }
+    const uint32_t mask = group_mask<16>(lane);
+    points = (__ballot_sync(0xffffffffu, points) & mask) == mask;
+    sort_step_network<64>(place, z, pos);
+    const bool rising = half_rises_strictly(lane, z, n); // every lane: its shuffles span the warp
+    const bool plain = k < count && points && rising;
+    float a[kWalkItems], col[kC][kWalkItems];
+    uint32_t idx[kWalkItems];
+#pragma unroll
+    for (int j = 0; j < kWalkItems; ++j) {
+        idx[j] = plain && pos[j] < n ? s + pos[j] : UINT_MAX;
+        a[j] = idx[j] != UINT_MAX ? pass.alpha[idx[j]] : 0.0f;
+#pragma unroll
+        for (int c = 0; c < NC; ++c)
+            col[c][j] = idx[j] != UINT_MAX ? pass.col[c][idx[j]] : 0.0f;
+    }
+    FrontToBack<NC> sum;
+    uint32_t front;
+    fold_walk_step<NC, true, 16>(lane, a, col, idx, true, sum.t, sum.c, front);
+    sum.found = front;
+    if (plain && place == 0) {
+        b.flags[p] = kDone;
+        sum.store(b, pass, fv, p);
+    }
+    // The pixels left, by the whole warp (its network's shuffles span it).
+    const uint32_t left = __ballot_sync(0xffffffffu, k < count && !plain && place == 0);
+    for (uint32_t h = 0; h < 2; ++h)
+        if (left & (1u << (16 * h)))
+            warp_sort_pixel_order<Key, kPairCompositeMax / 32>(
+                b, lane, __shfl_sync(0xffffffffu, s, int(16 * h)),
+                __shfl_sync(0xffffffffu, n, int(16 * h)));
+}
+
 /// Ranks and composites the unsorted pixels of 2..kRankSort samples (rank_composite_kernel), under
 /// the one pass's conditions; the tile map is written.
 template <int NC>
@@ -354,6 +439,17 @@ void sort_composite_warp_bins(const BandView& b, const SortPlan& plan, const Pas
         const uint64_t count = plan.bin_count[bin];
         if (count == 0)
             continue;
+        if (bin < kPairSortBins) {
+            const unsigned blocks = unsigned((count + 2 * kWarps - 1) / (2 * kWarps));
+            if (b.zback)
+                pair_sort_composite_kernel<uint64_t, NC><<<blocks, kWarpSortThreads, 0, stream>>>(
+                    b, pass, fv, plan.bin_list[bin], uint32_t(count));
+            else
+                pair_sort_composite_kernel<uint32_t, NC><<<blocks, kWarpSortThreads, 0, stream>>>(
+                    b, pass, fv, plan.bin_list[bin], uint32_t(count));
+            FPC_CUDA_CHECK_LAUNCH(pair_sort_composite_kernel);
+            continue;
+        }
         const unsigned blocks = unsigned((count + kWarps - 1) / kWarps);
         if (b.zback)
             warp_sort_composite_kernel<uint64_t, NC><<<blocks, kWarpSortThreads, 0, stream>>>(
