@@ -283,6 +283,24 @@ __global__ void __launch_bounds__(kRankThreads)
 constexpr uint32_t kWarpCompositeMax = kDeepPassStep;
 static_assert(kWarpCompositeMax == kWarpSortMax, "the warp-sorted bins are one deep-pass step");
 
+/// The depths of the step of slots place * kWalkItems + j of the pixel [s, s + n) (+Inf past
+/// n) and those slots in pos, for sort_step_network; whether this lane's samples are points
+/// (ZBack not beyond Z: a volume, or a NaN depth, is not).
+__device__ __forceinline__ bool load_step_depths(const BandView& b, uint32_t s, uint32_t n,
+                                                 uint32_t place, float (&z)[kWalkItems],
+                                                 uint32_t (&pos)[kWalkItems])
+{
+    bool points = true;
+#pragma unroll
+    for (int j = 0; j < kWalkItems; ++j) {
+        pos[j] = place * kWalkItems + uint32_t(j);
+        z[j] = pos[j] < n ? b.z[s + pos[j]] : INFINITY;
+        if (pos[j] < n)
+            points = points && (b.zback ? b.zback[s + pos[j]] : z[j]) <= z[j];
+    }
+    return points;
+}
+
 /// A warp per listed pixel of kRankSort + 1 to kWarpSortMax samples: sorts its depths in
 /// registers as the deep pass sorts a step (sort_step_by_depth) and, when they are points at
 /// rising depths, loads its alpha and colours in that order from the cache lines just read and
@@ -304,15 +322,7 @@ __global__ void __launch_bounds__(kWarpSortThreads)
     const uint32_t s = b.off[p], n = b.off[p + 1] - s;
     float z[kWalkItems];
     uint32_t pos[kWalkItems];
-    bool points = true;
-#pragma unroll
-    for (int j = 0; j < kWalkItems; ++j) {
-        pos[j] = lane * kWalkItems + uint32_t(j);
-        z[j] = pos[j] < n ? b.z[s + pos[j]] : INFINITY;
-        if (pos[j] < n) // a volume, or NaN, is not taken
-            points = points && (b.zback ? b.zback[s + pos[j]] : z[j]) <= z[j];
-    }
-    if (__all_sync(0xffffffffu, points)) {
+    if (__all_sync(0xffffffffu, load_step_depths(b, s, n, lane, z, pos))) {
         sort_step_by_depth(lane, z, pos, n);
         if (rises_strictly(lane, z, n, 0.0f, true)) {
             float a[kWalkItems], col[kC][kWalkItems];
@@ -374,16 +384,9 @@ __global__ void __launch_bounds__(kWarpSortThreads)
     const uint32_t s = k < count ? b.off[p] : 0u, n = k < count ? b.off[p + 1] - s : 0u;
     float z[kWalkItems];
     uint32_t pos[kWalkItems];
-    bool points = true;
-#pragma unroll
-    for (int j = 0; j < kWalkItems; ++j) {
-        pos[j] = place * kWalkItems + uint32_t(j);
-        z[j] = pos[j] < n ? b.z[s + pos[j]] : INFINITY;
-        if (pos[j] < n) // a volume, or NaN, is not taken
-            points = points && (b.zback ? b.zback[s + pos[j]] : z[j]) <= z[j];
-    }
+    const bool my_points = load_step_depths(b, s, n, place, z, pos);
     const uint32_t mask = group_mask<16>(lane);
-    points = (__ballot_sync(0xffffffffu, points) & mask) == mask;
+    const bool points = (__ballot_sync(0xffffffffu, my_points) & mask) == mask;
     sort_step_network<64>(place, z, pos);
     const bool rising = half_rises_strictly(lane, z, n); // every lane: its shuffles span the warp
     const bool plain = k < count && points && rising;
