@@ -788,9 +788,9 @@ void opaque_middle_infinite_red_behind(DeepImage& deep, int64_t p, uint32_t ever
 /// is infinite, for the general path); `small` adds shuffled pixels of 2-128 samples, which
 /// other sorts take, as every 6th. Their sorts composite the block-sorted pixels (but for the
 /// tied ones and the volumes, which go to the general path) under Auto and Pixel, and not
-/// under Fragment (the small ones too are not, their chunk being past
-/// sort_composite_small_max_mean); the result equals the reference under all three, after the
-/// deep one pass (or its block form) and, with it off, after the statistics pass.
+/// under Fragment, and after the statistics pass the small unsorted ones too (the deep one pass
+/// sorts those itself); the result equals the reference under all three, after the deep one
+/// pass (or its block form) and, with it off, after the statistics pass.
 void check_sort_composited(int width, int height, uint32_t most, bool small, bool zback)
 {
     // The block sorts' first bin starts past kWarpSortMax (core/src/cuda/band_pvt.cuh).
@@ -807,11 +807,13 @@ void check_sort_composited(int width, int height, uint32_t most, bool small, boo
                                                  : kBlockSorted + uint32_t(rng() % (most - 128));
     DeepImage deep = points_image(width, height, counts, 618 + most, true, 0.02f);
     auto z_of = [&](size_t p) { return deep.floats(4) + deep.offsets()[p]; };
-    int64_t block_sorted = 0, general = 0;
+    int64_t block_sorted = 0, small_unsorted = 0, general = 0;
     for (size_t p = 0; p < counts.size(); ++p) {
         const uint32_t n = counts[p];
-        if (n < kBlockSorted)
+        if (n < kBlockSorted) {
+            small_unsorted += !std::is_sorted(z_of(p), z_of(p) + n);
             continue;
+        }
         ++block_sorted;
         if (p % 5 == 0) {
             z_of(p)[n / 2] = z_of(p)[n / 3];
@@ -844,11 +846,12 @@ void check_sort_composited(int width, int height, uint32_t most, bool small, boo
             const FlatImage flat = run_uploaded(f, deep, schedule, policy);
             EXPECT_TRUE(near_reference(flat, ref, deep)) << to_string(schedule) << ", " << policy;
             const cuda::GpuRunStats& st = f.stats();
+            const int64_t composited = block_sorted + (policy.deep_one_pass ? 0 : small_unsorted);
             if (schedule == Schedule::Fragment || every_bin)
-                EXPECT_EQ(st.sort_composited, schedule == Schedule::Fragment ? 0 : block_sorted)
+                EXPECT_EQ(st.sort_composited, schedule == Schedule::Fragment ? 0 : composited)
                     << to_string(schedule) << ", " << policy << ": " << st;
             else
-                EXPECT_LE(st.sort_composited, block_sorted) << st;
+                EXPECT_LE(st.sort_composited, composited) << st;
             EXPECT_EQ(st.general_pixels, general) << to_string(schedule) << ": " << st;
         }
     }
