@@ -392,14 +392,7 @@ __global__ void __launch_bounds__(kWarpSortThreads)
     const bool plain = k < count && points && rising;
     float a[kWalkItems], col[kC][kWalkItems];
     uint32_t idx[kWalkItems];
-#pragma unroll
-    for (int j = 0; j < kWalkItems; ++j) {
-        idx[j] = plain && pos[j] < n ? s + pos[j] : UINT_MAX;
-        a[j] = idx[j] != UINT_MAX ? pass.alpha[idx[j]] : 0.0f;
-#pragma unroll
-        for (int c = 0; c < NC; ++c)
-            col[c][j] = idx[j] != UINT_MAX ? pass.col[c][idx[j]] : 0.0f;
-    }
+    load_step_at<NC>(pass, s, plain ? n : 0u, pos, idx, a, col); // none for a pixel left
     FrontToBack<NC> sum;
     uint32_t front;
     fold_walk_step<NC, true, 16>(lane, a, col, idx, true, sum.t, sum.c, front);
