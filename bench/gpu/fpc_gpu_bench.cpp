@@ -18,8 +18,7 @@
 ///       [,WARP_PIXEL_MAX_PIXELS[,WARP_PIXEL_MAX_DEPTH_SHARE[,DEEP_ONE_PASS
 ///       [,DEEP_REST_MAX_PIXELS[,DEEP_SORT_MAX_MEAN[,DEEP_PASS_MIN_MEAN[,DEEP_BLOCK_MIN_MEAN
 ///       [,DEEP_BLOCK_MAX_DEPTH_SHARE[,UNSORTED_ONE_PASS_MEAN
-///       [,THREAD_PIXEL_MAX_DEPTH_SHARE[,SMALL_ONE_PASS_MEAN[,SMALL_ONE_PASS_MAX_PIXELS
-///       [,SORT_COMPOSITE_SMALL_MEAN]]]]]]]]]]]]]]]]]]]]
+///       [,THREAD_PIXEL_MAX_DEPTH_SHARE[,SMALL_ONE_PASS_MEAN[,SMALL_ONE_PASS_MAX_PIXELS]]]]]]]]]]]]]]]]]]]]
 ///       (flatten_cuda_pvt.h; DEEP_ONE_PASS 0 or 1);
 ///       --opaque makes that share of the samples opaque (alpha 1), where the schedules may stop
 ///       reading a pixel.
@@ -280,7 +279,6 @@ bool parse_policy(const char* text, cuda::GpuSchedulePolicy& policy)
     take(p.thread_pixel_max_depth_share);
     take(p.small_one_pass_max_mean);
     take(p.small_one_pass_max_pixels);
-    take(p.sort_composite_small_max_mean);
     if (!valid || v.size() > next)
         return false;
     policy = p;

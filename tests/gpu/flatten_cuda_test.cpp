@@ -358,7 +358,6 @@ TEST(CudaFlatten, AutoPicksTheScheduleBySortednessDepthAndSize)
     ASSERT_FALSE(policy.deep_pass(uint64_t(64 * 32), 24.0));
     ASSERT_TRUE(policy.shallow_pass(uint64_t(64 * 32), 8.0));
     ASSERT_FALSE(policy.shallow_pass(uint64_t(64 * 32), 24.0));
-    ASSERT_GE(policy.sort_composite_small_max_mean, 16.0);
     ASSERT_LE(48u, cuda::kDeepPassSortMax);
     ASSERT_GT(600u, cuda::kDeepPassSortMax);
     struct Case {
@@ -894,8 +893,7 @@ int64_t simple_unsorted_pixels(const DeepImage& deep)
 }
 
 /// Pixels of the ranked (2-32 samples) and warp-sorted (33-128) sort classes, at every edge of
-/// them, of a chunk that takes neither one pass (a mean of about 23 samples a pixel, within
-/// sort_composite_small_max_mean), every one
+/// them, of a chunk that takes neither one pass (a mean of about 23 samples a pixel), every one
 /// shuffled or (`few`) every third one reversed, with ids of stored positions: every 9th empty,
 /// every 5th with two samples at one depth, every 11th with an opaque sample in the middle of
 /// its depths and an infinite red behind it, one with -0 and +0, and with a ZBack channel every
@@ -950,7 +948,6 @@ void check_rank_and_warp_composited(bool few, bool zback)
     const double mean = double(deep.sample_count()) / double(deep.pixel_count());
     ASSERT_FALSE(policy.shallow_pass(uint64_t(deep.pixel_count()), mean)) << mean;
     ASSERT_FALSE(policy.deep_pass(uint64_t(deep.pixel_count()), mean)) << mean;
-    ASSERT_LE(mean, policy.sort_composite_small_max_mean);
     const int64_t simple_unsorted = simple_unsorted_pixels(deep);
     const FlatImage ref = fpc_test::reference_of(deep);
     cuda::Flattener& f = cuda::thread_flattener();

@@ -535,8 +535,7 @@ std::ostream& operator<<(std::ostream& os, const GpuSchedulePolicy& policy)
               << ", unsorted_one_pass_max_mean=" << policy.unsorted_one_pass_max_mean
               << ", thread_pixel_max_depth_share=" << policy.thread_pixel_max_depth_share
               << ", small_one_pass_max_mean=" << policy.small_one_pass_max_mean
-              << ", small_one_pass_max_pixels=" << policy.small_one_pass_max_pixels
-              << ", sort_composite_small_max_mean=" << policy.sort_composite_small_max_mean << "}";
+              << ", small_one_pass_max_pixels=" << policy.small_one_pass_max_pixels << "}";
 }
 
 std::ostream& operator<<(std::ostream& os, const GpuRunStats& s)
@@ -923,8 +922,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
         // until those counts are read, h's (the other pixels' general ones) are a lower bound.
         bool general_pending = false;
         // Under the one pass's conditions the unsorted pixels of up to kBlockSortMax samples are
-        // composited where they are sorted (sort_composite_pvt.cuh; those of up to kWarpSortMax
-        // in chunks of mean depth up to sort_composite_small_max_mean), unless the deep passes
+        // composited where they are sorted (sort_composite_pvt.cuh), unless the deep passes
         // listed long pixels, which deep_long_sorted_kernel may composite after the sorts.
         const bool sort_composites = one_pass_conditions && h.deep_long_left == 0;
         uint64_t sort_composited = 0; // pixels given to those sorts (a few may be left)
@@ -942,8 +940,7 @@ void Flattener::run(const FlattenOptions& options, const GpuSchedulePolicy& poli
             SortPlan composited;
             if (sort_composites)
                 with_colours(passes[0].ncol, [&](auto nc) {
-                    if (chunk_mean <= policy.sort_composite_small_max_mean)
-                        sort_composited = take_rank_and_warp_bins(sp, composited);
+                    sort_composited = take_rank_and_warp_bins(sp, composited);
                     sort_composited += take_sort_composite_bins<decltype(nc)::value>(
                         sp, composited, b.zback != nullptr, m.max_shared);
                 });

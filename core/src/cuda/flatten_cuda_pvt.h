@@ -10,7 +10,6 @@
 #include <algorithm>
 #include <cstdint>
 #include <iosfwd>
-#include <limits>
 #include <memory>
 #include <tuple>
 
@@ -196,18 +195,6 @@ struct GpuSchedulePolicy {
     /// fragments at 8 (524,000 pixels) 44.1 -> 35.2; under 4M pixels, 16M at 8 75.5 -> 51.0.
     double small_one_pass_max_mean = 8.5;
     uint64_t small_one_pass_max_pixels = 200000;
-    /// Chunks of at most this mean depth (empty pixels counted) composite their unsorted pixels of
-    /// 2-128 samples where they sort them (sort_composite_pvt.cuh: ranked, or a warp each), under
-    /// the one pass's conditions; deeper ones write those pixels' order for FPC or PPC, as the
-    /// block sorts' pixels past 128 samples are composited either way. H200, 64M unsorted, Auto,
-    /// G/s, against the band sorts and FPC: 12 26.5 -> 35.0, 24 25.2 -> 27.7, but 32 22.8 -> 20.3
-    /// (about half the samples lie in pixels of 33-64, which a warp sorts and composites in a
-    /// step of 128 slots, where the band sort's network took 64); 64 26.9 -> 28.1. 1M unsorted
-    /// 12 8.9 -> 10.0, 24 7.8 -> 8.1. Since the pixels of 33-64 take half a warp each
-    /// (pair_sort_composite_kernel) the gate is lifted: H100, 64M unsorted, against the gate
-    /// at 28, 32 21.3 -> 25.4, 40 22.9 -> 29.3, 48 25.2 -> 37.3, 64 26.9 -> 34.1. (Kept, at
-    /// infinity, until the means past 64 have been timed against it.)
-    double sort_composite_small_max_mean = std::numeric_limits<double>::infinity();
 
     /// Whether a chunk of this many pixels holding this many samples each on average (empty
     /// ones counted) takes the shallow one pass from the start.
@@ -294,7 +281,7 @@ private:
                         deep_one_pass, deep_rest_max_pixels, deep_sort_max_mean, deep_pass_min_mean,
                         deep_block_min_mean, deep_block_max_depth_share, unsorted_one_pass_max_mean,
                         thread_pixel_max_depth_share, small_one_pass_max_mean,
-                        small_one_pass_max_pixels, sort_composite_small_max_mean);
+                        small_one_pass_max_pixels);
     }
 
     /// `share` of this many samples, as a count of them (at most 2^32 - 1).
