@@ -34,45 +34,55 @@ __device__ __forceinline__ bool depth_before(float za, uint32_t pa, float zb, ui
     return za < zb || (za == zb && pa < pb);
 }
 
-/// Sorts the step's first kSize elements by depth, stably, across the warp: a bitonic network
-/// over (depth, position) pairs, element lane * kWalkItems + j in lane's register j, partners
-/// within a lane swapped in registers and across lanes by shuffles.
+/// Phase kK of a bitonic network over a step's (depth, position) pairs, element
+/// lane * kWalkItems + j in lane's register j: it merges each run of kK elements, ascending where
+/// the element's bit kK is clear, descending where it is set; partners within a lane are swapped
+/// in registers and across lanes by shuffles.
+template <uint32_t kK>
+__device__ __forceinline__ void bitonic_phase(uint32_t lane, float (&z)[kWalkItems],
+                                              uint32_t (&pos)[kWalkItems])
+{
+#pragma unroll
+    for (uint32_t d = kK >> 1; d > 0; d >>= 1) {
+        if (d >= uint32_t(kWalkItems)) { // partner in lane ^ (d / kWalkItems), register j
+#pragma unroll
+            for (int j = 0; j < kWalkItems; ++j) {
+                const uint32_t e = lane * kWalkItems + uint32_t(j);
+                const float oz = __shfl_xor_sync(0xffffffffu, z[j], int(d / kWalkItems));
+                const uint32_t op = __shfl_xor_sync(0xffffffffu, pos[j], int(d / kWalkItems));
+                const bool lower = (e & d) == 0, ascending = (e & kK) == 0;
+                if (depth_before(oz, op, z[j], pos[j]) == (lower == ascending)) {
+                    z[j] = oz;
+                    pos[j] = op;
+                }
+            }
+        } else { // partner in register j ^ d of this lane
+#pragma unroll
+            for (int j = 0; j < kWalkItems; ++j) {
+                const int jj = j | int(d);
+                if (jj == j)
+                    continue;
+                const bool ascending = ((lane * kWalkItems + uint32_t(j)) & kK) == 0;
+                if (depth_before(z[jj], pos[jj], z[j], pos[j]) == ascending) {
+                    const float tz = z[j];
+                    const uint32_t tp = pos[j];
+                    z[j] = z[jj], pos[j] = pos[jj];
+                    z[jj] = tz, pos[jj] = tp;
+                }
+            }
+        }
+    }
+}
+
+/// Sorts the step's first kSize elements by depth, stably, across the warp: the bitonic network's
+/// phases 2 to kSize (bitonic_phase).
 template <uint32_t kSize>
 __device__ __forceinline__ void sort_step_network(uint32_t lane, float (&z)[kWalkItems],
                                                   uint32_t (&pos)[kWalkItems])
 {
-#pragma unroll
-    for (uint32_t k = 2; k <= kSize; k <<= 1) {
-#pragma unroll
-        for (uint32_t d = k >> 1; d > 0; d >>= 1) {
-            if (d >= uint32_t(kWalkItems)) { // partner in lane ^ (d / kWalkItems), register j
-#pragma unroll
-                for (int j = 0; j < kWalkItems; ++j) {
-                    const uint32_t e = lane * kWalkItems + uint32_t(j);
-                    const float oz = __shfl_xor_sync(0xffffffffu, z[j], int(d / kWalkItems));
-                    const uint32_t op = __shfl_xor_sync(0xffffffffu, pos[j], int(d / kWalkItems));
-                    const bool lower = (e & d) == 0, ascending = (e & k) == 0;
-                    if (depth_before(oz, op, z[j], pos[j]) == (lower == ascending)) {
-                        z[j] = oz;
-                        pos[j] = op;
-                    }
-                }
-            } else { // partner in register j ^ d of this lane
-#pragma unroll
-                for (int j = 0; j < kWalkItems; ++j) {
-                    const int jj = j | int(d);
-                    if (jj == j)
-                        continue;
-                    const bool ascending = ((lane * kWalkItems + uint32_t(j)) & k) == 0;
-                    if (depth_before(z[jj], pos[jj], z[j], pos[j]) == ascending) {
-                        const float tz = z[j];
-                        const uint32_t tp = pos[j];
-                        z[j] = z[jj], pos[j] = pos[jj];
-                        z[jj] = tz, pos[jj] = tp;
-                    }
-                }
-            }
-        }
+    if constexpr (kSize >= 2) {
+        sort_step_network<kSize / 2>(lane, z, pos);
+        bitonic_phase<kSize>(lane, z, pos);
     }
 }
 
