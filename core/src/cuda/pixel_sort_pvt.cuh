@@ -35,6 +35,16 @@ template <> __device__ __forceinline__ uint64_t radix_key<uint64_t>(const BandVi
     return sample_key(b, i);
 }
 
+/// Calls f with a value of the band's radix key type (uint64_t with a ZBack channel, else
+/// uint32_t), for the host to launch a sort kernel of that key.
+template <class F> void with_radix_key(const BandView& b, F&& f)
+{
+    if (b.zback)
+        f(uint64_t{});
+    else
+        f(uint32_t{});
+}
+
 __device__ __forceinline__ void shared_or(uint32_t* to, uint32_t v)
 {
     atomicOr(to, v);

@@ -435,25 +435,21 @@ void sort_composite_warp_bins(const BandView& b, const SortPlan& plan, const Pas
         const uint64_t count = plan.bin_count[bin];
         if (count == 0)
             continue;
-        if (bin < kPairSortBins) {
-            const unsigned blocks = unsigned((count + 2 * kWarps - 1) / (2 * kWarps));
-            if (b.zback)
-                pair_sort_composite_kernel<uint64_t, NC><<<blocks, kWarpSortThreads, 0, stream>>>(
-                    b, pass, fv, plan.bin_list[bin], uint32_t(count));
-            else
-                pair_sort_composite_kernel<uint32_t, NC><<<blocks, kWarpSortThreads, 0, stream>>>(
-                    b, pass, fv, plan.bin_list[bin], uint32_t(count));
-            FPC_CUDA_CHECK_LAUNCH(pair_sort_composite_kernel);
-            continue;
-        }
-        const unsigned blocks = unsigned((count + kWarps - 1) / kWarps);
-        if (b.zback)
-            warp_sort_composite_kernel<uint64_t, NC><<<blocks, kWarpSortThreads, 0, stream>>>(
-                b, pass, fv, plan.bin_list[bin], uint32_t(count));
-        else
-            warp_sort_composite_kernel<uint32_t, NC><<<blocks, kWarpSortThreads, 0, stream>>>(
-                b, pass, fv, plan.bin_list[bin], uint32_t(count));
-        FPC_CUDA_CHECK_LAUNCH(warp_sort_composite_kernel);
+        with_radix_key(b, [&](auto key) {
+            using Key = decltype(key);
+            const uint32_t* list = plan.bin_list[bin];
+            if (bin < kPairSortBins) {
+                const unsigned blocks = unsigned((count + 2 * kWarps - 1) / (2 * kWarps));
+                pair_sort_composite_kernel<Key, NC>
+                    <<<blocks, kWarpSortThreads, 0, stream>>>(b, pass, fv, list, uint32_t(count));
+                FPC_CUDA_CHECK_LAUNCH(pair_sort_composite_kernel);
+            } else {
+                const unsigned blocks = unsigned((count + kWarps - 1) / kWarps);
+                warp_sort_composite_kernel<Key, NC>
+                    <<<blocks, kWarpSortThreads, 0, stream>>>(b, pass, fv, list, uint32_t(count));
+                FPC_CUDA_CHECK_LAUNCH(warp_sort_composite_kernel);
+            }
+        });
     }
 }
 
@@ -502,12 +498,10 @@ void sort_composite_block_bins(const BandView& b, const SortPlan& plan, const Pa
         const uint64_t count = plan.bin_count[Bin::kBin];
         if (count == 0)
             return;
-        if (b.zback)
-            launch_sort_composite<uint64_t, Bin::kThreads, Bin::kItems, NC>(
+        with_radix_key(b, [&](auto key) {
+            launch_sort_composite<decltype(key), Bin::kThreads, Bin::kItems, NC>(
                 b, pass, fv, plan.bin_list[Bin::kBin], count, stream);
-        else
-            launch_sort_composite<uint32_t, Bin::kThreads, Bin::kItems, NC>(
-                b, pass, fv, plan.bin_list[Bin::kBin], count, stream);
+        });
     });
 }
 

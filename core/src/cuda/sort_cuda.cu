@@ -371,10 +371,7 @@ void run_sort(const BandView& b, const SortPlan& plan, void* workspace, cudaStre
     }
     size_t total = 0;
     const SortBuffers buf = sort_layout(b, plan, workspace, &total);
-    if (b.zback)
-        run_pixel_sorts<uint64_t>(b, plan, stream);
-    else
-        run_pixel_sorts<uint32_t>(b, plan, stream);
+    with_radix_key(b, [&](auto key) { run_pixel_sorts<decltype(key)>(b, plan, stream); });
     if (plan.bin_count[kSortBins - 1] > 0)
         sort_big_pixels(b, plan, buf, stream);
 }
